@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.25)
+project(pivot VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(PIVOT_BUILD_TESTS "Build pivot's tests" ON)
+option(PIVOT_BUILD_BENCHMARKS "Build pivot's benchmarks (tools/bench)" ON)
+
+# Dependencies: Debian packages, installed by tools/setup.sh (docs/dependencies.md says why each).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+find_package(Protobuf REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+
+# Our own targets build warning-free; third-party headers come in as SYSTEM includes.
+function(pivot_target_defaults target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Werror)
+endfunction()
+
+add_subdirectory(logs)
+add_subdirectory(tools)
+
+if(PIVOT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

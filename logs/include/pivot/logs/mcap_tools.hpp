@@ -1,0 +1,62 @@
+// Whole-file operations on MCAP logs: summarise, validate, recover a truncated file.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "pivot/logs/mcap_records.hpp"
+#include "pivot/logs/status.hpp"
+
+namespace pivot::logs {
+
+struct ChannelSummary {
+  Channel channel;
+  std::string schema_name;      // empty when schemaless
+  std::string schema_encoding;
+  std::uint64_t message_count = 0;
+};
+
+struct CompressionSummary {
+  std::uint64_t chunks = 0;
+  std::uint64_t compressed_bytes = 0;
+  std::uint64_t uncompressed_bytes = 0;
+};
+
+struct FileSummary {
+  Header header;
+  std::uint64_t file_size = 0;
+  bool indexed = false;  // false: the summary was missing and the file was scanned
+  std::uint64_t message_count = 0;
+  std::uint64_t message_start_time = 0;
+  std::uint64_t message_end_time = 0;
+  std::vector<ChannelSummary> channels;
+  std::map<std::string, CompressionSummary> compression;  // by compression name ("" = none)
+  std::uint64_t attachment_count = 0;
+  std::uint64_t metadata_count = 0;
+};
+
+// Channels, schemas, message counts, time range and per-compression chunk sizes of a complete file.
+Status summarize_mcap(const std::string& path, FileSummary& out);
+
+// Checks the structure, every CRC, and that the summary (statistics, chunk, message, attachment and
+// metadata indexes, summary offsets) agrees with the data section. Returns the first problem found.
+Status validate_mcap(const std::string& path);
+
+struct RecoveryReport {
+  std::uint64_t messages = 0;
+  std::uint64_t chunks = 0;  // complete chunks read from the input
+  std::uint64_t schemas = 0;
+  std::uint64_t channels = 0;
+  std::uint64_t attachments = 0;
+  std::uint64_t metadata = 0;
+  std::uint64_t good_bytes = 0;  // the input up to here was intact
+  std::string stopped_because;   // empty when the input was complete
+};
+
+// Copies every intact record of `in` (up to the first truncated or corrupt one) into a complete,
+// indexed file at `out`. Chunks are kept whole or dropped whole.
+Status recover_mcap(const std::string& in, const std::string& out, RecoveryReport& report);
+
+}  // namespace pivot::logs

@@ -1,0 +1,181 @@
+#include <google/protobuf/descriptor.h>
+#include <google/protobuf/descriptor.pb.h>
+#include <google/protobuf/dynamic_message.h>
+#include <google/protobuf/message.h>
+#include <google/protobuf/util/json_util.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "pivot/logs/protobuf_json.hpp"
+
+namespace pivot::logs {
+
+namespace pb = google::protobuf;
+
+struct ProtobufDecoder::Entry {
+  pb::DescriptorPool pool;
+  std::unique_ptr<pb::DynamicMessageFactory> factory;
+  const pb::Message* prototype = nullptr;
+  std::string error;  // set when the schema could not be loaded
+};
+
+ProtobufDecoder::ProtobufDecoder() = default;
+ProtobufDecoder::~ProtobufDecoder() = default;
+
+namespace {
+
+// Loads the descriptor set into the entry's pool and finds the schema's type.
+void load(const Schema& schema, ProtobufDecoder& /*unused*/, auto& e) {
+  pb::FileDescriptorSet set;
+  if (!set.ParseFromArray(schema.data.data(), static_cast<int>(schema.data.size()))) {
+    e.error = "schema " + std::to_string(schema.id) + " (" + schema.name + ") is not a FileDescriptorSet";
+    return;
+  }
+  for (const pb::FileDescriptorProto& file : set.file()) {
+    if (!e.pool.BuildFile(file)) {
+      e.error = "schema " + schema.name + ": file " + file.name() + " does not load";
+      return;
+    }
+  }
+  const pb::Descriptor* d = e.pool.FindMessageTypeByName(schema.name);
+  if (!d) {
+    e.error = "schema " + schema.name + ": its descriptor set has no message of that name";
+    return;
+  }
+  e.factory = std::make_unique<pb::DynamicMessageFactory>(&e.pool);
+  e.prototype = e.factory->GetPrototype(d);
+}
+
+}  // namespace
+
+Status ProtobufDecoder::to_json(const Schema& schema, ByteView data, std::string& json) {
+  if (schema.encoding != "protobuf") {
+    return Status::error("schema " + schema.name + " has encoding \"" + schema.encoding + "\", not protobuf");
+  }
+  auto& slot = entries_[schema.id];
+  if (!slot) {
+    slot = std::make_unique<Entry>();
+    load(schema, *this, *slot);
+  }
+  if (!slot->error.empty()) return Status::error(slot->error);
+  std::unique_ptr<pb::Message> message(slot->prototype->New());
+  if (!message->ParseFromArray(data.data(), static_cast<int>(data.size()))) {
+    return Status::error("message bytes do not parse as " + schema.name);
+  }
+  pb::util::JsonPrintOptions options;
+  options.preserve_proto_field_names = true;
+  json.clear();
+  const auto status = pb::util::MessageToJsonString(*message, &json, options);
+  if (!status.ok()) return Status::error("cannot print " + schema.name + " as JSON: " + status.ToString());
+  return Status::ok();
+}
+
+// --- canonical JSON ---------------------------------------------------------------------------
+
+namespace {
+
+void append_escaped(std::string& out, const std::string& s) {
+  out += '"';
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  out += '"';
+}
+
+void append_double(std::string& out, double v) {
+  if (std::isnan(v)) return out.append("\"NaN\""), void();
+  if (std::isinf(v)) return out.append(v > 0 ? "\"Infinity\"" : "\"-Infinity\""), void();
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  out += buf;
+}
+
+void append_base64(std::string& out, const std::string& bytes) {
+  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  out += '"';
+  std::size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8) |
+                       static_cast<unsigned char>(bytes[i + 2]);
+    out += kAlphabet[v >> 18], out += kAlphabet[(v >> 12) & 63], out += kAlphabet[(v >> 6) & 63], out += kAlphabet[v & 63];
+  }
+  if (i + 1 == bytes.size()) {
+    const unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
+    out += kAlphabet[v >> 18], out += kAlphabet[(v >> 12) & 63], out += "==";
+  } else if (i + 2 == bytes.size()) {
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8);
+    out += kAlphabet[v >> 18], out += kAlphabet[(v >> 12) & 63], out += kAlphabet[(v >> 6) & 63], out += '=';
+  }
+  out += '"';
+}
+
+void append_message(std::string& out, const pb::Message& m);
+
+// One value of a field: element `index` of a repeated field, or the singular value (index < 0).
+void append_value(std::string& out, const pb::Message& m, const pb::FieldDescriptor& f, int index) {
+  const pb::Reflection& r = *m.GetReflection();
+  const bool rep = index >= 0;
+  using T = pb::FieldDescriptor;
+  switch (f.cpp_type()) {
+    case T::CPPTYPE_INT32: out += std::to_string(rep ? r.GetRepeatedInt32(m, &f, index) : r.GetInt32(m, &f)); break;
+    case T::CPPTYPE_UINT32: out += std::to_string(rep ? r.GetRepeatedUInt32(m, &f, index) : r.GetUInt32(m, &f)); break;
+    case T::CPPTYPE_INT64: out += '"' + std::to_string(rep ? r.GetRepeatedInt64(m, &f, index) : r.GetInt64(m, &f)) + '"'; break;
+    case T::CPPTYPE_UINT64: out += '"' + std::to_string(rep ? r.GetRepeatedUInt64(m, &f, index) : r.GetUInt64(m, &f)) + '"'; break;
+    case T::CPPTYPE_DOUBLE: append_double(out, rep ? r.GetRepeatedDouble(m, &f, index) : r.GetDouble(m, &f)); break;
+    case T::CPPTYPE_FLOAT: append_double(out, rep ? r.GetRepeatedFloat(m, &f, index) : r.GetFloat(m, &f)); break;
+    case T::CPPTYPE_BOOL: out += (rep ? r.GetRepeatedBool(m, &f, index) : r.GetBool(m, &f)) ? "true" : "false"; break;
+    case T::CPPTYPE_ENUM: out += std::to_string(rep ? r.GetRepeatedEnumValue(m, &f, index) : r.GetEnumValue(m, &f)); break;
+    case T::CPPTYPE_STRING: {
+      const std::string s = rep ? r.GetRepeatedString(m, &f, index) : r.GetString(m, &f);
+      if (f.type() == T::TYPE_BYTES) append_base64(out, s);
+      else append_escaped(out, s);
+      break;
+    }
+    case T::CPPTYPE_MESSAGE: append_message(out, rep ? r.GetRepeatedMessage(m, &f, index) : r.GetMessage(m, &f)); break;
+  }
+}
+
+void append_message(std::string& out, const pb::Message& m) {
+  std::vector<const pb::FieldDescriptor*> fields;
+  m.GetReflection()->ListFields(m, &fields);  // set fields, by number
+  out += '{';
+  bool first = true;
+  for (const pb::FieldDescriptor* f : fields) {
+    if (!first) out += ',';
+    first = false;
+    append_escaped(out, f->name());
+    out += ':';
+    if (!f->is_repeated()) {
+      append_value(out, m, *f, -1);
+      continue;
+    }
+    out += '[';
+    const int n = m.GetReflection()->FieldSize(m, f);
+    for (int i = 0; i < n; ++i) {
+      if (i) out += ',';
+      append_value(out, m, *f, i);
+    }
+    out += ']';
+  }
+  out += '}';
+}
+
+}  // namespace
+
+std::string canonical_json(const pb::Message& message) {
+  std::string out;
+  append_message(out, message);
+  return out;
+}
+
+}  // namespace pivot::logs

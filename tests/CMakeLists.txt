@@ -1,0 +1,47 @@
+# One test executable per source file under test; logs tests also run under ASan/UBSan.
+find_package(GTest REQUIRED)
+find_package(nlohmann_json REQUIRED)
+
+set(PIVOT_TEST_LOG_DIR ${CMAKE_BINARY_DIR}/test-logs)
+file(MAKE_DIRECTORY ${PIVOT_TEST_LOG_DIR})
+get_filename_component(PIVOT_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
+
+function(pivot_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    PIVOT_TEST_LOG_DIR="${PIVOT_TEST_LOG_DIR}"
+    PIVOT_SHARED_DIR="${PIVOT_SHARED_DIR}"
+    PIVOT_BINARY="$<TARGET_FILE:pivot>")
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/logs/src ${CMAKE_CURRENT_SOURCE_DIR})
+  pivot_target_defaults(${name})
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS "${T_LABELS}")
+endfunction()
+
+# Sanitizer builds: the library under test and the test itself are built with ASan and UBSan.
+pivot_test(test_crc32 SOURCES logs/test_crc32.cpp LIBS pivot_logs_asan LABELS logs)
+pivot_test(test_mcap_roundtrip SOURCES logs/test_mcap_roundtrip.cpp LIBS pivot_logs_asan nlohmann_json::nlohmann_json LABELS logs)
+pivot_test(test_mcap_malformed SOURCES logs/test_mcap_malformed.cpp LIBS pivot_logs_asan nlohmann_json::nlohmann_json LABELS logs)
+pivot_test(test_mcap_conformance SOURCES logs/test_mcap_conformance.cpp LIBS pivot_logs_asan nlohmann_json::nlohmann_json LABELS logs)
+pivot_test(test_mcap_tools SOURCES logs/test_mcap_tools.cpp LIBS pivot_logs_asan nlohmann_json::nlohmann_json LABELS logs)
+pivot_test(test_mcap_kill SOURCES logs/test_mcap_kill.cpp LIBS pivot_logs nlohmann_json::nlohmann_json LABELS logs)
+pivot_test(test_recorder SOURCES logs/test_recorder.cpp LIBS pivot_schemas nlohmann_json::nlohmann_json LABELS logs)
+add_dependencies(test_mcap_kill pivot)
+
+# Logs written by the tests above are read back by the MCAP project's own TypeScript reader.
+set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder PROPERTIES FIXTURES_SETUP test_logs)
+add_test(NAME node_independent_reader
+  COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/node/read_logs.mjs ${PIVOT_TEST_LOG_DIR})
+set_tests_properties(node_independent_reader PROPERTIES FIXTURES_REQUIRED test_logs LABELS logs)
+
+# The command line: help works, errors are one line and non-zero.
+add_test(NAME cli_help COMMAND pivot --help)
+add_test(NAME cli_log_help COMMAND pivot log info --help)
+set_tests_properties(cli_help cli_log_help PROPERTIES PASS_REGULAR_EXPRESSION "Usage")
+add_test(NAME cli_unknown_subcommand COMMAND pivot frobnicate)
+add_test(NAME cli_missing_file COMMAND pivot log info ${CMAKE_BINARY_DIR}/no-such-file.mcap)
+set_tests_properties(cli_unknown_subcommand cli_missing_file PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli_demo COMMAND sh -c "$<TARGET_FILE:pivot> demo --out ${PIVOT_TEST_LOG_DIR}/demo.mcap && $<TARGET_FILE:pivot> log validate ${PIVOT_TEST_LOG_DIR}/demo.mcap && $<TARGET_FILE:pivot> log cat ${PIVOT_TEST_LOG_DIR}/demo.mcap --topic /log")
+set_tests_properties(cli_demo PROPERTIES PASS_REGULAR_EXPRESSION "step 40: object at x" FIXTURES_SETUP test_logs)

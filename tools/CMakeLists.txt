@@ -1,0 +1,13 @@
+# The pivot command line.
+add_executable(pivot
+  pivot/main.cpp
+  pivot/cmd_log.cpp
+  pivot/cmd_demo.cpp
+)
+target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas CLI11::CLI11)
+pivot_target_defaults(pivot)
+set_target_properties(pivot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+if(PIVOT_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,5 @@
+# Benchmarks: results go to docs/benchmarks.md with date, machine and command.
+add_executable(bench_mcap bench_mcap.cpp)
+target_link_libraries(bench_mcap PRIVATE pivot_logs PkgConfig::ZSTD PkgConfig::LZ4)
+target_include_directories(bench_mcap PRIVATE ${CMAKE_SOURCE_DIR}/logs/src)
+pivot_target_defaults(bench_mcap)
