@@ -13,10 +13,14 @@
 #include <cstring>
 
 #if defined(__x86_64__)
+#include <cpuid.h>
 #include <immintrin.h>
 #define PIVOT_CRC32_HAVE_PCLMUL 1
-// Only the vector kernel is built for PCLMULQDQ/SSE4.1; everything else stays baseline x86-64.
+// Only the vector kernels are built for PCLMULQDQ/SSE4.1 and AVX-512/VPCLMULQDQ;
+// everything else stays baseline x86-64.
 #define PIVOT_CRC32_PCLMUL_TARGET __attribute__((target("pclmul,sse4.1")))
+#define PIVOT_CRC32_VPCLMUL_TARGET \
+  __attribute__((target("avx512f,avx512bw,avx512vl,vpclmulqdq,pclmul,sse4.1")))
 #else
 #define PIVOT_CRC32_HAVE_PCLMUL 0
 #endif
@@ -109,8 +113,14 @@ constexpr std::uint64_t barrett_mu() noexcept {
 }
 
 constexpr internal::Crc32FoldConstants kFold{
+    .fold2048_lo = fold_constant(2048 + 32),
+    .fold2048_hi = fold_constant(2048 - 32),
     .fold512_lo = fold_constant(512 + 32),
     .fold512_hi = fold_constant(512 - 32),
+    .fold384_lo = fold_constant(384 + 32),
+    .fold384_hi = fold_constant(384 - 32),
+    .fold256_lo = fold_constant(256 + 32),
+    .fold256_hi = fold_constant(256 - 32),
     .fold128_lo = fold_constant(128 + 32),
     .fold128_hi = fold_constant(128 - 32),
     .reduce96 = fold_constant(96),
@@ -248,6 +258,99 @@ PIVOT_CRC32_PCLMUL_TARGET std::uint32_t update_raw_pclmul(std::uint32_t reg, con
   return reduce128(r);
 }
 
+// ---------------------------------------------------------------------------
+// AVX-512 VPCLMULQDQ folding kernel (x86-64 only).
+//
+// A 512-bit register holds four consecutive 128-bit lanes of the message, lane 0
+// first, each in the layout described above; VPCLMULQDQ multiplies the four
+// lanes independently, so the 128-bit folding algebra carries over per lane.
+// Four registers (256 bytes) are folded 2048 bits per iteration, merged into one
+// register with 512-bit folds, and its lanes are then merged into a single
+// 128-bit lane that finishes through the PCLMUL code (16-byte folds + reduce128).
+// ---------------------------------------------------------------------------
+
+// Inputs shorter than this go to the PCLMUL kernel: four registers must be filled at least once.
+constexpr std::size_t kVpclmulMinSize = 256;
+
+PIVOT_CRC32_VPCLMUL_TARGET inline __m512i load512(const unsigned char* p) noexcept {
+  return _mm512_loadu_si512(p);
+}
+
+// Packs two constants into every 128-bit lane: `lo` multiplies each lane's low qword, `hi` its
+// high. (GCC 12 warns falsely about _mm512_undefined_* inside the broadcast/extract intrinsics, so
+// this file sticks to set/maskz forms.)
+PIVOT_CRC32_VPCLMUL_TARGET inline __m512i pack512(std::uint64_t lo, std::uint64_t hi) noexcept {
+  const auto l = static_cast<long long>(lo);
+  const auto h = static_cast<long long>(hi);
+  return _mm512_set_epi64(h, l, h, l, h, l, h, l);
+}
+
+// Returns fold(lane, k) ^ next for each of the four lanes (one three-way XOR).
+PIVOT_CRC32_VPCLMUL_TARGET inline __m512i fold512_xor(__m512i lanes, __m512i k,
+                                                      __m512i next) noexcept {
+  return _mm512_ternarylogic_epi64(_mm512_clmulepi64_epi128(lanes, k, 0x00),
+                                   _mm512_clmulepi64_epi128(lanes, k, 0x11), next, 0x96);
+}
+
+// Advances the raw register over n bytes; requires n >= 256 and n % 16 == 0.
+PIVOT_CRC32_VPCLMUL_TARGET std::uint32_t update_raw_vpclmul(std::uint32_t reg,
+                                                            const unsigned char* p,
+                                                            std::size_t n) noexcept {
+  // The incoming register is XORed onto the first 32 message bits (see the file comment).
+  __m512i z0 = _mm512_xor_si512(load512(p),
+                                _mm512_zextsi128_si512(_mm_cvtsi32_si128(static_cast<int>(reg))));
+  __m512i z1 = load512(p + 64);
+  __m512i z2 = load512(p + 128);
+  __m512i z3 = load512(p + 192);
+  p += 256;
+  n -= 256;
+  // Main loop: four independent registers (16 lanes), each moved 2048 bits on.
+  const __m512i k2048 = pack512(kFold.fold2048_lo, kFold.fold2048_hi);
+  for (; n >= 256; n -= 256, p += 256) {
+    z0 = fold512_xor(z0, k2048, load512(p));
+    z1 = fold512_xor(z1, k2048, load512(p + 64));
+    z2 = fold512_xor(z2, k2048, load512(p + 128));
+    z3 = fold512_xor(z3, k2048, load512(p + 192));
+  }
+  // Merge the registers: each one is 512 bits ahead of the next.
+  const __m512i k512 = pack512(kFold.fold512_lo, kFold.fold512_hi);
+  __m512i z = fold512_xor(z0, k512, z1);
+  z = fold512_xor(z, k512, z2);
+  z = fold512_xor(z, k512, z3);
+  // Remaining whole 64-byte blocks, one register at a time.
+  for (; n >= 64; n -= 64, p += 64) z = fold512_xor(z, k512, load512(p));
+  // Merge the four lanes: lane j is (3 - j) * 128 bits ahead of lane 3, which needs no fold.
+  // Lane 3's constants are zero, so its products vanish and the masked copy of z supplies it.
+  const __m512i k_lanes = _mm512_set_epi64(
+      0, 0, static_cast<long long>(kFold.fold128_hi), static_cast<long long>(kFold.fold128_lo),
+      static_cast<long long>(kFold.fold256_hi), static_cast<long long>(kFold.fold256_lo),
+      static_cast<long long>(kFold.fold384_hi), static_cast<long long>(kFold.fold384_lo));
+  const __m512i parts = fold512_xor(z, k_lanes, _mm512_maskz_mov_epi64(0xC0, z));
+  const __m256i half = _mm256_xor_si256(_mm512_maskz_extracti64x4_epi64(0xF, parts, 0),
+                                        _mm512_maskz_extracti64x4_epi64(0xF, parts, 1));
+  __m128i r = _mm_xor_si128(_mm256_castsi256_si128(half), _mm256_extracti128_si256(half, 1));
+  // Remaining whole 16-byte blocks, one lane at a time.
+  const __m128i k128 = pack(kFold.fold128_lo, kFold.fold128_hi);
+  for (; n >= 16; n -= 16, p += 16) r = _mm_xor_si128(fold(r, k128), load128(p));
+  return reduce128(r);
+}
+
+// True when the OS saves the SSE, AVX and AVX-512 (opmask, ZMM0-15 high halves,
+// ZMM16-31) register state, i.e. XCR0 bits 1-2 and 5-7 are all set.
+bool os_saves_zmm_state() noexcept {
+  unsigned eax = 0;
+  unsigned ebx = 0;
+  unsigned ecx = 0;
+  unsigned edx = 0;
+  // XGETBV faults unless the OS has enabled it (CPUID.1:ECX.OSXSAVE).
+  if (__get_cpuid(1, &eax, &ebx, &ecx, &edx) == 0 || (ecx & bit_OSXSAVE) == 0) return false;
+  unsigned xcr0_lo = 0;
+  unsigned xcr0_hi = 0;
+  __asm__ volatile("xgetbv" : "=a"(xcr0_lo), "=d"(xcr0_hi) : "c"(0u));
+  constexpr unsigned kZmmStateMask = (1u << 1) | (1u << 2) | (1u << 5) | (1u << 6) | (1u << 7);
+  return (xcr0_lo & kZmmStateMask) == kZmmStateMask;
+}
+
 #endif  // PIVOT_CRC32_HAVE_PCLMUL
 
 // ---------------------------------------------------------------------------
@@ -256,9 +359,11 @@ PIVOT_CRC32_PCLMUL_TARGET std::uint32_t update_raw_pclmul(std::uint32_t reg, con
 
 using UpdateFn = std::uint32_t (*)(std::uint32_t, const void*, std::size_t) noexcept;
 
-// The kernel kAuto stands for on this CPU.
+// The kernel kAuto stands for on this CPU: the fastest one available.
 UpdateFn best_kernel() noexcept {
-  return crc32_pclmul_available() ? &internal::crc32_update_pclmul : &internal::crc32_update_ref;
+  if (crc32_vpclmul_available()) return &internal::crc32_update_vpclmul;
+  if (crc32_pclmul_available()) return &internal::crc32_update_pclmul;
+  return &internal::crc32_update_ref;
 }
 
 // The kernel in use; a function-local static, so the CPU probe runs once and thread-safely.
@@ -284,6 +389,21 @@ std::uint32_t crc32_update_pclmul(std::uint32_t crc, const void* data, std::size
   const auto* p = static_cast<const unsigned char*>(data);
   const std::size_t bulk = size & ~std::size_t{15};
   const std::uint32_t reg = update_raw_pclmul(~crc, p, bulk);
+  return crc32_update_ref(~reg, p + bulk, size - bulk);
+#else
+  // No vector kernel on this target; stay correct anyway.
+  return crc32_update_ref(crc, data, size);
+#endif
+}
+
+std::uint32_t crc32_update_vpclmul(std::uint32_t crc, const void* data, std::size_t size) noexcept {
+#if PIVOT_CRC32_HAVE_PCLMUL
+  // Short inputs do not fill the four registers; the 128-bit kernel handles them.
+  if (size < kVpclmulMinSize) return crc32_update_pclmul(crc, data, size);
+  // Vector kernel for whole 16-byte blocks, table kernel for the rest.
+  const auto* p = static_cast<const unsigned char*>(data);
+  const std::size_t bulk = size & ~std::size_t{15};
+  const std::uint32_t reg = update_raw_vpclmul(~crc, p, bulk);
   return crc32_update_ref(~reg, p + bulk, size - bulk);
 #else
   // No vector kernel on this target; stay correct anyway.
@@ -324,6 +444,10 @@ bool set_crc32_path(Crc32Path path) noexcept {
       if (!crc32_pclmul_available()) return false;
       kernel = &internal::crc32_update_pclmul;
       break;
+    case Crc32Path::kVpclmul:
+      if (!crc32_vpclmul_available()) return false;
+      kernel = &internal::crc32_update_vpclmul;
+      break;
     default:
       return false;
   }
@@ -332,9 +456,10 @@ bool set_crc32_path(Crc32Path path) noexcept {
 }
 
 Crc32Path active_crc32_path() noexcept {
-  return active_kernel().load(std::memory_order_relaxed) == &internal::crc32_update_pclmul
-             ? Crc32Path::kPclmul
-             : Crc32Path::kReference;
+  const UpdateFn kernel = active_kernel().load(std::memory_order_relaxed);
+  if (kernel == &internal::crc32_update_vpclmul) return Crc32Path::kVpclmul;
+  if (kernel == &internal::crc32_update_pclmul) return Crc32Path::kPclmul;
+  return Crc32Path::kReference;
 }
 
 bool crc32_pclmul_available() noexcept {
@@ -343,6 +468,21 @@ bool crc32_pclmul_available() noexcept {
   static const bool available = [] {
     __builtin_cpu_init();
     return __builtin_cpu_supports("pclmul") && __builtin_cpu_supports("sse4.1");
+  }();
+  return available;
+#else
+  return false;
+#endif
+}
+
+bool crc32_vpclmul_available() noexcept {
+#if PIVOT_CRC32_HAVE_PCLMUL
+  // Probe once: CPU features first, then whether the OS saves the 512-bit register state.
+  static const bool available = [] {
+    __builtin_cpu_init();
+    return crc32_pclmul_available() && __builtin_cpu_supports("avx512f") &&
+           __builtin_cpu_supports("avx512bw") && __builtin_cpu_supports("avx512vl") &&
+           __builtin_cpu_supports("vpclmulqdq") && os_saves_zmm_state();
   }();
   return available;
 #else

@@ -105,9 +105,11 @@ Status parse_body(Opcode op, const ByteBuffer& body, std::uint64_t offset, T& ou
   return Status::ok();
 }
 
-// One decompressed chunk's matching messages, in log-time order; a cursor for the merge.
+// One decompressed chunk's matching messages (views into its records), in log-time order; a cursor
+// for the merge.
 struct LoadedChunk {
-  std::vector<Message> messages;
+  ByteBuffer records;
+  std::vector<MessageView> messages;
   std::size_t next = 0;
   std::size_t order = 0;  // position of the chunk in file order, for ties
 };
@@ -260,7 +262,8 @@ Status McapReader::read_messages(const ReadMessagesOptions& options,
       if (!wanted.count(m.channel_id) || m.log_time < options.start_time || m.log_time >= options.end_time) continue;
       const Channel& ch = channels_.at(m.channel_id);
       const auto s = schemas_.find(ch.schema_id);
-      if (!on_message({m, ch, s == schemas_.end() ? nullptr : &s->second})) break;
+      const MessageView view{m.channel_id, m.sequence, m.log_time, m.publish_time, m.data};
+      if (!on_message({view, ch, s == schemas_.end() ? nullptr : &s->second})) break;
     }
     return Status::ok();
   }
@@ -269,10 +272,10 @@ Status McapReader::read_messages(const ReadMessagesOptions& options,
 
 namespace {
 
-// Reads, checks and decompresses the chunk at `ci`, keeping the messages that match.
+// Reads, checks and decompresses the chunk at `ci`, keeping views of the messages that match.
 Status load_chunk(const ByteSource& src, const ReaderOptions& opt, const ChunkIndex& ci,
                   const std::set<std::uint16_t>& wanted, const ReadMessagesOptions& filter,
-                  ByteBuffer& raw, ByteBuffer& records, LoadedChunk& out) {
+                  ByteBuffer& raw, LoadedChunk& out) {
   const std::uint64_t off = ci.chunk_start_offset;
   PIVOT_RETURN_IF_ERROR(read_record_at(src, off, off + ci.chunk_length, opt, Opcode::kChunk, raw));
   internal::Cursor c({raw.data(), raw.size()}, off + kRecordPrefix, "Chunk");
@@ -290,29 +293,42 @@ Status load_chunk(const ByteSource& src, const ReaderOptions& opt, const ChunkIn
     return Status::error("absurd uncompressed_size " + std::to_string(usize) + " in chunk" + at(off));
   }
   const ByteView compressed(raw.data() + (raw.size() - c.remaining()), static_cast<std::size_t>(csize));
-  PIVOT_RETURN_IF_ERROR(internal::decompress(compression, compressed, usize, records, off));
+  // Uncompressed records are used where they lie in the raw buffer, which the chunk then keeps.
+  ByteView records;
+  if (compression.empty()) {
+    if (usize != csize) return Status::error("uncompressed chunk" + at(off) + " holds " + std::to_string(csize) + " bytes but says " + std::to_string(usize));
+    records = compressed;
+  } else {
+    PIVOT_RETURN_IF_ERROR(internal::decompress(compression, compressed, usize, out.records, off));
+    records = {out.records.data(), out.records.size()};
+  }
   if (opt.check_crcs && crc != 0 && crc32(records.data(), records.size()) != crc) {
     return Status::error("chunk CRC mismatch in chunk" + at(off));
   }
   // Walk the records; only messages are kept (schemas and channels came from the summary).
-  std::size_t pos = 0;
-  while (pos < records.size()) {
+  for (std::size_t pos = 0; pos < records.size();) {
     if (records.size() - pos < kRecordPrefix) return Status::error("truncated record inside chunk" + at(off));
     std::uint64_t len = 0;
     std::memcpy(&len, records.data() + pos + 1, 8);
     if (len > records.size() - pos - kRecordPrefix) return Status::error("record inside chunk" + at(off) + " runs past the chunk");
-    if (records.data()[pos] == static_cast<std::uint8_t>(Opcode::kMessage)) {
-      Record r;
-      PIVOT_RETURN_IF_ERROR(internal::parse_record(records.data()[pos], {records.data() + pos + kRecordPrefix, static_cast<std::size_t>(len)}, off, r));
-      Message& m = std::get<Message>(r);
+    if (records[pos] == static_cast<std::uint8_t>(Opcode::kMessage)) {
+      if (len < 22) return Status::error("message inside chunk" + at(off) + " is shorter than its fixed fields");
+      const std::uint8_t* p = records.data() + pos + kRecordPrefix;
+      MessageView m;
+      std::memcpy(&m.channel_id, p, 2);
+      std::memcpy(&m.sequence, p + 2, 4);
+      std::memcpy(&m.log_time, p + 6, 8);
+      std::memcpy(&m.publish_time, p + 14, 8);
+      m.data = ByteView(p + 22, static_cast<std::size_t>(len - 22));
       if (wanted.count(m.channel_id) && m.log_time >= filter.start_time && m.log_time < filter.end_time) {
-        out.messages.push_back(std::move(m));
+        out.messages.push_back(m);
       }
     }
     pos += kRecordPrefix + static_cast<std::size_t>(len);
   }
+  if (compression.empty()) std::swap(out.records, raw);  // keep the bytes the views point into
   std::stable_sort(out.messages.begin(), out.messages.end(),
-                   [](const Message& a, const Message& b) { return a.log_time < b.log_time; });
+                   [](const MessageView& a, const MessageView& b) { return a.log_time < b.log_time; });
   return Status::ok();
 }
 
@@ -343,20 +359,20 @@ Status McapReader::read_indexed(const ReadMessagesOptions& options,
   // k-way merge: a chunk is loaded once the merge reaches its start time.
   std::vector<LoadedChunk> loaded(chunks.size());
   auto later = [&](std::size_t a, std::size_t b) {
-    const Message& ma = loaded[a].messages[loaded[a].next];
-    const Message& mb = loaded[b].messages[loaded[b].next];
+    const MessageView& ma = loaded[a].messages[loaded[a].next];
+    const MessageView& mb = loaded[b].messages[loaded[b].next];
     if (ma.log_time != mb.log_time) return ma.log_time > mb.log_time;
     return chunks[a]->chunk_start_offset > chunks[b]->chunk_start_offset;
   };
   std::priority_queue<std::size_t, std::vector<std::size_t>, decltype(later)> heap(later);
-  ByteBuffer raw, records;
+  ByteBuffer raw;
   std::size_t next_chunk = 0;
   while (true) {
     while (next_chunk < chunks.size() &&
            (heap.empty() || chunks[next_chunk]->message_start_time <=
                                 loaded[heap.top()].messages[loaded[heap.top()].next].log_time)) {
       LoadedChunk& lc = loaded[next_chunk];
-      PIVOT_RETURN_IF_ERROR(load_chunk(*source_, options_, *chunks[next_chunk], wanted, options, raw, records, lc));
+      PIVOT_RETURN_IF_ERROR(load_chunk(*source_, options_, *chunks[next_chunk], wanted, options, raw, lc));
       if (!lc.messages.empty()) heap.push(next_chunk);
       ++next_chunk;
     }
@@ -364,7 +380,7 @@ Status McapReader::read_indexed(const ReadMessagesOptions& options,
     const std::size_t top = heap.top();
     heap.pop();
     LoadedChunk& lc = loaded[top];
-    const Message& m = lc.messages[lc.next];
+    const MessageView& m = lc.messages[lc.next];
     const auto ch = channels_.find(m.channel_id);
     if (ch == channels_.end()) {
       return Status::error("message in chunk" + at(chunks[top]->chunk_start_offset) +

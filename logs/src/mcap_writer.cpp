@@ -83,6 +83,8 @@ struct McapWriter::State {
   std::uint64_t chunk_start_time = std::numeric_limits<std::uint64_t>::max();
   std::uint64_t chunk_end_time = 0;
   bool chunk_has_message = false;
+  std::uint32_t records_crc = 0;  // CRC of records[0, crc_upto): kept while the bytes are in cache
+  std::size_t crc_upto = 0;
   std::vector<std::vector<MessageIndexEntry>> index_by_channel;  // by channel id - 1
   std::vector<std::uint16_t> channels_in_chunk;
   std::unique_ptr<internal::Compressor> compressor;
@@ -120,8 +122,15 @@ struct McapWriter::State {
     return Status::ok();
   }
 
+  // Brings records_crc up to the end of the records once `min_pending` bytes are waiting.
+  void update_records_crc(std::size_t min_pending) {
+    if (!opt.crcs || records.size() - crc_upto < min_pending) return;
+    records_crc = crc32_update(records_crc, records.data() + crc_upto, records.size() - crc_upto);
+    crc_upto = records.size();
+  }
+
   Status close_chunk();
-  Status write_chunk_record(ChunkIndex& index, std::uint32_t records_crc);
+  Status write_chunk_record(ChunkIndex& index, std::uint32_t crc);
   Status write_message_indexes(ChunkIndex& index);
   Status write_summary();
   void reset_chunk();
@@ -132,11 +141,13 @@ void McapWriter::State::reset_chunk() {
   chunk_start_time = std::numeric_limits<std::uint64_t>::max();
   chunk_end_time = 0;
   chunk_has_message = false;
+  records_crc = 0;
+  crc_upto = 0;
   for (std::uint16_t id : channels_in_chunk) index_by_channel[id - 1].clear();
   channels_in_chunk.clear();
 }
 
-Status McapWriter::State::write_chunk_record(ChunkIndex& index, std::uint32_t records_crc) {
+Status McapWriter::State::write_chunk_record(ChunkIndex& index, std::uint32_t crc) {
   const bool raw = opt.compression == Compression::kNone;
   if (!raw) PIVOT_RETURN_IF_ERROR(compressor->compress({records.data(), records.size()}, compressed));
   const ByteBuffer& body = raw ? records : compressed;
@@ -149,7 +160,7 @@ Status McapWriter::State::write_chunk_record(ChunkIndex& index, std::uint32_t re
   scratch.put_u64(index.message_start_time);
   scratch.put_u64(index.message_end_time);
   scratch.put_u64(records.size());
-  scratch.put_u32(records_crc);
+  scratch.put_u32(crc);
   scratch.put_string(name);
   scratch.put_u64(body.size());
   index.chunk_start_offset = offset;
@@ -161,7 +172,7 @@ Status McapWriter::State::write_chunk_record(ChunkIndex& index, std::uint32_t re
   // Uncompressed records were CRC'd already: combine instead of a second pass over them.
   const bool combine = raw && opt.crcs;
   PIVOT_RETURN_IF_ERROR(emit(body.data(), body.size(), !combine));
-  if (combine) data_crc = crc32_combine(data_crc, records_crc, body.size());
+  if (combine) data_crc = crc32_combine(data_crc, crc, body.size());
   return Status::ok();
 }
 
@@ -187,7 +198,7 @@ Status McapWriter::State::close_chunk() {
   ChunkIndex index;
   index.message_start_time = chunk_has_message ? chunk_start_time : 0;
   index.message_end_time = chunk_has_message ? chunk_end_time : 0;
-  const std::uint32_t records_crc = opt.crcs ? crc32(records.data(), records.size()) : 0;
+  update_records_crc(0);
   PIVOT_RETURN_IF_ERROR(write_chunk_record(index, records_crc));
   if (opt.message_indexes) PIVOT_RETURN_IF_ERROR(write_message_indexes(index));
   ++stats.chunk_count;
@@ -330,6 +341,7 @@ Status McapWriter::write(const MessageView& m) {
     entries.push_back({m.log_time, s.records.size()});
   }
   internal::encode_message(s.records, m);
+  if (s.opt.chunked) s.update_records_crc(16 * 1024);  // CRC while the record is still in L1/L2
   s.chunk_start_time = std::min(s.chunk_start_time, m.log_time);
   s.chunk_end_time = std::max(s.chunk_end_time, m.log_time);
   s.chunk_has_message = true;

@@ -18,6 +18,7 @@ using pivot::logs::crc32;
 using pivot::logs::crc32_combine;
 using pivot::logs::crc32_pclmul_available;
 using pivot::logs::crc32_update;
+using pivot::logs::crc32_vpclmul_available;
 using pivot::logs::Crc32Path;
 using pivot::logs::set_crc32_path;
 namespace internal = pivot::logs::internal;
@@ -34,14 +35,37 @@ std::uint64_t reflect(std::uint64_t v, int bits) {
 
 // Oracle: the textbook MSB-first shift register with reflected input/output
 // (Rocksoft model: width 32, poly 04C11DB7, init/xorout FFFFFFFF, refin/refout).
-std::uint32_t oracle_crc32(const unsigned char* p, std::size_t n) {
-  std::uint32_t reg = 0xFFFFFFFFu;
-  for (std::size_t i = 0; i < n; ++i) {
-    reg ^= static_cast<std::uint32_t>(reflect(p[i], 8)) << 24;
-    for (int bit = 0; bit < 8; ++bit)
-      reg = (reg & 0x80000000u) ? (reg << 1) ^ kPolyNormal : reg << 1;
-  }
+constexpr std::uint32_t kOracleInit = 0xFFFFFFFFu;
+
+// Shifts one message byte through the oracle's register.
+std::uint32_t oracle_absorb(std::uint32_t reg, unsigned char byte) {
+  reg ^= static_cast<std::uint32_t>(reflect(byte, 8)) << 24;
+  for (int bit = 0; bit < 8; ++bit) reg = (reg & 0x80000000u) ? (reg << 1) ^ kPolyNormal : reg << 1;
+  return reg;
+}
+
+// Turns the oracle's register into the published CRC value.
+std::uint32_t oracle_finish(std::uint32_t reg) {
   return static_cast<std::uint32_t>(reflect(reg, 32)) ^ 0xFFFFFFFFu;
+}
+
+std::uint32_t oracle_crc32(const unsigned char* p, std::size_t n) {
+  std::uint32_t reg = kOracleInit;
+  for (std::size_t i = 0; i < n; ++i) reg = oracle_absorb(reg, p[i]);
+  return oracle_finish(reg);
+}
+
+// Oracle CRCs of every prefix p[0, k) for k = 0..n, in one pass.
+std::vector<std::uint32_t> oracle_prefix_crcs(const unsigned char* p, std::size_t n) {
+  std::vector<std::uint32_t> out;
+  out.reserve(n + 1);
+  std::uint32_t reg = kOracleInit;
+  out.push_back(oracle_finish(reg));
+  for (std::size_t i = 0; i < n; ++i) {
+    reg = oracle_absorb(reg, p[i]);
+    out.push_back(oracle_finish(reg));
+  }
+  return out;
 }
 
 // Seeded random bytes so failures reproduce.
@@ -106,8 +130,14 @@ TEST(Crc32, KnownVectors) {
 
 TEST(Crc32, FoldConstantsAreDerivedFromXPowModP) {
   const auto k = internal::crc32_fold_constants();
+  EXPECT_EQ(k.fold2048_lo, expected_fold_constant(2048 + 32));
+  EXPECT_EQ(k.fold2048_hi, expected_fold_constant(2048 - 32));
   EXPECT_EQ(k.fold512_lo, expected_fold_constant(512 + 32));
   EXPECT_EQ(k.fold512_hi, expected_fold_constant(512 - 32));
+  EXPECT_EQ(k.fold384_lo, expected_fold_constant(384 + 32));
+  EXPECT_EQ(k.fold384_hi, expected_fold_constant(384 - 32));
+  EXPECT_EQ(k.fold256_lo, expected_fold_constant(256 + 32));
+  EXPECT_EQ(k.fold256_hi, expected_fold_constant(256 - 32));
   EXPECT_EQ(k.fold128_lo, expected_fold_constant(128 + 32));
   EXPECT_EQ(k.fold128_hi, expected_fold_constant(128 - 32));
   EXPECT_EQ(k.reduce96, expected_fold_constant(96));
@@ -175,8 +205,19 @@ class Crc32PathSelection : public ::testing::Test {
 
 TEST_F(Crc32PathSelection, AutoPicksFastestAvailable) {
   ASSERT_TRUE(set_crc32_path(Crc32Path::kAuto));
-  EXPECT_EQ(active_crc32_path(),
-            crc32_pclmul_available() ? Crc32Path::kPclmul : Crc32Path::kReference);
+  const Crc32Path expected = crc32_vpclmul_available()  ? Crc32Path::kVpclmul
+                             : crc32_pclmul_available() ? Crc32Path::kPclmul
+                                                        : Crc32Path::kReference;
+  EXPECT_EQ(active_crc32_path(), expected);
+  // kAuto is a request, never a state, even after switching away and back.
+  ASSERT_TRUE(set_crc32_path(Crc32Path::kReference));
+  ASSERT_TRUE(set_crc32_path(Crc32Path::kAuto));
+  EXPECT_EQ(active_crc32_path(), expected);
+}
+
+TEST_F(Crc32PathSelection, VpclmulImpliesPclmul) {
+  // The VPCLMUL kernel hands short inputs to the PCLMUL kernel, so it must be runnable too.
+  EXPECT_TRUE(!crc32_vpclmul_available() || crc32_pclmul_available());
 }
 
 TEST_F(Crc32PathSelection, ReferenceCanAlwaysBeForced) {
@@ -199,6 +240,37 @@ TEST_F(Crc32PathSelection, PclmulForcedOnlyWhenSupported) {
   EXPECT_EQ(crc32(data.data(), data.size()), oracle_crc32(data.data(), data.size()));
 }
 
+TEST_F(Crc32PathSelection, VpclmulForcedOnlyWhenSupported) {
+  ASSERT_TRUE(set_crc32_path(Crc32Path::kReference));
+  if (!crc32_vpclmul_available()) {
+    // Refused, and the previous choice stays in force.
+    EXPECT_FALSE(set_crc32_path(Crc32Path::kVpclmul));
+    EXPECT_EQ(active_crc32_path(), Crc32Path::kReference);
+    GTEST_SKIP() << "CPU or OS lacks AVX-512F/BW/VL + VPCLMULQDQ: only the refusal was checked";
+  }
+  ASSERT_TRUE(set_crc32_path(Crc32Path::kVpclmul));
+  EXPECT_EQ(active_crc32_path(), Crc32Path::kVpclmul);
+  const auto data = random_bytes(10000, 5);
+  EXPECT_EQ(crc32(data.data(), data.size()), oracle_crc32(data.data(), data.size()));
+}
+
+TEST_F(Crc32PathSelection, SwitchesBetweenAllAvailablePaths) {
+  const auto data = random_bytes(7000, 13);
+  const std::uint32_t expected = oracle_crc32(data.data(), data.size());
+  std::vector<Crc32Path> paths = {Crc32Path::kReference};
+  if (crc32_pclmul_available()) paths.push_back(Crc32Path::kPclmul);
+  if (crc32_vpclmul_available()) paths.push_back(Crc32Path::kVpclmul);
+  // Every ordered pair of switches lands on the requested kernel and hashes correctly.
+  for (Crc32Path from : paths) {
+    for (Crc32Path to : paths) {
+      ASSERT_TRUE(set_crc32_path(from));
+      ASSERT_TRUE(set_crc32_path(to));
+      EXPECT_EQ(active_crc32_path(), to);
+      EXPECT_EQ(crc32(data.data(), data.size()), expected);
+    }
+  }
+}
+
 TEST_F(Crc32PathSelection, InvalidPathIsRejected) {
   ASSERT_TRUE(set_crc32_path(Crc32Path::kReference));
   EXPECT_FALSE(set_crc32_path(static_cast<Crc32Path>(42)));
@@ -209,24 +281,54 @@ TEST_F(Crc32PathSelection, InvalidPathIsRejected) {
 // Each kernel against the oracle.
 // ---------------------------------------------------------------------------
 
+// True when the CPU can run the kernel behind `path`.
+bool path_available(Crc32Path path) {
+  switch (path) {
+    case Crc32Path::kPclmul:
+      return crc32_pclmul_available();
+    case Crc32Path::kVpclmul:
+      return crc32_vpclmul_available();
+    default:
+      return true;
+  }
+}
+
+// Calls the kernel behind `path` directly (no dispatch).
+std::uint32_t kernel_update(Crc32Path path, std::uint32_t crc, const unsigned char* p,
+                            std::size_t n) {
+  switch (path) {
+    case Crc32Path::kPclmul:
+      return internal::crc32_update_pclmul(crc, p, n);
+    case Crc32Path::kVpclmul:
+      return internal::crc32_update_vpclmul(crc, p, n);
+    default:
+      return internal::crc32_update_ref(crc, p, n);
+  }
+}
+
+// Start offsets 0..63 reach every alignment of a 16-byte lane and a 64-byte register.
+constexpr std::size_t kOffsets = 64;
+
 class Crc32Kernel : public ::testing::TestWithParam<Crc32Path> {
  protected:
   void SetUp() override {
-    // Running the PCLMUL kernel on a CPU without it would fault, so skip instead.
+    // Running a vector kernel on a CPU without it would fault, so skip instead.
     if (GetParam() == Crc32Path::kPclmul && !crc32_pclmul_available()) {
       GTEST_SKIP() << "CPU lacks PCLMULQDQ/SSE4.1: PCLMUL kernel not tested";
+    }
+    if (GetParam() == Crc32Path::kVpclmul && !crc32_vpclmul_available()) {
+      GTEST_SKIP() << "CPU or OS lacks AVX-512F/BW/VL + VPCLMULQDQ: VPCLMUL kernel not tested";
     }
   }
 
   // The kernel under test, called directly (no dispatch).
   static std::uint32_t update(std::uint32_t crc, const unsigned char* p, std::size_t n) {
-    return GetParam() == Crc32Path::kPclmul ? internal::crc32_update_pclmul(crc, p, n)
-                                            : internal::crc32_update_ref(crc, p, n);
+    return kernel_update(GetParam(), crc, p, n);
   }
 
-  // Compares the kernel with the oracle for one size at every start offset 0..15.
+  // Compares the kernel with the oracle for one size at every start offset 0..kOffsets-1.
   static void check_all_offsets(const std::vector<unsigned char>& buf, std::size_t size) {
-    for (std::size_t offset = 0; offset < 16; ++offset) {
+    for (std::size_t offset = 0; offset < kOffsets; ++offset) {
       const unsigned char* p = buf.data() + offset;
       ASSERT_EQ(update(0, p, size), oracle_crc32(p, size))
           << "size=" << size << " offset=" << offset;
@@ -240,13 +342,22 @@ TEST_P(Crc32Kernel, CheckValue) {
 }
 
 TEST_P(Crc32Kernel, MatchesOracleForSmallSizesAndOffsets) {
-  const auto buf = random_bytes(300 + 16, 1);
-  for (std::size_t size = 0; size <= 300; ++size) check_all_offsets(buf, size);
+  // Every size up to 1100 crosses each VPCLMUL branch (256-byte loop, 64- and 16-byte
+  // steps, table tail) several times, and the PCLMUL and table kernels' branches too.
+  constexpr std::size_t kMaxSize = 1100;
+  const auto buf = random_bytes(kMaxSize + kOffsets, 1);
+  for (std::size_t offset = 0; offset < kOffsets; ++offset) {
+    const unsigned char* p = buf.data() + offset;
+    const auto expected = oracle_prefix_crcs(p, kMaxSize);
+    for (std::size_t size = 0; size <= kMaxSize; ++size) {
+      ASSERT_EQ(update(0, p, size), expected[size]) << "size=" << size << " offset=" << offset;
+    }
+  }
 }
 
 TEST_P(Crc32Kernel, MatchesOracleForLargeSizesAndOffsets) {
   for (std::size_t size : {std::size_t{4096}, std::size_t{65537}, (std::size_t{1} << 20) + 13}) {
-    check_all_offsets(random_bytes(size + 16, static_cast<std::uint32_t>(size)), size);
+    check_all_offsets(random_bytes(size + kOffsets, static_cast<std::uint32_t>(size)), size);
   }
 }
 
@@ -254,7 +365,8 @@ TEST_P(Crc32Kernel, MatchesOracleForUniformBytes) {
   // All-zero and all-ones inputs catch init/final-XOR slips that random data can hide.
   for (unsigned char fill : {0x00, 0xFF}) {
     const std::vector<unsigned char> buf(1000, fill);
-    for (std::size_t size : {std::size_t{0}, std::size_t{4}, std::size_t{64}, std::size_t{1000}}) {
+    for (std::size_t size :
+         {std::size_t{0}, std::size_t{4}, std::size_t{64}, std::size_t{256}, std::size_t{1000}}) {
       EXPECT_EQ(update(0, buf.data(), size), oracle_crc32(buf.data(), size));
     }
   }
@@ -288,6 +400,31 @@ TEST_P(Crc32Kernel, ContinuesAcrossKernels) {
             oracle_crc32(data.data(), 5000));
 }
 
+TEST_P(Crc32Kernel, IncrementalUpdateAcrossRandomKernels) {
+  // Each chunk goes to a randomly chosen available kernel, the kernel under test being
+  // one of them, so running CRCs cross between kernels at arbitrary lengths and offsets.
+  std::vector<Crc32Path> paths = {Crc32Path::kReference, Crc32Path::kPclmul, Crc32Path::kVpclmul};
+  paths.erase(
+      std::remove_if(paths.begin(), paths.end(), [](Crc32Path p) { return !path_available(p); }),
+      paths.end());
+  const auto data = random_bytes(100000, 17);
+  const std::uint32_t expected = oracle_crc32(data.data(), data.size());
+  std::mt19937 rng(43);
+  std::uniform_int_distribution<std::size_t> chunk_dist(0, 2500);
+  std::uniform_int_distribution<std::size_t> path_dist(0, paths.size() - 1);
+  for (int round = 0; round < 20; ++round) {
+    std::uint32_t crc = 0;
+    for (std::size_t pos = 0, chunk = 0; pos < data.size(); ++chunk) {
+      const std::size_t n = std::min(chunk_dist(rng), data.size() - pos);
+      // Every other chunk uses the kernel under test.
+      const Crc32Path path = chunk % 2 == 0 ? GetParam() : paths[path_dist(rng)];
+      crc = kernel_update(path, crc, data.data() + pos, n);
+      pos += n;
+    }
+    EXPECT_EQ(crc, expected) << "round=" << round;
+  }
+}
+
 TEST_P(Crc32Kernel, DispatchUsesForcedKernel) {
   ASSERT_TRUE(set_crc32_path(GetParam()));
   EXPECT_EQ(active_crc32_path(), GetParam());
@@ -297,10 +434,17 @@ TEST_P(Crc32Kernel, DispatchUsesForcedKernel) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Paths, Crc32Kernel,
-                         ::testing::Values(Crc32Path::kReference, Crc32Path::kPclmul),
+                         ::testing::Values(Crc32Path::kReference, Crc32Path::kPclmul,
+                                           Crc32Path::kVpclmul),
                          [](const ::testing::TestParamInfo<Crc32Path>& info) {
-                           return info.param == Crc32Path::kPclmul ? std::string("Pclmul")
-                                                                   : std::string("Reference");
+                           switch (info.param) {
+                             case Crc32Path::kPclmul:
+                               return std::string("Pclmul");
+                             case Crc32Path::kVpclmul:
+                               return std::string("Vpclmul");
+                             default:
+                               return std::string("Reference");
+                           }
                          });
 
 }  // namespace

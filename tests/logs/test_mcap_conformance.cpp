@@ -116,7 +116,8 @@ Status indexed(const fs::path& file, json& out) {
   for (const auto& [id, s] : reader.schemas()) schemas.push_back(to_json(s));
   for (const auto& [id, c] : reader.channels()) channels.push_back(to_json(c));
   PIVOT_RETURN_IF_ERROR(reader.read_messages({}, [&](const MessageEvent& e) {
-    messages.push_back(to_json(e.message));
+    const MessageView& m = e.message;
+    messages.push_back(to_json(Message{m.channel_id, m.sequence, m.log_time, m.publish_time, Bytes(m.data.begin(), m.data.end())}));
     return true;
   }));
   if (reader.statistics()) stats.push_back(to_json(*reader.statistics()));

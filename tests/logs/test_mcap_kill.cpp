@@ -85,7 +85,7 @@ TEST(Kill, RecoverBringsBackEveryCompletedChunk) {
   std::uint32_t next = 0;
   ASSERT_TRUE(r.read_messages({}, [&](const MessageEvent& e) {
     EXPECT_EQ(e.message.sequence, next);
-    EXPECT_EQ(e.message.data, payload(next));
+    EXPECT_EQ(Bytes(e.message.data.begin(), e.message.data.end()), payload(next));
     ++next;
     return true;
   }).is_ok());

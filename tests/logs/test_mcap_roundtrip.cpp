@@ -73,12 +73,13 @@ std::vector<WrittenMessage> in_log_time_order(std::vector<WrittenMessage> v) {
   return v;
 }
 
-void expect_same(const WrittenMessage& w, const Message& m, const Channel& c) {
+template <typename M>
+void expect_same(const WrittenMessage& w, const M& m, const Channel& c) {
   EXPECT_EQ(w.topic, c.topic);
   EXPECT_EQ(w.sequence, m.sequence);
   EXPECT_EQ(w.log_time, m.log_time);
   EXPECT_EQ(w.publish_time, m.publish_time);
-  EXPECT_EQ(w.data, m.data);
+  EXPECT_EQ(w.data, Bytes(m.data.begin(), m.data.end()));
 }
 
 // Indexed reading: definitions, all messages in log-time order, filters, attachments, metadata.

@@ -151,7 +151,7 @@ TEST(Recover, BringsBackEveryCompleteChunkAtEveryCut) {
       std::uint32_t next = 0;
       ASSERT_TRUE(r.read_messages({}, [&](const MessageEvent& e) {
         EXPECT_EQ(e.message.sequence, next);
-        EXPECT_EQ(e.message.data, fx.payloads[next]);
+        EXPECT_EQ(Bytes(e.message.data.begin(), e.message.data.end()), fx.payloads[next]);
         ++next;
         return true;
       }).is_ok());

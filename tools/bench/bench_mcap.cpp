@@ -49,17 +49,35 @@ class PreallocatedSink final : public Sink {
   std::size_t cap_, size_ = 0;
 };
 
-// Point-cloud-like payloads: float32 xyz of a noisy plane and box, as perception logs them.
+// Point clouds as a depth camera gives them: a 1 mm-quantised depth image of a shelf floor and a
+// box, deprojected through a pinhole to float32 xyz, cut into messages of `each` bytes. Small
+// messages (`each` < 1 KiB) instead look like logged poses: a few doubles and a frame name.
 std::vector<Bytes> make_payloads(std::size_t total, std::size_t each) {
   std::mt19937 rng(7);
-  std::normal_distribution<float> noise(0.0f, 0.001f);
-  std::uniform_real_distribution<float> u(-0.25f, 0.25f);
+  std::normal_distribution<double> noise(0.0, 0.0015);
   std::vector<Bytes> out;
-  for (std::size_t made = 0; made < total; made += each) {
+  std::vector<float> xyz;
+  int u = 0, v = 0;
+  const double fx = 380, fy = 380, cx = 320, cy = 240;
+  while (out.size() * each < total) {
     Bytes b(each);
-    auto* f = reinterpret_cast<float*>(b.data());
-    for (std::size_t i = 0; i + 3 <= each / 4; i += 3) {
-      f[i] = u(rng), f[i + 1] = u(rng) * 0.4f + 0.1f, f[i + 2] = (i % 2 ? 0.0f : 0.045f) + noise(rng);
+    if (each < 1024) {
+      for (std::size_t k = 0; k + 8 <= each; k += 8) {
+        const double d = 0.1 * static_cast<double>(out.size() % 100) + noise(rng);
+        std::memcpy(b.data() + k, &d, 8);
+      }
+      std::memcpy(b.data(), "object/pose", 11);
+    } else {
+      xyz.clear();
+      while (xyz.size() * 4 + 12 <= each) {
+        const bool on_box = u > 250 && u < 400 && v > 200 && v < 300;
+        const double depth = std::round(((on_box ? 0.55 : 0.62) + noise(rng)) * 1000.0) / 1000.0;
+        xyz.push_back(static_cast<float>((u - cx) * depth / fx));
+        xyz.push_back(static_cast<float>((v - cy) * depth / fy));
+        xyz.push_back(static_cast<float>(depth));
+        if (++u == 640) u = 0, v = (v + 1) % 480;
+      }
+      std::memcpy(b.data(), xyz.data(), xyz.size() * 4);
     }
     out.push_back(std::move(b));
   }
@@ -141,7 +159,9 @@ int main(int argc, char** argv) {
   std::printf("bench_mcap: %zu messages of %zu bytes (%.0f MiB), chunks of %zu KiB, median of %d trials\n",
               payloads.size(), message_bytes, static_cast<double>(total) / (1 << 20), chunk_size >> 10, trials);
   std::printf("cpu: %s; crc32 kernel: %s\n", cpu_model().c_str(),
-              active_crc32_path() == Crc32Path::kPclmul ? "pclmul" : "reference");
+              active_crc32_path() == Crc32Path::kVpclmul  ? "vpclmul (AVX-512)"
+              : active_crc32_path() == Crc32Path::kPclmul ? "pclmul"
+                                                          : "reference");
 
   // Raw baselines on the same bytes.
   std::unique_ptr<std::uint8_t[]> dst(new std::uint8_t[total + (64 << 20)]);

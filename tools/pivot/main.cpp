@@ -11,6 +11,15 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   pivot::tools::add_demo_command(app);
   pivot::tools::add_log_commands(app);
+  // CLI11 would report a mistyped command as a missing one; name it instead.
+  if (argc > 1 && argv[1][0] != '-') {
+    try {
+      (void)app.get_subcommand(argv[1]);
+    } catch (const CLI::OptionNotFound&) {
+      std::fprintf(stderr, "pivot: unknown command '%s' (see --help)\n", argv[1]);
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

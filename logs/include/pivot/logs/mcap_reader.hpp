@@ -91,9 +91,10 @@ struct ReadMessagesOptions {
   std::uint64_t end_time = UINT64_MAX;  // log time, exclusive
 };
 
-// A message as delivered by McapReader; references stay valid during the callback only.
+// A message as delivered by McapReader, without copying its bytes: the view and the references
+// stay valid during the callback only.
 struct MessageEvent {
-  const Message& message;
+  const MessageView& message;
   const Channel& channel;
   const Schema* schema;  // null for schemaless channels
 };

@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# The pivot command on bad input: non-zero exit and exactly one line on stderr that says why.
+# Usage: cli_errors.sh PIVOT_BINARY SCRATCH_DIR
+set -u
+pivot="$1"
+dir="$2"
+mkdir -p "$dir"
+fails=0
+passes=0
+
+expect_error() {  # expect_error "what it must say" args...
+  local want="$1"
+  shift
+  local err rc lines
+  err="$("$pivot" "$@" 2>&1 >/dev/null)"
+  rc=$?
+  lines="$(printf '%s' "$err" | grep -c '')"
+  if [[ $rc -ne 0 && $lines -eq 1 && "$err" == *"$want"* ]]; then
+    passes=$((passes + 1))
+  else
+    echo "FAIL: pivot $* -> rc=$rc, $lines lines: $err (wanted: $want)"
+    fails=$((fails + 1))
+  fi
+}
+
+printf 'not an mcap file at all' >"$dir/garbage.mcap"
+"$pivot" demo --out "$dir/good.mcap" >/dev/null || { echo "FAIL: demo"; exit 1; }
+head -c 100000 "$dir/good.mcap" >"$dir/cut.mcap"
+cp "$dir/good.mcap" "$dir/flipped.mcap"
+printf '\xff' | dd of="$dir/flipped.mcap" bs=1 seek=5000 conv=notrunc status=none
+
+expect_error "A subcommand is required" log
+expect_error "frobnicate" frobnicate
+expect_error "cannot open $dir/none.mcap" log info "$dir/none.mcap"
+expect_error "bad magic at byte 0" log validate "$dir/garbage.mcap"
+expect_error "bad closing magic" log info "$dir/cut.mcap"
+expect_error "CRC mismatch" log validate "$dir/flipped.mcap"
+expect_error "IN and OUT must differ" log recover "$dir/cut.mcap" "$dir/cut.mcap"
+expect_error "--seed" demo --seed notanumber
+expect_error "cannot create" demo --out /nonexistent-dir/x.mcap
+
+# Recovering the cut file works and the result validates.
+if "$pivot" log recover "$dir/cut.mcap" "$dir/recovered.mcap" >/dev/null && "$pivot" log validate "$dir/recovered.mcap" >/dev/null; then
+  passes=$((passes + 1))
+else
+  echo "FAIL: recover of a cut demo log"
+  fails=$((fails + 1))
+fi
+echo "cli: $passes passed, $fails failed"
+exit $((fails > 0))
