@@ -248,5 +248,24 @@ int main(int argc, char** argv) {
     std::printf("\n");
   }
   ZSTD_freeCCtx(zc), ZSTD_freeDCtx(zd), LZ4F_freeCompressionContext(lc), LZ4F_freeDecompressionContext(ld);
+
+  // CRC-32 kernels on 1 MiB pieces of the same payload bytes.
+  std::printf("crc32 (1 MiB buffers)\n");
+  const std::pair<Crc32Path, const char*> paths[] = {
+      {Crc32Path::kReference, "reference slice-by-16"}, {Crc32Path::kPclmul, "pclmul"}, {Crc32Path::kVpclmul, "vpclmul (AVX-512)"}};
+  double ref_s = 0;
+  for (const auto& [path, name] : paths) {
+    if (!set_crc32_path(path)) {
+      std::printf("  %-34s not available on this CPU\n", name);
+      continue;
+    }
+    volatile std::uint32_t sink_crc = 0;
+    const double s = time_it(trials, [&] {
+      for (const auto& c : chunks) sink_crc = crc32(c.data(), c.size());
+    });
+    print_row({name, s, total}, ref_s);
+    if (ref_s == 0) ref_s = s;
+  }
+  (void)set_crc32_path(Crc32Path::kAuto);
   return 0;
 }
