@@ -49,7 +49,8 @@ Status Compressor::compress(ByteView in, ByteBuffer& out) {
       std::size_t n = LZ4F_compressBegin(ctx_->lz4, out.data(), out.size(), &prefs);
       if (LZ4F_isError(n)) return Status::error(std::string("lz4: ") + LZ4F_getErrorName(n));
       std::size_t used = n;
-      n = LZ4F_compressUpdate(ctx_->lz4, out.data() + used, out.size() - used, in.data(), in.size(), nullptr);
+      n = LZ4F_compressUpdate(ctx_->lz4, out.data() + used, out.size() - used, in.data(), in.size(),
+                              nullptr);
       if (LZ4F_isError(n)) return Status::error(std::string("lz4: ") + LZ4F_getErrorName(n));
       used += n;
       n = LZ4F_compressEnd(ctx_->lz4, out.data() + used, out.size() - used, nullptr);
@@ -85,7 +86,8 @@ Status decompress_zstd(ByteView in, std::uint64_t size, ByteBuffer& out, std::ui
 
 Status decompress_lz4(ByteView in, std::uint64_t size, ByteBuffer& out, std::uint64_t offset) {
   // One context per thread: it owns block buffers (up to 8 MiB) that must not be re-made per chunk.
-  thread_local std::unique_ptr<LZ4F_dctx, LZ4F_errorCode_t (*)(LZ4F_dctx*)> dctx(nullptr, LZ4F_freeDecompressionContext);
+  thread_local std::unique_ptr<LZ4F_dctx, LZ4F_errorCode_t (*)(LZ4F_dctx*)> dctx(
+      nullptr, LZ4F_freeDecompressionContext);
   if (!dctx) {
     LZ4F_dctx* raw = nullptr;
     if (LZ4F_isError(LZ4F_createDecompressionContext(&raw, LZ4F_VERSION))) {

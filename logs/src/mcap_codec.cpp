@@ -7,18 +7,21 @@ namespace pivot::logs {
 
 std::string_view compression_name(Compression c) {
   switch (c) {
-    case Compression::kNone: return "";
-    case Compression::kLz4: return "lz4";
-    case Compression::kZstd: return "zstd";
+    case Compression::kNone:
+      return "";
+    case Compression::kLz4:
+      return "lz4";
+    case Compression::kZstd:
+      return "zstd";
   }
   return "";
 }
 
 std::string_view record_name(const Record& record) {
   static constexpr std::string_view kNames[] = {
-      "Header",     "Footer",          "Schema",     "Channel",   "Message",       "Chunk",
-      "MessageIndex", "ChunkIndex",    "Attachment", "AttachmentIndex", "Statistics", "Metadata",
-      "MetadataIndex", "SummaryOffset", "DataEnd",   "Unknown"};
+      "Header",        "Footer",        "Schema",     "Channel",         "Message",    "Chunk",
+      "MessageIndex",  "ChunkIndex",    "Attachment", "AttachmentIndex", "Statistics", "Metadata",
+      "MetadataIndex", "SummaryOffset", "DataEnd",    "Unknown"};
   return kNames[record.index()];
 }
 
@@ -172,8 +175,10 @@ Status parse(Cursor& c, MessageIndex& r) {
   PIVOT_RETURN_IF_ERROR(c.u16(r.channel_id, "channel_id"));
   std::uint32_t n = 0;
   PIVOT_RETURN_IF_ERROR(c.u32(n, "records length"));
-  if (n % 16 != 0) return c.fail("records", "length " + std::to_string(n) + " is not a multiple of 16");
-  if (n > c.remaining()) return c.fail("records", "length " + std::to_string(n) + " runs past the record");
+  if (n % 16 != 0)
+    return c.fail("records", "length " + std::to_string(n) + " is not a multiple of 16");
+  if (n > c.remaining())
+    return c.fail("records", "length " + std::to_string(n) + " runs past the record");
   r.records.resize(n / 16);
   for (auto& e : r.records) {
     PIVOT_RETURN_IF_ERROR(c.u64(e.log_time, "records.log_time"));
@@ -267,21 +272,36 @@ void encode_message(ByteBuffer& out, const MessageView& m) {
 Status parse_record(std::uint8_t opcode, ByteView body, std::uint64_t offset, Record& out) {
   const std::uint64_t b = offset + kRecordPrefix;
   switch (static_cast<Opcode>(opcode)) {
-    case Opcode::kHeader: return parse_as<Header>(body, b, "Header", out);
-    case Opcode::kFooter: return parse_as<Footer>(body, b, "Footer", out);
-    case Opcode::kSchema: return parse_as<Schema>(body, b, "Schema", out);
-    case Opcode::kChannel: return parse_as<Channel>(body, b, "Channel", out);
-    case Opcode::kMessage: return parse_as<Message>(body, b, "Message", out);
-    case Opcode::kChunk: return parse_as<Chunk>(body, b, "Chunk", out);
-    case Opcode::kMessageIndex: return parse_as<MessageIndex>(body, b, "MessageIndex", out);
-    case Opcode::kChunkIndex: return parse_as<ChunkIndex>(body, b, "ChunkIndex", out);
-    case Opcode::kAttachment: return parse_as<Attachment>(body, b, "Attachment", out);
-    case Opcode::kAttachmentIndex: return parse_as<AttachmentIndex>(body, b, "AttachmentIndex", out);
-    case Opcode::kStatistics: return parse_as<Statistics>(body, b, "Statistics", out);
-    case Opcode::kMetadata: return parse_as<Metadata>(body, b, "Metadata", out);
-    case Opcode::kMetadataIndex: return parse_as<MetadataIndex>(body, b, "MetadataIndex", out);
-    case Opcode::kSummaryOffset: return parse_as<SummaryOffset>(body, b, "SummaryOffset", out);
-    case Opcode::kDataEnd: return parse_as<DataEnd>(body, b, "DataEnd", out);
+    case Opcode::kHeader:
+      return parse_as<Header>(body, b, "Header", out);
+    case Opcode::kFooter:
+      return parse_as<Footer>(body, b, "Footer", out);
+    case Opcode::kSchema:
+      return parse_as<Schema>(body, b, "Schema", out);
+    case Opcode::kChannel:
+      return parse_as<Channel>(body, b, "Channel", out);
+    case Opcode::kMessage:
+      return parse_as<Message>(body, b, "Message", out);
+    case Opcode::kChunk:
+      return parse_as<Chunk>(body, b, "Chunk", out);
+    case Opcode::kMessageIndex:
+      return parse_as<MessageIndex>(body, b, "MessageIndex", out);
+    case Opcode::kChunkIndex:
+      return parse_as<ChunkIndex>(body, b, "ChunkIndex", out);
+    case Opcode::kAttachment:
+      return parse_as<Attachment>(body, b, "Attachment", out);
+    case Opcode::kAttachmentIndex:
+      return parse_as<AttachmentIndex>(body, b, "AttachmentIndex", out);
+    case Opcode::kStatistics:
+      return parse_as<Statistics>(body, b, "Statistics", out);
+    case Opcode::kMetadata:
+      return parse_as<Metadata>(body, b, "Metadata", out);
+    case Opcode::kMetadataIndex:
+      return parse_as<MetadataIndex>(body, b, "MetadataIndex", out);
+    case Opcode::kSummaryOffset:
+      return parse_as<SummaryOffset>(body, b, "SummaryOffset", out);
+    case Opcode::kDataEnd:
+      return parse_as<DataEnd>(body, b, "DataEnd", out);
   }
   out = UnknownRecord{opcode, Bytes(body.begin(), body.end())};
   return Status::ok();

@@ -32,7 +32,8 @@ Status FileSource::open(const std::string& path) {
   fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd_ < 0) return Status::error("cannot open " + path + ": " + std::strerror(errno));
   struct stat st {};
-  if (::fstat(fd_, &st) != 0) return Status::error("cannot stat " + path + ": " + std::strerror(errno));
+  if (::fstat(fd_, &st) != 0)
+    return Status::error("cannot stat " + path + ": " + std::strerror(errno));
   if (!S_ISREG(st.st_mode)) return Status::error(path + " is not a regular file");
   size_ = static_cast<std::uint64_t>(st.st_size);
   path_ = path;
@@ -90,9 +91,11 @@ Status read_record_at(const ByteSource& src, std::uint64_t offset, std::uint64_t
                          ", expected " + std::to_string(static_cast<int>(want)));
   }
   if (len > limit - offset - kRecordPrefix) {
-    return Status::error("record" + at(offset) + " has length " + std::to_string(len) + " past the end of the data");
+    return Status::error("record" + at(offset) + " has length " + std::to_string(len) +
+                         " past the end of the data");
   }
-  if (len > opt.max_record_size) return Status::error("absurd record length " + std::to_string(len) + at(offset));
+  if (len > opt.max_record_size)
+    return Status::error("absurd record length " + std::to_string(len) + at(offset));
   body.resize(static_cast<std::size_t>(len));
   return src.read(offset + kRecordPrefix, body.size(), body.data());
 }
@@ -100,7 +103,8 @@ Status read_record_at(const ByteSource& src, std::uint64_t offset, std::uint64_t
 template <typename T>
 Status parse_body(Opcode op, const ByteBuffer& body, std::uint64_t offset, T& out) {
   Record r;
-  PIVOT_RETURN_IF_ERROR(internal::parse_record(static_cast<std::uint8_t>(op), {body.data(), body.size()}, offset, r));
+  PIVOT_RETURN_IF_ERROR(
+      internal::parse_record(static_cast<std::uint8_t>(op), {body.data(), body.size()}, offset, r));
   out = std::move(std::get<T>(r));
   return Status::ok();
 }
@@ -131,19 +135,21 @@ Status McapReader::add_schema(Schema schema, std::uint64_t offset) {
   if (schema.id == 0) return Status::error("Schema" + at(offset) + " has the reserved id 0");
   auto [it, fresh] = schemas_.emplace(schema.id, schema);
   if (!fresh && !(it->second == schema)) {
-    return Status::error("duplicate schema id " + std::to_string(schema.id) + at(offset) + " differs from the earlier one");
+    return Status::error("duplicate schema id " + std::to_string(schema.id) + at(offset) +
+                         " differs from the earlier one");
   }
   return Status::ok();
 }
 
 Status McapReader::add_channel(Channel channel, std::uint64_t offset) {
   if (channel.schema_id != 0 && !schemas_.count(channel.schema_id)) {
-    return Status::error("Channel " + std::to_string(channel.id) + at(offset) + " names unknown schema " +
-                         std::to_string(channel.schema_id));
+    return Status::error("Channel " + std::to_string(channel.id) + at(offset) +
+                         " names unknown schema " + std::to_string(channel.schema_id));
   }
   auto [it, fresh] = channels_.emplace(channel.id, channel);
   if (!fresh && !(it->second == channel)) {
-    return Status::error("duplicate channel id " + std::to_string(channel.id) + at(offset) + " differs from the earlier one");
+    return Status::error("duplicate channel id " + std::to_string(channel.id) + at(offset) +
+                         " differs from the earlier one");
   }
   return Status::ok();
 }
@@ -157,13 +163,15 @@ Status McapReader::open(const ByteSource& source, ReaderOptions options) {
     return Status::error("not a complete MCAP file: only " + std::to_string(size) + " bytes");
   }
   PIVOT_RETURN_IF_ERROR(source.read(0, 8, magic));
-  if (std::memcmp(magic, kMcapMagic, 8) != 0) return Status::error("not an MCAP file: bad magic at byte 0");
+  if (std::memcmp(magic, kMcapMagic, 8) != 0)
+    return Status::error("not an MCAP file: bad magic at byte 0");
   PIVOT_RETURN_IF_ERROR(source.read(size - 8, 8, magic));
   if (std::memcmp(magic, kMcapMagic, 8) != 0) {
     return Status::error("bad closing magic" + at(size - 8) + " (truncated file? try recovery)");
   }
   ByteBuffer body;
-  PIVOT_RETURN_IF_ERROR(read_record_at(source, 8, size, options_, Opcode::kHeader, body).with_context("header"));
+  PIVOT_RETURN_IF_ERROR(
+      read_record_at(source, 8, size, options_, Opcode::kHeader, body).with_context("header"));
   PIVOT_RETURN_IF_ERROR(parse_body(Opcode::kHeader, body, 8, header_));
   return load_summary();
 }
@@ -172,7 +180,9 @@ Status McapReader::load_summary() {
   const ByteSource& src = *source_;
   const std::uint64_t footer_at = src.size() - 8 - kFooterRecordSize;
   ByteBuffer body;
-  PIVOT_RETURN_IF_ERROR(read_record_at(src, footer_at, src.size() - 8, options_, Opcode::kFooter, body).with_context("footer"));
+  PIVOT_RETURN_IF_ERROR(
+      read_record_at(src, footer_at, src.size() - 8, options_, Opcode::kFooter, body)
+          .with_context("footer"));
   Footer footer;
   PIVOT_RETURN_IF_ERROR(parse_body(Opcode::kFooter, body, footer_at, footer));
   if (footer.summary_start == 0) return scan_without_summary();
@@ -187,8 +197,8 @@ Status McapReader::load_summary() {
   if (options_.check_crcs && footer.summary_crc != 0) {
     const std::uint32_t got = crc32(summary.data(), summary.size());
     if (got != footer.summary_crc) {
-      return Status::error("summary CRC mismatch: footer" + at(footer_at) + " says " + hex(footer.summary_crc) +
-                           ", summary gives " + hex(got));
+      return Status::error("summary CRC mismatch: footer" + at(footer_at) + " says " +
+                           hex(footer.summary_crc) + ", summary gives " + hex(got));
     }
   }
   const std::size_t end = static_cast<std::size_t>(footer_at - footer.summary_start);
@@ -199,26 +209,35 @@ Status McapReader::load_summary() {
     if (end - pos < kRecordPrefix) return Status::error("truncated summary record" + at(off));
     std::uint64_t len = 0;
     std::memcpy(&len, summary.data() + pos + 1, 8);
-    if (len > end - pos - kRecordPrefix) return Status::error("summary record" + at(off) + " runs past the footer");
+    if (len > end - pos - kRecordPrefix)
+      return Status::error("summary record" + at(off) + " runs past the footer");
     Record r;
-    PIVOT_RETURN_IF_ERROR(internal::parse_record(summary.data()[pos], {summary.data() + pos + kRecordPrefix, static_cast<std::size_t>(len)}, off, r));
-    if (auto* s = std::get_if<Schema>(&r)) PIVOT_RETURN_IF_ERROR(add_schema(std::move(*s), off));
+    PIVOT_RETURN_IF_ERROR(internal::parse_record(
+        summary.data()[pos], {summary.data() + pos + kRecordPrefix, static_cast<std::size_t>(len)},
+        off, r));
+    if (auto* s = std::get_if<Schema>(&r))
+      PIVOT_RETURN_IF_ERROR(add_schema(std::move(*s), off));
     else if (auto* c = std::get_if<Channel>(&r)) {
       PIVOT_RETURN_IF_ERROR(add_channel(std::move(*c), off));
       saw_channels = true;
-    }
-    else if (auto* ci = std::get_if<ChunkIndex>(&r)) chunk_indexes_.push_back(std::move(*ci));
-    else if (auto* ai = std::get_if<AttachmentIndex>(&r)) attachment_indexes_.push_back(std::move(*ai));
-    else if (auto* mi = std::get_if<MetadataIndex>(&r)) metadata_indexes_.push_back(std::move(*mi));
-    else if (auto* st = std::get_if<Statistics>(&r)) statistics_ = std::move(*st);
+    } else if (auto* ci = std::get_if<ChunkIndex>(&r))
+      chunk_indexes_.push_back(std::move(*ci));
+    else if (auto* ai = std::get_if<AttachmentIndex>(&r))
+      attachment_indexes_.push_back(std::move(*ai));
+    else if (auto* mi = std::get_if<MetadataIndex>(&r))
+      metadata_indexes_.push_back(std::move(*mi));
+    else if (auto* st = std::get_if<Statistics>(&r))
+      statistics_ = std::move(*st);
     pos += kRecordPrefix + static_cast<std::size_t>(len);
   }
   // Without chunk indexes, or without the channels they refer to, only a scan finds the messages.
   const bool messages_possible = !statistics_ || statistics_->message_count > 0;
   if (messages_possible && (chunk_indexes_.empty() || !saw_channels)) return scan_without_summary();
   for (const ChunkIndex& ci : chunk_indexes_) {
-    if (ci.chunk_start_offset > footer.summary_start || ci.chunk_length > footer.summary_start - ci.chunk_start_offset) {
-      return Status::error("chunk index points" + at(ci.chunk_start_offset) + " past the data section");
+    if (ci.chunk_start_offset > footer.summary_start ||
+        ci.chunk_length > footer.summary_start - ci.chunk_start_offset) {
+      return Status::error("chunk index points" + at(ci.chunk_start_offset) +
+                           " past the data section");
     }
   }
   has_summary_ = true;
@@ -234,14 +253,18 @@ Status McapReader::scan_without_summary() {
     PIVOT_RETURN_IF_ERROR(stream.next(r, done));
     if (done) break;
     const std::uint64_t off = stream.record_offset();
-    if (auto* s = std::get_if<Schema>(&r)) PIVOT_RETURN_IF_ERROR(add_schema(std::move(*s), off));
-    else if (auto* c = std::get_if<Channel>(&r)) PIVOT_RETURN_IF_ERROR(add_channel(std::move(*c), off));
+    if (auto* s = std::get_if<Schema>(&r))
+      PIVOT_RETURN_IF_ERROR(add_schema(std::move(*s), off));
+    else if (auto* c = std::get_if<Channel>(&r))
+      PIVOT_RETURN_IF_ERROR(add_channel(std::move(*c), off));
     else if (auto* m = std::get_if<Message>(&r)) {
       if (!channels_.count(m->channel_id)) {
-        return Status::error("message" + at(off) + " is on unknown channel " + std::to_string(m->channel_id));
+        return Status::error("message" + at(off) + " is on unknown channel " +
+                             std::to_string(m->channel_id));
       }
       scanned_messages_.push_back(std::move(*m));
-    } else if (auto* st = std::get_if<Statistics>(&r)) statistics_ = std::move(*st);
+    } else if (auto* st = std::get_if<Statistics>(&r))
+      statistics_ = std::move(*st);
   }
   std::stable_sort(scanned_messages_.begin(), scanned_messages_.end(),
                    [](const Message& a, const Message& b) { return a.log_time < b.log_time; });
@@ -253,13 +276,16 @@ Status McapReader::read_messages(const ReadMessagesOptions& options,
   if (!source_) return Status::error("read_messages: reader is not open");
   std::set<std::uint16_t> wanted;
   for (const auto& [id, ch] : channels_) {
-    if (options.topics.empty() || std::find(options.topics.begin(), options.topics.end(), ch.topic) != options.topics.end()) {
+    if (options.topics.empty() ||
+        std::find(options.topics.begin(), options.topics.end(), ch.topic) != options.topics.end()) {
       wanted.insert(id);
     }
   }
   if (!has_summary_) {
     for (const Message& m : scanned_messages_) {
-      if (!wanted.count(m.channel_id) || m.log_time < options.start_time || m.log_time >= options.end_time) continue;
+      if (!wanted.count(m.channel_id) || m.log_time < options.start_time ||
+          m.log_time >= options.end_time)
+        continue;
       const Channel& ch = channels_.at(m.channel_id);
       const auto s = schemas_.find(ch.schema_id);
       const MessageView view{m.channel_id, m.sequence, m.log_time, m.publish_time, m.data};
@@ -288,15 +314,20 @@ Status load_chunk(const ByteSource& src, const ReaderOptions& opt, const ChunkIn
   PIVOT_RETURN_IF_ERROR(c.u32(crc, "uncompressed_crc"));
   PIVOT_RETURN_IF_ERROR(c.string(compression, "compression"));
   PIVOT_RETURN_IF_ERROR(c.u64(csize, "records"));
-  if (csize > c.remaining()) return c.fail("records", "length " + std::to_string(csize) + " runs past the record");
+  if (csize > c.remaining())
+    return c.fail("records", "length " + std::to_string(csize) + " runs past the record");
   if (usize > opt.max_chunk_uncompressed_size) {
-    return Status::error("absurd uncompressed_size " + std::to_string(usize) + " in chunk" + at(off));
+    return Status::error("absurd uncompressed_size " + std::to_string(usize) + " in chunk" +
+                         at(off));
   }
-  const ByteView compressed(raw.data() + (raw.size() - c.remaining()), static_cast<std::size_t>(csize));
+  const ByteView compressed(raw.data() + (raw.size() - c.remaining()),
+                            static_cast<std::size_t>(csize));
   // Uncompressed records are used where they lie in the raw buffer, which the chunk then keeps.
   ByteView records;
   if (compression.empty()) {
-    if (usize != csize) return Status::error("uncompressed chunk" + at(off) + " holds " + std::to_string(csize) + " bytes but says " + std::to_string(usize));
+    if (usize != csize)
+      return Status::error("uncompressed chunk" + at(off) + " holds " + std::to_string(csize) +
+                           " bytes but says " + std::to_string(usize));
     records = compressed;
   } else {
     PIVOT_RETURN_IF_ERROR(internal::decompress(compression, compressed, usize, out.records, off));
@@ -307,12 +338,16 @@ Status load_chunk(const ByteSource& src, const ReaderOptions& opt, const ChunkIn
   }
   // Walk the records; only messages are kept (schemas and channels came from the summary).
   for (std::size_t pos = 0; pos < records.size();) {
-    if (records.size() - pos < kRecordPrefix) return Status::error("truncated record inside chunk" + at(off));
+    if (records.size() - pos < kRecordPrefix)
+      return Status::error("truncated record inside chunk" + at(off));
     std::uint64_t len = 0;
     std::memcpy(&len, records.data() + pos + 1, 8);
-    if (len > records.size() - pos - kRecordPrefix) return Status::error("record inside chunk" + at(off) + " runs past the chunk");
+    if (len > records.size() - pos - kRecordPrefix)
+      return Status::error("record inside chunk" + at(off) + " runs past the chunk");
     if (records[pos] == static_cast<std::uint8_t>(Opcode::kMessage)) {
-      if (len < 22) return Status::error("message inside chunk" + at(off) + " is shorter than its fixed fields");
+      if (len < 22)
+        return Status::error("message inside chunk" + at(off) +
+                             " is shorter than its fixed fields");
       const std::uint8_t* p = records.data() + pos + kRecordPrefix;
       MessageView m;
       std::memcpy(&m.channel_id, p, 2);
@@ -320,15 +355,17 @@ Status load_chunk(const ByteSource& src, const ReaderOptions& opt, const ChunkIn
       std::memcpy(&m.log_time, p + 6, 8);
       std::memcpy(&m.publish_time, p + 14, 8);
       m.data = ByteView(p + 22, static_cast<std::size_t>(len - 22));
-      if (wanted.count(m.channel_id) && m.log_time >= filter.start_time && m.log_time < filter.end_time) {
+      if (wanted.count(m.channel_id) && m.log_time >= filter.start_time &&
+          m.log_time < filter.end_time) {
         out.messages.push_back(m);
       }
     }
     pos += kRecordPrefix + static_cast<std::size_t>(len);
   }
   if (compression.empty()) std::swap(out.records, raw);  // keep the bytes the views point into
-  std::stable_sort(out.messages.begin(), out.messages.end(),
-                   [](const MessageView& a, const MessageView& b) { return a.log_time < b.log_time; });
+  std::stable_sort(
+      out.messages.begin(), out.messages.end(),
+      [](const MessageView& a, const MessageView& b) { return a.log_time < b.log_time; });
   return Status::ok();
 }
 
@@ -338,22 +375,25 @@ Status McapReader::read_indexed(const ReadMessagesOptions& options,
                                 const std::function<bool(const MessageEvent&)>& on_message) const {
   std::set<std::uint16_t> wanted;
   for (const auto& [id, ch] : channels_) {
-    if (options.topics.empty() || std::find(options.topics.begin(), options.topics.end(), ch.topic) != options.topics.end()) {
+    if (options.topics.empty() ||
+        std::find(options.topics.begin(), options.topics.end(), ch.topic) != options.topics.end()) {
       wanted.insert(id);
     }
   }
   // Chunks that can hold a wanted message in the time range, by start time (then file order).
   std::vector<const ChunkIndex*> chunks;
   for (const ChunkIndex& ci : chunk_indexes_) {
-    if (ci.message_end_time < options.start_time || ci.message_start_time >= options.end_time) continue;
+    if (ci.message_end_time < options.start_time || ci.message_start_time >= options.end_time)
+      continue;
     const auto& mio = ci.message_index_offsets;
-    const bool skippable = !mio.empty() && std::none_of(mio.begin(), mio.end(), [&](const auto& kv) {
-      return wanted.count(kv.first) > 0;
-    });
+    const bool skippable =
+        !mio.empty() && std::none_of(mio.begin(), mio.end(),
+                                     [&](const auto& kv) { return wanted.count(kv.first) > 0; });
     if (!skippable) chunks.push_back(&ci);
   }
   std::stable_sort(chunks.begin(), chunks.end(), [](const ChunkIndex* a, const ChunkIndex* b) {
-    return std::tie(a->message_start_time, a->chunk_start_offset) < std::tie(b->message_start_time, b->chunk_start_offset);
+    return std::tie(a->message_start_time, a->chunk_start_offset) <
+           std::tie(b->message_start_time, b->chunk_start_offset);
   });
 
   // k-way merge: a chunk is loaded once the merge reaches its start time.
@@ -372,7 +412,8 @@ Status McapReader::read_indexed(const ReadMessagesOptions& options,
            (heap.empty() || chunks[next_chunk]->message_start_time <=
                                 loaded[heap.top()].messages[loaded[heap.top()].next].log_time)) {
       LoadedChunk& lc = loaded[next_chunk];
-      PIVOT_RETURN_IF_ERROR(load_chunk(*source_, options_, *chunks[next_chunk], wanted, options, raw, lc));
+      PIVOT_RETURN_IF_ERROR(
+          load_chunk(*source_, options_, *chunks[next_chunk], wanted, options, raw, lc));
       if (!lc.messages.empty()) heap.push(next_chunk);
       ++next_chunk;
     }
@@ -387,7 +428,8 @@ Status McapReader::read_indexed(const ReadMessagesOptions& options,
                            " is on unknown channel " + std::to_string(m.channel_id));
     }
     const auto s = schemas_.find(ch->second.schema_id);
-    if (!on_message({m, ch->second, s == schemas_.end() ? nullptr : &s->second})) return Status::ok();
+    if (!on_message({m, ch->second, s == schemas_.end() ? nullptr : &s->second}))
+      return Status::ok();
     if (++lc.next < lc.messages.size()) {
       heap.push(top);
     } else {
@@ -400,13 +442,14 @@ Status McapReader::read_indexed(const ReadMessagesOptions& options,
 Status McapReader::read_attachment(const AttachmentIndex& index, Attachment& out) const {
   if (!source_) return Status::error("read_attachment: reader is not open");
   ByteBuffer body;
-  PIVOT_RETURN_IF_ERROR(read_record_at(*source_, index.offset, index.offset + index.length, options_, Opcode::kAttachment, body));
+  PIVOT_RETURN_IF_ERROR(read_record_at(*source_, index.offset, index.offset + index.length,
+                                       options_, Opcode::kAttachment, body));
   PIVOT_RETURN_IF_ERROR(parse_body(Opcode::kAttachment, body, index.offset, out));
   if (options_.check_crcs && out.crc != 0) {
     const std::uint32_t got = crc32(body.data(), internal::attachment_crc_size(out));
     if (got != out.crc) {
-      return Status::error("attachment \"" + out.name + "\"" + at(index.offset) + " CRC mismatch: says " +
-                           hex(out.crc) + ", data gives " + hex(got));
+      return Status::error("attachment \"" + out.name + "\"" + at(index.offset) +
+                           " CRC mismatch: says " + hex(out.crc) + ", data gives " + hex(got));
     }
   }
   return Status::ok();
@@ -415,7 +458,8 @@ Status McapReader::read_attachment(const AttachmentIndex& index, Attachment& out
 Status McapReader::read_metadata(const MetadataIndex& index, Metadata& out) const {
   if (!source_) return Status::error("read_metadata: reader is not open");
   ByteBuffer body;
-  PIVOT_RETURN_IF_ERROR(read_record_at(*source_, index.offset, index.offset + index.length, options_, Opcode::kMetadata, body));
+  PIVOT_RETURN_IF_ERROR(read_record_at(*source_, index.offset, index.offset + index.length,
+                                       options_, Opcode::kMetadata, body));
   return parse_body(Opcode::kMetadata, body, index.offset, out);
 }
 

@@ -56,7 +56,8 @@ struct McapStreamReader::State {
 Status McapStreamReader::State::start() {
   std::uint8_t magic[8];
   if (src.size() < sizeof magic) {
-    return Status::error("not an MCAP file: " + std::to_string(src.size()) + " bytes, shorter than the magic");
+    return Status::error("not an MCAP file: " + std::to_string(src.size()) +
+                         " bytes, shorter than the magic");
   }
   PIVOT_RETURN_IF_ERROR(src.read(0, sizeof magic, magic));
   if (std::memcmp(magic, kMcapMagic, sizeof magic) != 0) {
@@ -74,12 +75,14 @@ Status McapStreamReader::State::check_ids(const Record& record, std::uint64_t of
     if (s->id == 0) return Status::error("Schema" + at + " has the reserved id 0");
     auto [it, fresh] = schemas.emplace(s->id, *s);
     if (!fresh && !(it->second == *s)) {
-      return Status::error("duplicate schema id " + std::to_string(s->id) + at + " differs from the earlier one");
+      return Status::error("duplicate schema id " + std::to_string(s->id) + at +
+                           " differs from the earlier one");
     }
   } else if (const auto* c = std::get_if<Channel>(&record)) {
     auto [it, fresh] = channels.emplace(c->id, *c);
     if (!fresh && !(it->second == *c)) {
-      return Status::error("duplicate channel id " + std::to_string(c->id) + at + " differs from the earlier one");
+      return Status::error("duplicate channel id " + std::to_string(c->id) + at +
+                           " differs from the earlier one");
     }
   }
   return Status::ok();
@@ -91,7 +94,8 @@ Status McapStreamReader::State::expand_chunk(const Chunk& c, std::uint64_t offse
     return Status::error("absurd uncompressed_size " + std::to_string(c.uncompressed_size) + at +
                          " (limit " + std::to_string(opt.max_chunk_uncompressed_size) + ")");
   }
-  PIVOT_RETURN_IF_ERROR(internal::decompress(c.compression, c.records, c.uncompressed_size, chunk, offset));
+  PIVOT_RETURN_IF_ERROR(
+      internal::decompress(c.compression, c.records, c.uncompressed_size, chunk, offset));
   if (opt.check_crcs && c.uncompressed_crc != 0) {
     const std::uint32_t got = crc32(chunk.data(), chunk.size());
     if (got != c.uncompressed_crc) {
@@ -109,19 +113,23 @@ Status McapStreamReader::State::next_in_chunk(Record& record) {
   const std::size_t left = chunk.size() - chunk_pos;
   const std::string where = "record at offset " + std::to_string(chunk_pos) + " of chunk at byte " +
                             std::to_string(chunk_offset);
-  if (left < kRecordPrefix) return Status::error(where + " is truncated: " + std::to_string(left) + " bytes left");
+  if (left < kRecordPrefix)
+    return Status::error(where + " is truncated: " + std::to_string(left) + " bytes left");
   const std::uint8_t op = chunk.data()[chunk_pos];
   std::uint64_t len = 0;
   std::memcpy(&len, chunk.data() + chunk_pos + 1, 8);
   if (len > left - kRecordPrefix) {
     return Status::error(where + " has length " + std::to_string(len) + " past the chunk's end");
   }
-  if (op != static_cast<std::uint8_t>(Opcode::kSchema) && op != static_cast<std::uint8_t>(Opcode::kChannel) &&
+  if (op != static_cast<std::uint8_t>(Opcode::kSchema) &&
+      op != static_cast<std::uint8_t>(Opcode::kChannel) &&
       op != static_cast<std::uint8_t>(Opcode::kMessage) && op < 0x10) {
-    return Status::error(where + " has opcode " + std::to_string(op) + ", which may not appear in a chunk");
+    return Status::error(where + " has opcode " + std::to_string(op) +
+                         ", which may not appear in a chunk");
   }
   ByteView body(chunk.data() + chunk_pos + kRecordPrefix, static_cast<std::size_t>(len));
-  PIVOT_RETURN_IF_ERROR(internal::parse_record(op, body, chunk_offset, record).with_context("in chunk at byte " + std::to_string(chunk_offset)));
+  PIVOT_RETURN_IF_ERROR(internal::parse_record(op, body, chunk_offset, record)
+                            .with_context("in chunk at byte " + std::to_string(chunk_offset)));
   chunk_pos += kRecordPrefix + static_cast<std::size_t>(len);
   return check_ids(record, chunk_offset);
 }
@@ -129,7 +137,8 @@ Status McapStreamReader::State::next_in_chunk(Record& record) {
 Status McapStreamReader::State::finish_after_footer() {
   std::uint8_t magic[8];
   if (src.size() - pos < sizeof magic) {
-    return Status::error("file ends at byte " + std::to_string(src.size()) + " inside the closing magic");
+    return Status::error("file ends at byte " + std::to_string(src.size()) +
+                         " inside the closing magic");
   }
   PIVOT_RETURN_IF_ERROR(src.read(pos, sizeof magic, magic));
   if (std::memcmp(magic, kMcapMagic, sizeof magic) != 0) {
@@ -142,7 +151,9 @@ Status McapStreamReader::State::finish_after_footer() {
 
 Status McapStreamReader::State::next_top_level(Record& record, bool& done) {
   const std::uint64_t size = src.size();
-  if (pos == size) return Status::error("file ends at byte " + std::to_string(size) + " without a footer (truncated)");
+  if (pos == size)
+    return Status::error("file ends at byte " + std::to_string(size) +
+                         " without a footer (truncated)");
   if (size - pos < kRecordPrefix) {
     return Status::error("truncated record at byte " + std::to_string(pos) + ": " +
                          std::to_string(size - pos) + " bytes left, a record header needs 9");
@@ -168,20 +179,21 @@ Status McapStreamReader::State::next_top_level(Record& record, bool& done) {
   if (const auto* a = std::get_if<Attachment>(&record); a && opt.check_crcs && a->crc != 0) {
     const std::uint32_t got = crc32(body.data(), internal::attachment_crc_size(*a));
     if (got != a->crc) {
-      return Status::error("attachment \"" + a->name + "\" CRC mismatch" + at + ": file says " + hex(a->crc) +
-                           ", data gives " + hex(got));
+      return Status::error("attachment \"" + a->name + "\" CRC mismatch" + at + ": file says " +
+                           hex(a->crc) + ", data gives " + hex(got));
     }
   }
 
   // The data-section CRC covers everything before the DataEnd record.
   if (const auto* end = std::get_if<DataEnd>(&record)) {
     if (opt.check_crcs && end->data_section_crc != 0 && end->data_section_crc != data_crc) {
-      return Status::error("data section CRC mismatch" + at + ": file says " + hex(end->data_section_crc) +
-                           ", data gives " + hex(data_crc));
+      return Status::error("data section CRC mismatch" + at + ": file says " +
+                           hex(end->data_section_crc) + ", data gives " + hex(data_crc));
     }
     past_data_end = true;
   } else if (!past_data_end) {
-    data_crc = crc32_update(crc32_update(data_crc, prefix, kRecordPrefix), body.data(), body.size());
+    data_crc =
+        crc32_update(crc32_update(data_crc, prefix, kRecordPrefix), body.data(), body.size());
   }
   last = pos;
   pos += kRecordPrefix + len;
@@ -197,7 +209,8 @@ Status McapStreamReader::State::next_top_level(Record& record, bool& done) {
   return Status::ok();
 }
 
-McapStreamReader::McapStreamReader(const ByteSource& source, ReaderOptions options, bool expand_chunks)
+McapStreamReader::McapStreamReader(const ByteSource& source, ReaderOptions options,
+                                   bool expand_chunks)
     : s_(std::make_unique<State>(source, options, expand_chunks)) {}
 
 McapStreamReader::~McapStreamReader() = default;

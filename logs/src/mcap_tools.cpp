@@ -1,7 +1,7 @@
 #include "pivot/logs/mcap_tools.hpp"
 
-#include <cstring>
 #include <algorithm>
+#include <cstring>
 #include <set>
 #include <tuple>
 
@@ -49,7 +49,8 @@ Status summarize_mcap(const std::string& path, FileSummary& out) {
     PIVOT_RETURN_IF_ERROR(reader.read_messages({}, [&](const MessageEvent& e) {
       ++counts[e.channel.id];
       ++out.message_count;
-      out.message_start_time = first ? e.message.log_time : std::min(out.message_start_time, e.message.log_time);
+      out.message_start_time =
+          first ? e.message.log_time : std::min(out.message_start_time, e.message.log_time);
       out.message_end_time = std::max(out.message_end_time, e.message.log_time);
       first = false;
       return true;
@@ -86,14 +87,16 @@ struct Observed {
   std::vector<MetadataIndex> metadata;
   Statistics stats;
   std::set<std::uint16_t> schema_ids, channel_ids;
-  std::map<std::uint64_t, std::pair<Opcode, std::uint64_t>> summary_records;  // offset: opcode, size
+  std::map<std::uint64_t, std::pair<Opcode, std::uint64_t>>
+      summary_records;  // offset: opcode, size
   std::vector<SummaryOffset> summary_offsets;
   std::map<std::uint64_t, std::map<std::uint16_t, std::vector<MessageIndexEntry>>> chunk_messages;
   bool in_summary = false;
 };
 
 void count_message(Statistics& st, const Message& m) {
-  st.message_start_time = st.message_count ? std::min(st.message_start_time, m.log_time) : m.log_time;
+  st.message_start_time =
+      st.message_count ? std::min(st.message_start_time, m.log_time) : m.log_time;
   st.message_end_time = std::max(st.message_end_time, m.log_time);
   ++st.message_count;
   ++st.channel_message_counts[m.channel_id];
@@ -107,16 +110,19 @@ void count_definition(Observed& o, const Record& r) {
 // Decompresses a chunk and records, per channel, where each message sits.
 Status observe_chunk(const Chunk& c, std::uint64_t offset, std::uint64_t length, Observed& o) {
   ByteBuffer records;
-  PIVOT_RETURN_IF_ERROR(internal::decompress(c.compression, c.records, c.uncompressed_size, records, offset));
+  PIVOT_RETURN_IF_ERROR(
+      internal::decompress(c.compression, c.records, c.uncompressed_size, records, offset));
   ChunkIndex ci{c.message_start_time, c.message_end_time, offset, length, {}, 0, c.compression,
-                c.records.size(), c.uncompressed_size};
+                c.records.size(),     c.uncompressed_size};
   auto& per_channel = o.chunk_messages[offset];
   std::uint64_t first = UINT64_MAX, last = 0;
   for (std::size_t pos = 0; pos < records.size();) {
     std::uint64_t len = 0;
     std::memcpy(&len, records.data() + pos + 1, 8);  // bounds were checked by the stream reader
     Record r;
-    PIVOT_RETURN_IF_ERROR(internal::parse_record(records.data()[pos], {records.data() + pos + kRecordPrefix, static_cast<std::size_t>(len)}, offset, r));
+    PIVOT_RETURN_IF_ERROR(internal::parse_record(
+        records.data()[pos], {records.data() + pos + kRecordPrefix, static_cast<std::size_t>(len)},
+        offset, r));
     if (const auto* m = std::get_if<Message>(&r)) {
       per_channel[m->channel_id].push_back({m->log_time, pos});
       count_message(o.stats, *m);
@@ -127,9 +133,10 @@ Status observe_chunk(const Chunk& c, std::uint64_t offset, std::uint64_t length,
     pos += kRecordPrefix + static_cast<std::size_t>(len);
   }
   if (first != UINT64_MAX && (first != c.message_start_time || last != c.message_end_time)) {
-    return Status::error("chunk" + at(offset) + " says its messages span [" + std::to_string(c.message_start_time) +
-                         ", " + std::to_string(c.message_end_time) + "] but they span [" + std::to_string(first) +
-                         ", " + std::to_string(last) + "]");
+    return Status::error("chunk" + at(offset) + " says its messages span [" +
+                         std::to_string(c.message_start_time) + ", " +
+                         std::to_string(c.message_end_time) + "] but they span [" +
+                         std::to_string(first) + ", " + std::to_string(last) + "]");
   }
   o.chunks.push_back(std::move(ci));
   ++o.stats.chunk_count;
@@ -160,7 +167,8 @@ Status observe(const ByteSource& src, Observed& o) {
     } else if (const auto* m = std::get_if<Message>(&r)) {
       count_message(o.stats, *m);
     } else if (const auto* a = std::get_if<Attachment>(&r)) {
-      o.attachments.push_back({off, size, a->log_time, a->create_time, a->data.size(), a->name, a->media_type});
+      o.attachments.push_back(
+          {off, size, a->log_time, a->create_time, a->data.size(), a->name, a->media_type});
     } else if (const auto* md = std::get_if<Metadata>(&r)) {
       o.metadata.push_back({off, size, md->name});
     } else if (std::holds_alternative<DataEnd>(r)) {
@@ -175,54 +183,74 @@ Status observe(const ByteSource& src, Observed& o) {
 }
 
 Status mismatch(const std::string& what, std::uint64_t summary, std::uint64_t data) {
-  return Status::error("summary disagrees with the data: " + what + " is " + std::to_string(summary) +
-                       " in the summary but " + std::to_string(data) + " in the data");
+  return Status::error("summary disagrees with the data: " + what + " is " +
+                       std::to_string(summary) + " in the summary but " + std::to_string(data) +
+                       " in the data");
 }
 
 Status check_statistics(const Statistics& s, const Statistics& d) {
-  if (s.message_count != d.message_count) return mismatch("message_count", s.message_count, d.message_count);
-  if (s.schema_count != d.schema_count) return mismatch("schema_count", s.schema_count, d.schema_count);
-  if (s.channel_count != d.channel_count) return mismatch("channel_count", s.channel_count, d.channel_count);
-  if (s.attachment_count != d.attachment_count) return mismatch("attachment_count", s.attachment_count, d.attachment_count);
-  if (s.metadata_count != d.metadata_count) return mismatch("metadata_count", s.metadata_count, d.metadata_count);
+  if (s.message_count != d.message_count)
+    return mismatch("message_count", s.message_count, d.message_count);
+  if (s.schema_count != d.schema_count)
+    return mismatch("schema_count", s.schema_count, d.schema_count);
+  if (s.channel_count != d.channel_count)
+    return mismatch("channel_count", s.channel_count, d.channel_count);
+  if (s.attachment_count != d.attachment_count)
+    return mismatch("attachment_count", s.attachment_count, d.attachment_count);
+  if (s.metadata_count != d.metadata_count)
+    return mismatch("metadata_count", s.metadata_count, d.metadata_count);
   if (s.chunk_count != d.chunk_count) return mismatch("chunk_count", s.chunk_count, d.chunk_count);
-  if (d.message_count && s.message_start_time != d.message_start_time) return mismatch("message_start_time", s.message_start_time, d.message_start_time);
-  if (d.message_count && s.message_end_time != d.message_end_time) return mismatch("message_end_time", s.message_end_time, d.message_end_time);
+  if (d.message_count && s.message_start_time != d.message_start_time)
+    return mismatch("message_start_time", s.message_start_time, d.message_start_time);
+  if (d.message_count && s.message_end_time != d.message_end_time)
+    return mismatch("message_end_time", s.message_end_time, d.message_end_time);
   for (const auto& [id, n] : d.channel_message_counts) {
     const auto it = s.channel_message_counts.find(id);
     if (it == s.channel_message_counts.end() || it->second != n) {
-      return mismatch("message count of channel " + std::to_string(id), it == s.channel_message_counts.end() ? 0 : it->second, n);
+      return mismatch("message count of channel " + std::to_string(id),
+                      it == s.channel_message_counts.end() ? 0 : it->second, n);
     }
   }
   return Status::ok();
 }
 
-// A chunk index must describe a real chunk, and its message indexes must list that chunk's messages.
+// A chunk index must describe a real chunk, and its message indexes must list that chunk's
+// messages.
 Status check_chunk_index(const ChunkIndex& ci, const Observed& o) {
   const std::string which = "chunk index for byte " + std::to_string(ci.chunk_start_offset);
   const auto real = std::find_if(o.chunks.begin(), o.chunks.end(), [&](const ChunkIndex& c) {
     return c.chunk_start_offset == ci.chunk_start_offset;
   });
   if (real == o.chunks.end()) return Status::error(which + ": no chunk starts there");
-  if (ci.chunk_length != real->chunk_length) return mismatch(which + " chunk_length", ci.chunk_length, real->chunk_length);
-  if (ci.message_start_time != real->message_start_time) return mismatch(which + " message_start_time", ci.message_start_time, real->message_start_time);
-  if (ci.message_end_time != real->message_end_time) return mismatch(which + " message_end_time", ci.message_end_time, real->message_end_time);
-  if (ci.compressed_size != real->compressed_size) return mismatch(which + " compressed_size", ci.compressed_size, real->compressed_size);
-  if (ci.uncompressed_size != real->uncompressed_size) return mismatch(which + " uncompressed_size", ci.uncompressed_size, real->uncompressed_size);
-  if (ci.compression != real->compression) return Status::error(which + ": compression differs from the chunk's");
+  if (ci.chunk_length != real->chunk_length)
+    return mismatch(which + " chunk_length", ci.chunk_length, real->chunk_length);
+  if (ci.message_start_time != real->message_start_time)
+    return mismatch(which + " message_start_time", ci.message_start_time, real->message_start_time);
+  if (ci.message_end_time != real->message_end_time)
+    return mismatch(which + " message_end_time", ci.message_end_time, real->message_end_time);
+  if (ci.compressed_size != real->compressed_size)
+    return mismatch(which + " compressed_size", ci.compressed_size, real->compressed_size);
+  if (ci.uncompressed_size != real->uncompressed_size)
+    return mismatch(which + " uncompressed_size", ci.uncompressed_size, real->uncompressed_size);
+  if (ci.compression != real->compression)
+    return Status::error(which + ": compression differs from the chunk's");
   const auto& truth = o.chunk_messages.at(ci.chunk_start_offset);
   std::uint64_t index_bytes = 0;
   for (const auto& [channel, offset] : ci.message_index_offsets) {
     const auto mi = o.message_indexes.find(offset);
-    if (mi == o.message_indexes.end()) return Status::error(which + ": no message index" + at(offset));
-    if (mi->second.channel_id != channel) return Status::error("message index" + at(offset) + " is for another channel");
+    if (mi == o.message_indexes.end())
+      return Status::error(which + ": no message index" + at(offset));
+    if (mi->second.channel_id != channel)
+      return Status::error("message index" + at(offset) + " is for another channel");
     const auto t = truth.find(channel);
     const std::size_t n = t == truth.end() ? 0 : t->second.size();
-    if (mi->second.records.size() != n) return mismatch("entries of message index" + at(offset), mi->second.records.size(), n);
+    if (mi->second.records.size() != n)
+      return mismatch("entries of message index" + at(offset), mi->second.records.size(), n);
     for (std::size_t i = 0; i < n; ++i) {
       const auto& e = mi->second.records[i];
       if (e.offset != t->second[i].offset || e.log_time != t->second[i].log_time) {
-        return Status::error("message index" + at(offset) + " entry " + std::to_string(i) + " does not match the chunk's message");
+        return Status::error("message index" + at(offset) + " entry " + std::to_string(i) +
+                             " does not match the chunk's message");
       }
     }
     index_bytes += kRecordPrefix + 2 + 4 + 16 * n;
@@ -240,24 +268,32 @@ Status check_summary_offsets(const Observed& o) {
     const std::uint64_t end = g.group_start + g.group_length;
     while (pos < end) {
       const auto it = o.summary_records.find(pos);
-      if (it == o.summary_records.end()) return Status::error("summary offset group" + at(g.group_start) + " does not start on a record");
+      if (it == o.summary_records.end())
+        return Status::error("summary offset group" + at(g.group_start) +
+                             " does not start on a record");
       if (static_cast<std::uint8_t>(it->second.first) != g.group_opcode) {
-        return Status::error("summary offset group for opcode " + std::to_string(g.group_opcode) + " holds a record of opcode " +
+        return Status::error("summary offset group for opcode " + std::to_string(g.group_opcode) +
+                             " holds a record of opcode " +
                              std::to_string(static_cast<int>(it->second.first)) + at(pos));
       }
       pos += it->second.second;
     }
-    if (pos != end) return Status::error("summary offset group" + at(g.group_start) + " ends inside a record");
+    if (pos != end)
+      return Status::error("summary offset group" + at(g.group_start) + " ends inside a record");
   }
   return Status::ok();
 }
 
 template <typename T, typename Eq>
-Status check_indexes(const std::vector<T>& index, const std::vector<T>& real, const char* what, Eq same) {
+Status check_indexes(const std::vector<T>& index, const std::vector<T>& real, const char* what,
+                     Eq same) {
   if (index.empty()) return Status::ok();  // the file chose not to index these
-  if (index.size() != real.size()) return mismatch(std::string("number of ") + what, index.size(), real.size());
+  if (index.size() != real.size())
+    return mismatch(std::string("number of ") + what, index.size(), real.size());
   for (std::size_t i = 0; i < index.size(); ++i) {
-    if (!same(index[i], real[i])) return Status::error(std::string(what) + " " + std::to_string(i) + at(index[i].offset) + " does not match the record");
+    if (!same(index[i], real[i]))
+      return Status::error(std::string(what) + " " + std::to_string(i) + at(index[i].offset) +
+                           " does not match the record");
   }
   return Status::ok();
 }
@@ -272,18 +308,22 @@ Status validate_mcap(const std::string& path) {
   McapReader reader;
   PIVOT_RETURN_IF_ERROR(reader.open(src));
   if (reader.statistics()) PIVOT_RETURN_IF_ERROR(check_statistics(*reader.statistics(), o.stats));
-  for (const ChunkIndex& ci : reader.chunk_indexes()) PIVOT_RETURN_IF_ERROR(check_chunk_index(ci, o));
+  for (const ChunkIndex& ci : reader.chunk_indexes())
+    PIVOT_RETURN_IF_ERROR(check_chunk_index(ci, o));
   if (reader.has_summary() && reader.chunk_indexes().size() != o.chunks.size()) {
     return mismatch("number of chunk indexes", reader.chunk_indexes().size(), o.chunks.size());
   }
-  PIVOT_RETURN_IF_ERROR(check_indexes(reader.attachment_indexes(), o.attachments, "attachment index",
-                                      [](const AttachmentIndex& a, const AttachmentIndex& b) {
-                                        return std::tie(a.offset, a.length, a.log_time, a.create_time, a.data_size, a.name, a.media_type) ==
-                                               std::tie(b.offset, b.length, b.log_time, b.create_time, b.data_size, b.name, b.media_type);
-                                      }));
+  PIVOT_RETURN_IF_ERROR(check_indexes(
+      reader.attachment_indexes(), o.attachments, "attachment index",
+      [](const AttachmentIndex& a, const AttachmentIndex& b) {
+        return std::tie(a.offset, a.length, a.log_time, a.create_time, a.data_size, a.name,
+                        a.media_type) == std::tie(b.offset, b.length, b.log_time, b.create_time,
+                                                  b.data_size, b.name, b.media_type);
+      }));
   PIVOT_RETURN_IF_ERROR(check_indexes(reader.metadata_indexes(), o.metadata, "metadata index",
                                       [](const MetadataIndex& a, const MetadataIndex& b) {
-                                        return std::tie(a.offset, a.length, a.name) == std::tie(b.offset, b.length, b.name);
+                                        return std::tie(a.offset, a.length, a.name) ==
+                                               std::tie(b.offset, b.length, b.name);
                                       }));
   return check_summary_offsets(o);
 }
@@ -309,13 +349,17 @@ struct Copier {
       if (channel_ids.count(c->id)) return Status::ok();
       std::uint16_t id = 0;
       const std::uint16_t schema = c->schema_id ? schema_ids[c->schema_id] : 0;
-      PIVOT_RETURN_IF_ERROR(writer.add_channel(schema, c->topic, c->message_encoding, c->metadata, id));
+      PIVOT_RETURN_IF_ERROR(
+          writer.add_channel(schema, c->topic, c->message_encoding, c->metadata, id));
       channel_ids[c->id] = id;
       ++report.channels;
     } else if (const auto* m = std::get_if<Message>(&r)) {
       const auto id = channel_ids.find(m->channel_id);
-      if (id == channel_ids.end()) return Status::error("message on channel " + std::to_string(m->channel_id) + " before its Channel record");
-      PIVOT_RETURN_IF_ERROR(writer.write({id->second, m->sequence, m->log_time, m->publish_time, m->data}));
+      if (id == channel_ids.end())
+        return Status::error("message on channel " + std::to_string(m->channel_id) +
+                             " before its Channel record");
+      PIVOT_RETURN_IF_ERROR(
+          writer.write({id->second, m->sequence, m->log_time, m->publish_time, m->data}));
       ++report.messages;
     } else if (const auto* a = std::get_if<Attachment>(&r)) {
       PIVOT_RETURN_IF_ERROR(writer.write_attachment(*a));
@@ -364,7 +408,8 @@ Status recover_mcap(const std::string& in, const std::string& out, RecoveryRepor
       break;
     }
     if (done) break;
-    PIVOT_RETURN_IF_ERROR(copier.copy(r).with_context("recovering record at byte " + std::to_string(stream.record_offset())));
+    PIVOT_RETURN_IF_ERROR(copier.copy(r).with_context("recovering record at byte " +
+                                                      std::to_string(stream.record_offset())));
   }
   report.good_bytes = stream.good_offset();
   report.chunks = stream.chunks_read();

@@ -54,7 +54,8 @@ Status FileSink::finish() {
   const bool synced = !sync_ || ::fsync(fd_) == 0;
   const int closed = ::close(fd_);
   fd_ = -1;
-  if (!synced || closed != 0) return Status::error("closing " + path_ + ": " + std::strerror(errno));
+  if (!synced || closed != 0)
+    return Status::error("closing " + path_ + ": " + std::strerror(errno));
   return Status::ok();
 }
 
@@ -149,7 +150,8 @@ void McapWriter::State::reset_chunk() {
 
 Status McapWriter::State::write_chunk_record(ChunkIndex& index, std::uint32_t crc) {
   const bool raw = opt.compression == Compression::kNone;
-  if (!raw) PIVOT_RETURN_IF_ERROR(compressor->compress({records.data(), records.size()}, compressed));
+  if (!raw)
+    PIVOT_RETURN_IF_ERROR(compressor->compress({records.data(), records.size()}, compressed));
   const ByteBuffer& body = raw ? records : compressed;
   const std::string_view name = compression_name(opt.compression);
 
@@ -217,24 +219,38 @@ Status McapWriter::State::write_summary() {
     const std::size_t begin = summary.size();
     emit_all();
     if (summary.size() > begin) {
-      groups.push_back({static_cast<std::uint8_t>(op), summary_start + begin, summary.size() - begin});
+      groups.push_back(
+          {static_cast<std::uint8_t>(op), summary_start + begin, summary.size() - begin});
     }
   };
-  if (opt.repeat_schemas) group(Opcode::kSchema, [&] { for (auto& s : schemas) encode_record(summary, s); });
-  if (opt.repeat_channels) group(Opcode::kChannel, [&] { for (auto& c : channels) encode_record(summary, c); });
+  if (opt.repeat_schemas)
+    group(Opcode::kSchema, [&] {
+      for (auto& s : schemas) encode_record(summary, s);
+    });
+  if (opt.repeat_channels)
+    group(Opcode::kChannel, [&] {
+      for (auto& c : channels) encode_record(summary, c);
+    });
   if (opt.statistics) group(Opcode::kStatistics, [&] { encode_record(summary, stats); });
   if (opt.chunk_indexes && opt.chunked) {
-    group(Opcode::kChunkIndex, [&] { for (auto& c : chunk_indexes) encode_record(summary, c); });
+    group(Opcode::kChunkIndex, [&] {
+      for (auto& c : chunk_indexes) encode_record(summary, c);
+    });
   }
   if (opt.attachment_indexes) {
-    group(Opcode::kAttachmentIndex, [&] { for (auto& a : attachment_indexes) encode_record(summary, a); });
+    group(Opcode::kAttachmentIndex, [&] {
+      for (auto& a : attachment_indexes) encode_record(summary, a);
+    });
   }
   if (opt.metadata_indexes) {
-    group(Opcode::kMetadataIndex, [&] { for (auto& m : metadata_indexes) encode_record(summary, m); });
+    group(Opcode::kMetadataIndex, [&] {
+      for (auto& m : metadata_indexes) encode_record(summary, m);
+    });
   }
   const bool has_summary = summary.size() > 0;
   const std::uint64_t offsets_start = summary_start + summary.size();
-  if (opt.summary_offsets && has_summary) for (auto& g : groups) encode_record(summary, g);
+  if (opt.summary_offsets && has_summary)
+    for (auto& g : groups) encode_record(summary, g);
   const bool has_offsets = summary_start + summary.size() > offsets_start;
 
   Footer footer{has_summary ? summary_start : 0, has_offsets ? offsets_start : 0, 0};
@@ -281,7 +297,8 @@ Status McapWriter::open(Sink& sink, WriterOptions options) {
   s_ = std::make_unique<State>();
   s_->opt = std::move(options);
   s_->sink = &sink;
-  s_->compressor = std::make_unique<internal::Compressor>(s_->opt.compression, s_->opt.compression_level);
+  s_->compressor =
+      std::make_unique<internal::Compressor>(s_->opt.compression, s_->opt.compression_level);
   s_->records.reserve(s_->opt.chunk_size + (s_->opt.chunk_size >> 2));
   s_->stats.message_start_time = 0;
   PIVOT_RETURN_IF_ERROR(s_->emit(kMcapMagic, sizeof kMcapMagic));
@@ -292,7 +309,8 @@ Status McapWriter::add_schema(std::string_view name, std::string_view encoding, 
                               std::uint16_t& id) {
   if (!is_open()) return Status::error("add_schema: writer is not open");
   for (const Schema& s : s_->schemas) {
-    if (s.name == name && s.encoding == encoding && std::equal(s.data.begin(), s.data.end(), data.begin(), data.end())) {
+    if (s.name == name && s.encoding == encoding &&
+        std::equal(s.data.begin(), s.data.end(), data.begin(), data.end())) {
       id = s.id;
       return Status::ok();
     }
@@ -311,14 +329,15 @@ Status McapWriter::add_channel(std::uint16_t schema_id, std::string_view topic,
                                std::uint16_t& id) {
   if (!is_open()) return Status::error("add_channel: writer is not open");
   if (schema_id > s_->schemas.size()) {
-    return Status::error("add_channel \"" + std::string(topic) + "\": unknown schema id " + std::to_string(schema_id));
+    return Status::error("add_channel \"" + std::string(topic) + "\": unknown schema id " +
+                         std::to_string(schema_id));
   }
   if (s_->channel_by_topic.count(topic)) {
     return Status::error("add_channel: topic \"" + std::string(topic) + "\" already has a channel");
   }
   if (s_->channels.size() >= 0xFFFF) return Status::error("add_channel: more than 65535 channels");
-  Channel channel{static_cast<std::uint16_t>(s_->channels.size() + 1), schema_id, std::string(topic),
-                  std::string(message_encoding), metadata};
+  Channel channel{static_cast<std::uint16_t>(s_->channels.size() + 1), schema_id,
+                  std::string(topic), std::string(message_encoding), metadata};
   id = channel.id;
   s_->channels.push_back(channel);
   s_->channel_by_topic.emplace(channel.topic, id);
@@ -346,7 +365,8 @@ Status McapWriter::write(const MessageView& m) {
   s.chunk_end_time = std::max(s.chunk_end_time, m.log_time);
   s.chunk_has_message = true;
   Statistics& st = s.stats;
-  st.message_start_time = st.message_count ? std::min(st.message_start_time, m.log_time) : m.log_time;
+  st.message_start_time =
+      st.message_count ? std::min(st.message_start_time, m.log_time) : m.log_time;
   st.message_end_time = std::max(st.message_end_time, m.log_time);
   ++st.message_count;
   ++st.channel_message_counts[m.channel_id];
@@ -365,7 +385,8 @@ Status McapWriter::write_attachment(const Attachment& a) {
     record.crc = crc32(buf.data() + kRecordPrefix, internal::attachment_crc_size(record));
     buf.patch_u32(buf.size() - 4, record.crc);
   }
-  AttachmentIndex index{s_->offset, buf.size(), a.log_time, a.create_time, a.data.size(), a.name, a.media_type};
+  AttachmentIndex index{s_->offset,    buf.size(), a.log_time,  a.create_time,
+                        a.data.size(), a.name,     a.media_type};
   // Attachments live outside chunks; without chunks, pending messages go first to keep order.
   if (!s_->opt.chunked) {
     ByteBuffer pending = std::move(buf);

@@ -29,7 +29,8 @@ namespace {
 void load(const Schema& schema, ProtobufDecoder& /*unused*/, auto& e) {
   pb::FileDescriptorSet set;
   if (!set.ParseFromArray(schema.data.data(), static_cast<int>(schema.data.size()))) {
-    e.error = "schema " + std::to_string(schema.id) + " (" + schema.name + ") is not a FileDescriptorSet";
+    e.error =
+        "schema " + std::to_string(schema.id) + " (" + schema.name + ") is not a FileDescriptorSet";
     return;
   }
   for (const pb::FileDescriptorProto& file : set.file()) {
@@ -51,7 +52,8 @@ void load(const Schema& schema, ProtobufDecoder& /*unused*/, auto& e) {
 
 Status ProtobufDecoder::to_json(const Schema& schema, ByteView data, std::string& json) {
   if (schema.encoding != "protobuf") {
-    return Status::error("schema " + schema.name + " has encoding \"" + schema.encoding + "\", not protobuf");
+    return Status::error("schema " + schema.name + " has encoding \"" + schema.encoding +
+                         "\", not protobuf");
   }
   auto& slot = entries_[schema.id];
   if (!slot) {
@@ -67,7 +69,8 @@ Status ProtobufDecoder::to_json(const Schema& schema, ByteView data, std::string
   options.preserve_proto_field_names = true;
   json.clear();
   const auto status = pb::util::MessageToJsonString(*message, &json, options);
-  if (!status.ok()) return Status::error("cannot print " + schema.name + " as JSON: " + status.ToString());
+  if (!status.ok())
+    return Status::error("cannot print " + schema.name + " as JSON: " + status.ToString());
   return Status::ok();
 }
 
@@ -101,20 +104,25 @@ void append_double(std::string& out, double v) {
 }
 
 void append_base64(std::string& out, const std::string& bytes) {
-  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   out += '"';
   std::size_t i = 0;
   for (; i + 2 < bytes.size(); i += 3) {
-    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8) |
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) |
+                       (static_cast<unsigned char>(bytes[i + 1]) << 8) |
                        static_cast<unsigned char>(bytes[i + 2]);
-    out += kAlphabet[v >> 18], out += kAlphabet[(v >> 12) & 63], out += kAlphabet[(v >> 6) & 63], out += kAlphabet[v & 63];
+    out += kAlphabet[v >> 18], out += kAlphabet[(v >> 12) & 63], out += kAlphabet[(v >> 6) & 63],
+        out += kAlphabet[v & 63];
   }
   if (i + 1 == bytes.size()) {
     const unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
     out += kAlphabet[v >> 18], out += kAlphabet[(v >> 12) & 63], out += "==";
   } else if (i + 2 == bytes.size()) {
-    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8);
-    out += kAlphabet[v >> 18], out += kAlphabet[(v >> 12) & 63], out += kAlphabet[(v >> 6) & 63], out += '=';
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) |
+                       (static_cast<unsigned char>(bytes[i + 1]) << 8);
+    out += kAlphabet[v >> 18], out += kAlphabet[(v >> 12) & 63], out += kAlphabet[(v >> 6) & 63],
+        out += '=';
   }
   out += '"';
 }
@@ -127,21 +135,42 @@ void append_value(std::string& out, const pb::Message& m, const pb::FieldDescrip
   const bool rep = index >= 0;
   using T = pb::FieldDescriptor;
   switch (f.cpp_type()) {
-    case T::CPPTYPE_INT32: out += std::to_string(rep ? r.GetRepeatedInt32(m, &f, index) : r.GetInt32(m, &f)); break;
-    case T::CPPTYPE_UINT32: out += std::to_string(rep ? r.GetRepeatedUInt32(m, &f, index) : r.GetUInt32(m, &f)); break;
-    case T::CPPTYPE_INT64: out += '"' + std::to_string(rep ? r.GetRepeatedInt64(m, &f, index) : r.GetInt64(m, &f)) + '"'; break;
-    case T::CPPTYPE_UINT64: out += '"' + std::to_string(rep ? r.GetRepeatedUInt64(m, &f, index) : r.GetUInt64(m, &f)) + '"'; break;
-    case T::CPPTYPE_DOUBLE: append_double(out, rep ? r.GetRepeatedDouble(m, &f, index) : r.GetDouble(m, &f)); break;
-    case T::CPPTYPE_FLOAT: append_double(out, rep ? r.GetRepeatedFloat(m, &f, index) : r.GetFloat(m, &f)); break;
-    case T::CPPTYPE_BOOL: out += (rep ? r.GetRepeatedBool(m, &f, index) : r.GetBool(m, &f)) ? "true" : "false"; break;
-    case T::CPPTYPE_ENUM: out += std::to_string(rep ? r.GetRepeatedEnumValue(m, &f, index) : r.GetEnumValue(m, &f)); break;
+    case T::CPPTYPE_INT32:
+      out += std::to_string(rep ? r.GetRepeatedInt32(m, &f, index) : r.GetInt32(m, &f));
+      break;
+    case T::CPPTYPE_UINT32:
+      out += std::to_string(rep ? r.GetRepeatedUInt32(m, &f, index) : r.GetUInt32(m, &f));
+      break;
+    case T::CPPTYPE_INT64:
+      out += '"' + std::to_string(rep ? r.GetRepeatedInt64(m, &f, index) : r.GetInt64(m, &f)) + '"';
+      break;
+    case T::CPPTYPE_UINT64:
+      out +=
+          '"' + std::to_string(rep ? r.GetRepeatedUInt64(m, &f, index) : r.GetUInt64(m, &f)) + '"';
+      break;
+    case T::CPPTYPE_DOUBLE:
+      append_double(out, rep ? r.GetRepeatedDouble(m, &f, index) : r.GetDouble(m, &f));
+      break;
+    case T::CPPTYPE_FLOAT:
+      append_double(out, rep ? r.GetRepeatedFloat(m, &f, index) : r.GetFloat(m, &f));
+      break;
+    case T::CPPTYPE_BOOL:
+      out += (rep ? r.GetRepeatedBool(m, &f, index) : r.GetBool(m, &f)) ? "true" : "false";
+      break;
+    case T::CPPTYPE_ENUM:
+      out += std::to_string(rep ? r.GetRepeatedEnumValue(m, &f, index) : r.GetEnumValue(m, &f));
+      break;
     case T::CPPTYPE_STRING: {
       const std::string s = rep ? r.GetRepeatedString(m, &f, index) : r.GetString(m, &f);
-      if (f.type() == T::TYPE_BYTES) append_base64(out, s);
-      else append_escaped(out, s);
+      if (f.type() == T::TYPE_BYTES)
+        append_base64(out, s);
+      else
+        append_escaped(out, s);
       break;
     }
-    case T::CPPTYPE_MESSAGE: append_message(out, rep ? r.GetRepeatedMessage(m, &f, index) : r.GetMessage(m, &f)); break;
+    case T::CPPTYPE_MESSAGE:
+      append_message(out, rep ? r.GetRepeatedMessage(m, &f, index) : r.GetMessage(m, &f));
+      break;
   }
 }
 

@@ -12,10 +12,11 @@ namespace pivot::logs {
 namespace {
 
 // Adds `file` after everything it imports, once each.
-void add_with_dependencies(const google::protobuf::FileDescriptor& file, std::set<std::string>& seen,
-                           google::protobuf::FileDescriptorSet& set) {
+void add_with_dependencies(const google::protobuf::FileDescriptor& file,
+                           std::set<std::string>& seen, google::protobuf::FileDescriptorSet& set) {
   if (!seen.insert(file.name()).second) return;
-  for (int i = 0; i < file.dependency_count(); ++i) add_with_dependencies(*file.dependency(i), seen, set);
+  for (int i = 0; i < file.dependency_count(); ++i)
+    add_with_dependencies(*file.dependency(i), seen, set);
   file.CopyTo(set.add_file());
 }
 
@@ -36,12 +37,16 @@ Status Recorder::open(const std::string& path, WriterOptions options) {
   return writer_.open(path, std::move(options)).with_context("opening log " + path);
 }
 
-Status Recorder::open(Sink& sink, WriterOptions options) { return writer_.open(sink, std::move(options)); }
+Status Recorder::open(Sink& sink, WriterOptions options) {
+  return writer_.open(sink, std::move(options));
+}
 
-Status Recorder::channel_for(std::string_view topic, const google::protobuf::Descriptor& d, TopicState*& out) {
+Status Recorder::channel_for(std::string_view topic, const google::protobuf::Descriptor& d,
+                             TopicState*& out) {
   if (auto it = topics_.find(topic); it != topics_.end()) {
     if (it->second.type != d.full_name()) {
-      return Status::error("topic \"" + std::string(topic) + "\" carries " + it->second.type + ", not " + d.full_name());
+      return Status::error("topic \"" + std::string(topic) + "\" carries " + it->second.type +
+                           ", not " + d.full_name());
     }
     out = &it->second;
     return Status::ok();
@@ -60,16 +65,18 @@ Status Recorder::channel_for(std::string_view topic, const google::protobuf::Des
   return Status::ok();
 }
 
-Status Recorder::write(std::string_view topic, const google::protobuf::Message& message, std::uint64_t log_time_ns) {
+Status Recorder::write(std::string_view topic, const google::protobuf::Message& message,
+                       std::uint64_t log_time_ns) {
   return write(topic, message, log_time_ns, log_time_ns);
 }
 
-Status Recorder::write(std::string_view topic, const google::protobuf::Message& message, std::uint64_t log_time_ns,
-                       std::uint64_t publish_time_ns) {
+Status Recorder::write(std::string_view topic, const google::protobuf::Message& message,
+                       std::uint64_t log_time_ns, std::uint64_t publish_time_ns) {
   TopicState* t = nullptr;
   PIVOT_RETURN_IF_ERROR(channel_for(topic, *message.GetDescriptor(), t));
   if (!message.SerializeToString(&buffer_)) {
-    return Status::error("cannot serialize " + message.GetTypeName() + " for topic " + std::string(topic));
+    return Status::error("cannot serialize " + message.GetTypeName() + " for topic " +
+                         std::string(topic));
   }
   const ByteView data(reinterpret_cast<const std::uint8_t*>(buffer_.data()), buffer_.size());
   return writer_.write({t->channel_id, t->sequence++, log_time_ns, publish_time_ns, data});

@@ -2,12 +2,11 @@
 // independent Node reader (tests/node/read_logs.mjs) what a test wrote.
 #pragma once
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <vector>
@@ -21,7 +20,8 @@ inline std::string base64(const std::uint8_t* p, std::size_t n) {
   static constexpr char k[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   for (std::size_t i = 0; i < n; i += 3) {
-    const std::uint32_t v = (p[i] << 16) | ((i + 1 < n ? p[i + 1] : 0) << 8) | (i + 2 < n ? p[i + 2] : 0);
+    const std::uint32_t v =
+        (p[i] << 16) | ((i + 1 < n ? p[i + 1] : 0) << 8) | (i + 2 < n ? p[i + 2] : 0);
     out += k[v >> 18];
     out += k[(v >> 12) & 63];
     out += i + 1 < n ? k[(v >> 6) & 63] : '=';
@@ -54,18 +54,25 @@ struct Sidecar {
     j["schemas"] = schema_names;
     j["messages"] = nlohmann::json::array();
     for (const auto& m : messages) {
-      nlohmann::json e{{"topic", m.topic}, {"sequence", m.sequence}, {"log_time", std::to_string(m.log_time)},
-                       {"publish_time", std::to_string(m.publish_time)}, {"data_base64", base64(m.data)}};
+      nlohmann::json e{{"topic", m.topic},
+                       {"sequence", m.sequence},
+                       {"log_time", std::to_string(m.log_time)},
+                       {"publish_time", std::to_string(m.publish_time)},
+                       {"data_base64", base64(m.data)}};
       if (!m.decoded_json.empty()) e["decoded"] = nlohmann::json::parse(m.decoded_json);
       j["messages"].push_back(std::move(e));
     }
     j["attachments"] = nlohmann::json::array();
     for (const auto& a : attachments) {
-      j["attachments"].push_back({{"name", a.name}, {"media_type", a.media_type}, {"log_time", std::to_string(a.log_time)},
-                                  {"create_time", std::to_string(a.create_time)}, {"data_base64", base64(a.data)}});
+      j["attachments"].push_back({{"name", a.name},
+                                  {"media_type", a.media_type},
+                                  {"log_time", std::to_string(a.log_time)},
+                                  {"create_time", std::to_string(a.create_time)},
+                                  {"data_base64", base64(a.data)}});
     }
     j["metadata"] = nlohmann::json::array();
-    for (const auto& m : metadata) j["metadata"].push_back({{"name", m.name}, {"metadata", m.metadata}});
+    for (const auto& m : metadata)
+      j["metadata"].push_back({{"name", m.name}, {"metadata", m.metadata}});
     std::ofstream(mcap_path + ".expect.json") << j.dump();
   }
 };

@@ -1,6 +1,6 @@
-// The public MCAP reader conformance corpus: every streamed case, and every indexed case (files with
-// chunks, chunk and message indexes, and repeated schemas and channels), compared after JSON parsing
-// so key order does not matter.
+// The public MCAP reader conformance corpus: every streamed case, and every indexed case (files
+// with chunks, chunk and message indexes, and repeated schemas and channels), compared after JSON
+// parsing so key order does not matter.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -41,54 +41,91 @@ json record(const char* type, std::map<std::string, json> fields) {
 
 json to_json(const Record& r) {
   struct V {
-    json operator()(const Header& h) { return record("Header", {{"library", h.library}, {"profile", h.profile}}); }
+    json operator()(const Header& h) {
+      return record("Header", {{"library", h.library}, {"profile", h.profile}});
+    }
     json operator()(const Footer& f) {
-      return record("Footer", {{"summary_crc", num(f.summary_crc)}, {"summary_offset_start", num(f.summary_offset_start)}, {"summary_start", num(f.summary_start)}});
+      return record("Footer", {{"summary_crc", num(f.summary_crc)},
+                               {"summary_offset_start", num(f.summary_offset_start)},
+                               {"summary_start", num(f.summary_start)}});
     }
     json operator()(const Schema& s) {
-      return record("Schema", {{"data", bytes(s.data)}, {"encoding", s.encoding}, {"id", num(s.id)}, {"name", s.name}});
+      return record(
+          "Schema",
+          {{"data", bytes(s.data)}, {"encoding", s.encoding}, {"id", num(s.id)}, {"name", s.name}});
     }
     json operator()(const Channel& c) {
-      return record("Channel", {{"id", num(c.id)}, {"message_encoding", c.message_encoding}, {"metadata", str_map(c.metadata)},
-                                {"schema_id", num(c.schema_id)}, {"topic", c.topic}});
+      return record("Channel", {{"id", num(c.id)},
+                                {"message_encoding", c.message_encoding},
+                                {"metadata", str_map(c.metadata)},
+                                {"schema_id", num(c.schema_id)},
+                                {"topic", c.topic}});
     }
     json operator()(const Message& m) {
-      return record("Message", {{"channel_id", num(m.channel_id)}, {"data", bytes(m.data)}, {"log_time", num(m.log_time)},
-                                {"publish_time", num(m.publish_time)}, {"sequence", num(m.sequence)}});
+      return record("Message", {{"channel_id", num(m.channel_id)},
+                                {"data", bytes(m.data)},
+                                {"log_time", num(m.log_time)},
+                                {"publish_time", num(m.publish_time)},
+                                {"sequence", num(m.sequence)}});
     }
     json operator()(const Chunk&) { return record("Chunk", {}); }
     json operator()(const MessageIndex&) { return record("MessageIndex", {}); }
     json operator()(const ChunkIndex& c) {
-      return record("ChunkIndex", {{"chunk_length", num(c.chunk_length)}, {"chunk_start_offset", num(c.chunk_start_offset)},
-                                   {"compressed_size", num(c.compressed_size)}, {"compression", c.compression},
-                                   {"message_end_time", num(c.message_end_time)}, {"message_index_length", num(c.message_index_length)},
-                                   {"message_index_offsets", u16_map(c.message_index_offsets)}, {"message_start_time", num(c.message_start_time)},
+      return record("ChunkIndex", {{"chunk_length", num(c.chunk_length)},
+                                   {"chunk_start_offset", num(c.chunk_start_offset)},
+                                   {"compressed_size", num(c.compressed_size)},
+                                   {"compression", c.compression},
+                                   {"message_end_time", num(c.message_end_time)},
+                                   {"message_index_length", num(c.message_index_length)},
+                                   {"message_index_offsets", u16_map(c.message_index_offsets)},
+                                   {"message_start_time", num(c.message_start_time)},
                                    {"uncompressed_size", num(c.uncompressed_size)}});
     }
     json operator()(const Attachment& a) {
-      return record("Attachment", {{"create_time", num(a.create_time)}, {"data", bytes(a.data)},
-                                   {"log_time", num(a.log_time)}, {"media_type", a.media_type}, {"name", a.name}});
+      return record("Attachment", {{"create_time", num(a.create_time)},
+                                   {"data", bytes(a.data)},
+                                   {"log_time", num(a.log_time)},
+                                   {"media_type", a.media_type},
+                                   {"name", a.name}});
     }
     json operator()(const AttachmentIndex& a) {
-      return record("AttachmentIndex", {{"create_time", num(a.create_time)}, {"data_size", num(a.data_size)}, {"length", num(a.length)},
-                                        {"log_time", num(a.log_time)}, {"media_type", a.media_type}, {"name", a.name}, {"offset", num(a.offset)}});
+      return record("AttachmentIndex", {{"create_time", num(a.create_time)},
+                                        {"data_size", num(a.data_size)},
+                                        {"length", num(a.length)},
+                                        {"log_time", num(a.log_time)},
+                                        {"media_type", a.media_type},
+                                        {"name", a.name},
+                                        {"offset", num(a.offset)}});
     }
     json operator()(const Statistics& s) {
-      return record("Statistics", {{"attachment_count", num(s.attachment_count)}, {"channel_count", num(s.channel_count)},
-                                   {"channel_message_counts", u16_map(s.channel_message_counts)}, {"chunk_count", num(s.chunk_count)},
-                                   {"message_count", num(s.message_count)}, {"message_end_time", num(s.message_end_time)},
-                                   {"message_start_time", num(s.message_start_time)}, {"metadata_count", num(s.metadata_count)},
+      return record("Statistics", {{"attachment_count", num(s.attachment_count)},
+                                   {"channel_count", num(s.channel_count)},
+                                   {"channel_message_counts", u16_map(s.channel_message_counts)},
+                                   {"chunk_count", num(s.chunk_count)},
+                                   {"message_count", num(s.message_count)},
+                                   {"message_end_time", num(s.message_end_time)},
+                                   {"message_start_time", num(s.message_start_time)},
+                                   {"metadata_count", num(s.metadata_count)},
                                    {"schema_count", num(s.schema_count)}});
     }
-    json operator()(const Metadata& m) { return record("Metadata", {{"metadata", str_map(m.metadata)}, {"name", m.name}}); }
+    json operator()(const Metadata& m) {
+      return record("Metadata", {{"metadata", str_map(m.metadata)}, {"name", m.name}});
+    }
     json operator()(const MetadataIndex& m) {
-      return record("MetadataIndex", {{"length", num(m.length)}, {"name", m.name}, {"offset", num(m.offset)}});
+      return record("MetadataIndex",
+                    {{"length", num(m.length)}, {"name", m.name}, {"offset", num(m.offset)}});
     }
     json operator()(const SummaryOffset& s) {
-      return record("SummaryOffset", {{"group_length", num(s.group_length)}, {"group_opcode", num(s.group_opcode)}, {"group_start", num(s.group_start)}});
+      return record("SummaryOffset", {{"group_length", num(s.group_length)},
+                                      {"group_opcode", num(s.group_opcode)},
+                                      {"group_start", num(s.group_start)}});
     }
-    json operator()(const DataEnd& d) { return record("DataEnd", {{"data_section_crc", num(d.data_section_crc)}}); }
-    json operator()(const UnknownRecord& u) { return record("Unknown", {{"opcode", num(u.opcode)}}); }
+    json operator()(const DataEnd& d) {
+      return record("DataEnd", {{"data_section_crc", num(d.data_section_crc)}});
+    }
+    json operator()(const UnknownRecord& u) {
+      return record("Unknown", {{"opcode", num(u.opcode)}});
+    }
   };
   return std::visit(V{}, r);
 }
@@ -112,16 +149,19 @@ Status streamed(const fs::path& file, json& out) {
 Status indexed(const fs::path& file, json& out) {
   McapReader reader;
   PIVOT_RETURN_IF_ERROR(reader.open(file.string()));
-  json schemas = json::array(), channels = json::array(), messages = json::array(), stats = json::array();
+  json schemas = json::array(), channels = json::array(), messages = json::array(),
+       stats = json::array();
   for (const auto& [id, s] : reader.schemas()) schemas.push_back(to_json(s));
   for (const auto& [id, c] : reader.channels()) channels.push_back(to_json(c));
   PIVOT_RETURN_IF_ERROR(reader.read_messages({}, [&](const MessageEvent& e) {
     const MessageView& m = e.message;
-    messages.push_back(to_json(Message{m.channel_id, m.sequence, m.log_time, m.publish_time, Bytes(m.data.begin(), m.data.end())}));
+    messages.push_back(to_json(Message{m.channel_id, m.sequence, m.log_time, m.publish_time,
+                                       Bytes(m.data.begin(), m.data.end())}));
     return true;
   }));
   if (reader.statistics()) stats.push_back(to_json(*reader.statistics()));
-  out = {{"schemas", schemas}, {"channels", channels}, {"messages", messages}, {"statistics", stats}};
+  out = {
+      {"schemas", schemas}, {"channels", channels}, {"messages", messages}, {"statistics", stats}};
   return Status::ok();
 }
 
@@ -130,11 +170,13 @@ json expected_indexed(const json& streamed) {
   std::map<std::uint64_t, json> schemas, channels;
   json messages = json::array(), stats = json::array();
   auto id_of = [](const json& rec) {
-    for (const auto& f : rec["fields"]) if (f[0] == "id") return std::stoull(f[1].get<std::string>());
+    for (const auto& f : rec["fields"])
+      if (f[0] == "id") return std::stoull(f[1].get<std::string>());
     return 0ull;
   };
   auto log_time = [](const json& rec) {
-    for (const auto& f : rec["fields"]) if (f[0] == "log_time") return std::stoull(f[1].get<std::string>());
+    for (const auto& f : rec["fields"])
+      if (f[0] == "log_time") return std::stoull(f[1].get<std::string>());
     return 0ull;
   };
   for (const auto& rec : streamed["records"]) {
@@ -143,7 +185,8 @@ json expected_indexed(const json& streamed) {
     if (rec["type"] == "Message") messages.push_back(rec);
     if (rec["type"] == "Statistics") stats.push_back(rec);
   }
-  std::stable_sort(messages.begin(), messages.end(), [&](const json& a, const json& b) { return log_time(a) < log_time(b); });
+  std::stable_sort(messages.begin(), messages.end(),
+                   [&](const json& a, const json& b) { return log_time(a) < log_time(b); });
   json s = json::array(), c = json::array();
   for (auto& [k, v] : schemas) s.push_back(v);
   for (auto& [k, v] : channels) c.push_back(v);
@@ -155,13 +198,15 @@ bool indexable(const json& expected) {
   for (const char* need : {"ch", "chx", "mx", "rch", "rsh"}) {
     if (std::find(f.begin(), f.end(), need) == f.end()) return false;
   }
-  for (const auto& rec : expected["records"]) if (rec["type"] == "Message") return true;
+  for (const auto& rec : expected["records"])
+    if (rec["type"] == "Message") return true;
   return false;
 }
 
 TEST(Conformance, EveryStreamedAndIndexedCase) {
   const fs::path dir = fs::path(PIVOT_SHARED_DIR) / "conformance" / "mcap";
-  if (!fs::exists(dir)) GTEST_SKIP() << "conformance corpus not found at " << dir << " (a user's clone)";
+  if (!fs::exists(dir))
+    GTEST_SKIP() << "conformance corpus not found at " << dir << " (a user's clone)";
   int streamed_cases = 0, indexed_cases = 0;
   for (const auto& entry : fs::recursive_directory_iterator(dir)) {
     if (entry.path().extension() != ".mcap") continue;

@@ -92,14 +92,16 @@ TEST(Malformed, TruncatedRecordNamesItsOffset) {
   Record r;
   bool done = false;
   Status st;
-  while ((st = s.next(r, done)).is_ok() && !done) {}
+  while ((st = s.next(r, done)).is_ok() && !done) {
+  }
   expect_error(st, "at byte " + std::to_string(chunk));
   expect_error(st, "past the end of the file");
   // Cut inside the footer: the indexed reader finds no closing magic.
   Bytes no_footer(f.begin(), f.end() - 30);
   MemorySource short_src(no_footer);
   McapReader reader;
-  expect_error(reader.open(short_src), "bad closing magic at byte " + std::to_string(no_footer.size() - 8));
+  expect_error(reader.open(short_src),
+               "bad closing magic at byte " + std::to_string(no_footer.size() - 8));
 }
 
 TEST(Malformed, LengthPastTheEnd) {
@@ -107,7 +109,8 @@ TEST(Malformed, LengthPastTheEnd) {
   const std::size_t at = find_record(f, Opcode::kMetadata);
   const std::uint64_t huge = 1ull << 40;
   std::memcpy(f.data() + at + 1, &huge, 8);
-  expect_error(read_everything(f), "record at byte " + std::to_string(at) + " (opcode 12) has length 1099511627776, past the end");
+  expect_error(read_everything(f), "record at byte " + std::to_string(at) +
+                                       " (opcode 12) has length 1099511627776, past the end");
 }
 
 TEST(Malformed, FieldLengthPastTheRecord) {
@@ -115,7 +118,8 @@ TEST(Malformed, FieldLengthPastTheRecord) {
   const std::size_t at = find_record(f, Opcode::kMetadata);
   const std::uint32_t huge = 0xFFFFFFF0u;
   std::memcpy(f.data() + at + 9, &huge, 4);  // the name's length
-  expect_error(read_everything(f), "Metadata.name at byte " + std::to_string(at + 13) + ": length 4294967280 runs past the end of the record");
+  expect_error(read_everything(f), "Metadata.name at byte " + std::to_string(at + 13) +
+                                       ": length 4294967280 runs past the end of the record");
 }
 
 TEST(Malformed, BadChunkCrc) {
@@ -157,7 +161,8 @@ TEST(Malformed, UnknownCompression) {
   f[at + 9 + 28 + 4 + 3] = 'x';
   ReaderOptions no_crc;
   no_crc.check_crcs = false;
-  expect_error(read_everything(f, no_crc), "unknown compression \"zstx\" in chunk at byte " + std::to_string(at));
+  expect_error(read_everything(f, no_crc),
+               "unknown compression \"zstx\" in chunk at byte " + std::to_string(at));
 }
 
 TEST(Malformed, AbsurdUncompressedSize) {
@@ -167,7 +172,8 @@ TEST(Malformed, AbsurdUncompressedSize) {
   std::memcpy(f.data() + at + 9 + 16, &absurd, 8);
   ReaderOptions no_crc;
   no_crc.check_crcs = false;
-  expect_error(read_everything(f, no_crc), "absurd uncompressed_size 1125899906842624 in chunk at byte " + std::to_string(at));
+  expect_error(read_everything(f, no_crc),
+               "absurd uncompressed_size 1125899906842624 in chunk at byte " + std::to_string(at));
 }
 
 TEST(Malformed, CorruptCompressedData) {
@@ -179,7 +185,8 @@ TEST(Malformed, CorruptCompressedData) {
     no_crc.check_crcs = false;
     const Status s = read_everything(f, no_crc);
     ASSERT_FALSE(s.is_ok());
-    EXPECT_NE(s.message().find("in chunk at byte " + std::to_string(at)), std::string::npos) << s.message();
+    EXPECT_NE(s.message().find("in chunk at byte " + std::to_string(at)), std::string::npos)
+        << s.message();
   }
 }
 
@@ -222,7 +229,9 @@ TEST(Malformed, UnknownRecordsAndTrailingFieldsAreSkipped) {
   ASSERT_TRUE(r.open(src).is_ok());
   EXPECT_EQ(r.channels().at(1).topic, "/t");
   int n = 0;
-  ASSERT_TRUE(r.read_messages({}, [&](const MessageEvent& e) { return n += e.message.data[0], true; }).is_ok());
+  ASSERT_TRUE(r.read_messages({}, [&](const MessageEvent& e) {
+                 return n += e.message.data[0], true;
+               }).is_ok());
   EXPECT_EQ(n, 7);
 }
 

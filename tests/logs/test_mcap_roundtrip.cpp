@@ -44,8 +44,13 @@ Status write_scenario(McapWriter& w, std::size_t n, std::uint32_t seed, Written&
   std::vector<std::uint32_t> seq(3, 0);
   for (std::size_t i = 0; i < n; ++i) {
     const int c = channel(rng);
-    WrittenMessage m{out.channels[c].topic, out.channels[c].id, seq[c]++, 1000000000ull + i * 1000000ull + jitter(rng), 0,
-                     testing::random_bytes(rng, static_cast<std::size_t>(size(rng))), ""};
+    WrittenMessage m{out.channels[c].topic,
+                     out.channels[c].id,
+                     seq[c]++,
+                     1000000000ull + i * 1000000ull + jitter(rng),
+                     0,
+                     testing::random_bytes(rng, static_cast<std::size_t>(size(rng))),
+                     ""};
     m.publish_time = m.log_time + 17;
     PIVOT_RETURN_IF_ERROR(w.write({m.channel_id, m.sequence, m.log_time, m.publish_time, m.data}));
     out.content.messages.push_back(std::move(m));
@@ -69,7 +74,8 @@ Status write_scenario(McapWriter& w, std::size_t n, std::uint32_t seed, Written&
 }
 
 std::vector<WrittenMessage> in_log_time_order(std::vector<WrittenMessage> v) {
-  std::stable_sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.log_time < b.log_time; });
+  std::stable_sort(v.begin(), v.end(),
+                   [](const auto& a, const auto& b) { return a.log_time < b.log_time; });
   return v;
 }
 
@@ -94,10 +100,10 @@ void check_indexed(const ByteSource& src, const Written& w, bool expect_index) {
   const auto expected = in_log_time_order(w.content.messages);
   std::size_t i = 0;
   ASSERT_TRUE(r.read_messages({}, [&](const MessageEvent& e) {
-    if (i < expected.size()) expect_same(expected[i], e.message, e.channel);
-    ++i;
-    return true;
-  }).is_ok());
+                 if (i < expected.size()) expect_same(expected[i], e.message, e.channel);
+                 ++i;
+                 return true;
+               }).is_ok());
   EXPECT_EQ(i, expected.size());
 
   // Topic and time filters against a filter applied to the truth.
@@ -111,10 +117,10 @@ void check_indexed(const ByteSource& src, const Written& w, bool expect_index) {
   }
   i = 0;
   ASSERT_TRUE(r.read_messages(f, [&](const MessageEvent& e) {
-    if (i < want.size()) expect_same(want[i], e.message, e.channel);
-    ++i;
-    return true;
-  }).is_ok());
+                 if (i < want.size()) expect_same(want[i], e.message, e.channel);
+                 ++i;
+                 return true;
+               }).is_ok());
   EXPECT_EQ(i, want.size());
 
   if (!expect_index) return;
@@ -195,18 +201,21 @@ TEST_P(RoundTrip, EveryRecordTypeSurvives) {
 
 std::string variant_name(const ::testing::TestParamInfo<Variant>& info) {
   const char* c[] = {"none", "lz4", "zstd"};
-  return std::string(c[static_cast<int>(info.param.compression)]) + "_" + std::to_string(info.param.chunk_size) +
-         (info.param.chunked ? "_chunked" : "_unchunked");
+  return std::string(c[static_cast<int>(info.param.compression)]) + "_" +
+         std::to_string(info.param.chunk_size) + (info.param.chunked ? "_chunked" : "_unchunked");
 }
 
-INSTANTIATE_TEST_SUITE_P(AllCompressionsAndChunkSizes, RoundTrip,
-                         ::testing::Values(Variant{Compression::kNone, 1, true}, Variant{Compression::kNone, 4096, true},
-                                           Variant{Compression::kNone, 1 << 20, true}, Variant{Compression::kLz4, 1, true},
-                                           Variant{Compression::kLz4, 4096, true}, Variant{Compression::kLz4, 1 << 20, true},
-                                           Variant{Compression::kZstd, 1, true}, Variant{Compression::kZstd, 4096, true},
-                                           Variant{Compression::kZstd, 1 << 20, true}, Variant{Compression::kNone, 4096, false},
-                                           Variant{Compression::kNone, 1 << 20, false}),
-                         variant_name);
+INSTANTIATE_TEST_SUITE_P(
+    AllCompressionsAndChunkSizes, RoundTrip,
+    ::testing::Values(Variant{Compression::kNone, 1, true}, Variant{Compression::kNone, 4096, true},
+                      Variant{Compression::kNone, 1 << 20, true},
+                      Variant{Compression::kLz4, 1, true}, Variant{Compression::kLz4, 4096, true},
+                      Variant{Compression::kLz4, 1 << 20, true},
+                      Variant{Compression::kZstd, 1, true}, Variant{Compression::kZstd, 4096, true},
+                      Variant{Compression::kZstd, 1 << 20, true},
+                      Variant{Compression::kNone, 4096, false},
+                      Variant{Compression::kNone, 1 << 20, false}),
+    variant_name);
 
 TEST(RoundTrip, EmptyFileIsValidAndHasNoMessages) {
   for (bool chunked : {true, false}) {
@@ -270,9 +279,11 @@ TEST(RoundTrip, WriterRejectsBadDefinitions) {
   McapWriter w;
   ASSERT_TRUE(w.open(sink).is_ok());
   std::uint16_t id = 0;
-  EXPECT_NE(w.add_channel(3, "/x", "json", {}, id).message().find("unknown schema id 3"), std::string::npos);
+  EXPECT_NE(w.add_channel(3, "/x", "json", {}, id).message().find("unknown schema id 3"),
+            std::string::npos);
   ASSERT_TRUE(w.add_channel(0, "/x", "json", {}, id).is_ok());
-  EXPECT_NE(w.add_channel(0, "/x", "json", {}, id).message().find("already has a channel"), std::string::npos);
+  EXPECT_NE(w.add_channel(0, "/x", "json", {}, id).message().find("already has a channel"),
+            std::string::npos);
   EXPECT_NE(w.write({9, 0, 0, 0, {}}).message().find("unknown channel id 9"), std::string::npos);
   ASSERT_TRUE(w.close().is_ok());
 }
@@ -280,7 +291,9 @@ TEST(RoundTrip, WriterRejectsBadDefinitions) {
 // Files for the independent reader: one per compression, with a sidecar of the truth.
 TEST(RoundTrip, WritesLogsForTheIndependentReader) {
   for (Compression c : {Compression::kNone, Compression::kLz4, Compression::kZstd}) {
-    const std::string path = testing::log_dir() + "/roundtrip_" + std::string(c == Compression::kNone ? "none" : compression_name(c)) + ".mcap";
+    const std::string path = testing::log_dir() + "/roundtrip_" +
+                             std::string(c == Compression::kNone ? "none" : compression_name(c)) +
+                             ".mcap";
     McapWriter w;
     WriterOptions o;
     o.compression = c;

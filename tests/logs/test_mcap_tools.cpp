@@ -16,7 +16,7 @@ namespace {
 
 struct Fixture {
   std::string path;
-  std::vector<Bytes> payloads;             // message i's data; sequence == i
+  std::vector<Bytes> payloads;                      // message i's data; sequence == i
   std::vector<std::uint64_t> messages_after_chunk;  // cumulative, per chunk
 };
 
@@ -27,7 +27,9 @@ Fixture write_file(const std::string& name, Compression c, bool crcs = true, std
   o.compression = c;
   o.chunk_size = 2048;
   o.crcs = crcs;
-  o.on_chunk_written = [&](std::uint64_t, std::uint64_t messages) { fx.messages_after_chunk.push_back(messages); };
+  o.on_chunk_written = [&](std::uint64_t, std::uint64_t messages) {
+    fx.messages_after_chunk.push_back(messages);
+  };
   EXPECT_TRUE(w.open(fx.path, o).is_ok());
   std::uint16_t s = 0, a = 0, b = 0;
   EXPECT_TRUE(w.add_schema("S", "x", Bytes{1}, s).is_ok());
@@ -48,7 +50,8 @@ Bytes read_file(const std::string& path) {
   return Bytes(std::istreambuf_iterator<char>(in), {});
 }
 void write_bytes(const std::string& path, const Bytes& b) {
-  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+  std::ofstream(path, std::ios::binary)
+      .write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
 }
 
 std::size_t find_record(const Bytes& f, Opcode op, std::size_t from = 8) {
@@ -134,12 +137,14 @@ TEST(Recover, BringsBackEveryCompleteChunkAtEveryCut) {
     ASSERT_TRUE(full.open(fx.path).is_ok());
     const auto& chunks = full.chunk_indexes();
     ASSERT_EQ(chunks.size(), fx.messages_after_chunk.size());
-    const std::string cut_path = testing::scratch_dir() + "/tools_cut.bin", out = testing::scratch_dir() + "/tools_recovered.mcap";
+    const std::string cut_path = testing::scratch_dir() + "/tools_cut.bin",
+                      out = testing::scratch_dir() + "/tools_recovered.mcap";
     for (std::size_t cut = 8; cut <= f.size(); cut += 97) {
       write_bytes(cut_path, Bytes(f.begin(), f.begin() + static_cast<std::ptrdiff_t>(cut)));
       std::uint64_t expected = 0;
       for (std::size_t k = 0; k < chunks.size(); ++k) {
-        if (chunks[k].chunk_start_offset + chunks[k].chunk_length <= cut) expected = fx.messages_after_chunk[k];
+        if (chunks[k].chunk_start_offset + chunks[k].chunk_length <= cut)
+          expected = fx.messages_after_chunk[k];
       }
       RecoveryReport report;
       const Status s = recover_mcap(cut_path, out, report);
@@ -150,11 +155,12 @@ TEST(Recover, BringsBackEveryCompleteChunkAtEveryCut) {
       ASSERT_TRUE(r.open(out).is_ok());
       std::uint32_t next = 0;
       ASSERT_TRUE(r.read_messages({}, [&](const MessageEvent& e) {
-        EXPECT_EQ(e.message.sequence, next);
-        EXPECT_EQ(Bytes(e.message.data.begin(), e.message.data.end()), fx.payloads[next]);
-        ++next;
-        return true;
-      }).is_ok());
+                     EXPECT_EQ(e.message.sequence, next);
+                     EXPECT_EQ(Bytes(e.message.data.begin(), e.message.data.end()),
+                               fx.payloads[next]);
+                     ++next;
+                     return true;
+                   }).is_ok());
       EXPECT_EQ(next, expected);
       if (cut < f.size()) {
         EXPECT_FALSE(report.stopped_because.empty());

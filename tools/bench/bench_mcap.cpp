@@ -31,7 +31,8 @@ using Clock = std::chrono::steady_clock;
 // A sink into memory reserved up front, so the writer is timed, not vector growth.
 class PreallocatedSink final : public Sink {
  public:
-  explicit PreallocatedSink(std::size_t capacity) : buf_(new std::uint8_t[capacity]), cap_(capacity) {
+  explicit PreallocatedSink(std::size_t capacity)
+      : buf_(new std::uint8_t[capacity]), cap_(capacity) {
     std::memset(buf_.get(), 0, cap_);  // fault the pages in before timing
   }
   Status write(const std::uint8_t* p, std::size_t n) override {
@@ -134,7 +135,8 @@ struct Row {
 void print_row(const Row& r, double baseline_s) {
   const double mbs = static_cast<double>(r.bytes) / r.seconds / 1e6;
   if (baseline_s > 0) {
-    std::printf("  %-34s %9.0f MB/s   %5.1f%% of baseline\n", r.what.c_str(), mbs, 100.0 * baseline_s / r.seconds);
+    std::printf("  %-34s %9.0f MB/s   %5.1f%% of baseline\n", r.what.c_str(), mbs,
+                100.0 * baseline_s / r.seconds);
   } else {
     std::printf("  %-34s %9.0f MB/s   (baseline)\n", r.what.c_str(), mbs);
   }
@@ -147,17 +149,23 @@ int main(int argc, char** argv) {
   int trials = 7;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--mib") mib = std::strtoull(argv[i + 1], nullptr, 10);
-    else if (a == "--trials") trials = std::atoi(argv[i + 1]);
-    else if (a == "--message-bytes") message_bytes = std::strtoull(argv[i + 1], nullptr, 10);
-    else return std::fprintf(stderr, "bench_mcap: unknown option %s\n", a.c_str()), 2;
+    if (a == "--mib")
+      mib = std::strtoull(argv[i + 1], nullptr, 10);
+    else if (a == "--trials")
+      trials = std::atoi(argv[i + 1]);
+    else if (a == "--message-bytes")
+      message_bytes = std::strtoull(argv[i + 1], nullptr, 10);
+    else
+      return std::fprintf(stderr, "bench_mcap: unknown option %s\n", a.c_str()), 2;
   }
   const std::size_t chunk_size = 1 << 20;
   const auto payloads = make_payloads(mib << 20, message_bytes);
   std::size_t total = 0;
   for (const auto& p : payloads) total += p.size();
-  std::printf("bench_mcap: %zu messages of %zu bytes (%.0f MiB), chunks of %zu KiB, median of %d trials\n",
-              payloads.size(), message_bytes, static_cast<double>(total) / (1 << 20), chunk_size >> 10, trials);
+  std::printf(
+      "bench_mcap: %zu messages of %zu bytes (%.0f MiB), chunks of %zu KiB, median of %d trials\n",
+      payloads.size(), message_bytes, static_cast<double>(total) / (1 << 20), chunk_size >> 10,
+      trials);
   std::printf("cpu: %s; crc32 kernel: %s\n", cpu_model().c_str(),
               active_crc32_path() == Crc32Path::kVpclmul  ? "vpclmul (AVX-512)"
               : active_crc32_path() == Crc32Path::kPclmul ? "pclmul"
@@ -168,7 +176,8 @@ int main(int argc, char** argv) {
   std::memset(dst.get(), 0, total);
   const double memcpy_s = time_it(trials, [&] {
     std::size_t off = 0;
-    for (const auto& p : payloads) std::memcpy(dst.get() + off, p.data(), p.size()), off += p.size();
+    for (const auto& p : payloads)
+      std::memcpy(dst.get() + off, p.data(), p.size()), off += p.size();
   });
   const auto chunks = chunk_records(payloads, chunk_size);
   std::vector<Bytes> lz4_out(chunks.size()), zstd_out(chunks.size());
@@ -181,7 +190,8 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < chunks.size(); ++i) {
       lz4_out[i].resize(LZ4F_compressFrameBound(chunks[i].size(), &prefs));
       std::size_t n = LZ4F_compressBegin(lc, lz4_out[i].data(), lz4_out[i].size(), &prefs);
-      n += LZ4F_compressUpdate(lc, lz4_out[i].data() + n, lz4_out[i].size() - n, chunks[i].data(), chunks[i].size(), nullptr);
+      n += LZ4F_compressUpdate(lc, lz4_out[i].data() + n, lz4_out[i].size() - n, chunks[i].data(),
+                               chunks[i].size(), nullptr);
       n += LZ4F_compressEnd(lc, lz4_out[i].data() + n, lz4_out[i].size() - n, nullptr);
       lz4_out[i].resize(n);
     }
@@ -189,7 +199,8 @@ int main(int argc, char** argv) {
   const double zstd_s = time_it(trials, [&] {
     for (std::size_t i = 0; i < chunks.size(); ++i) {
       zstd_out[i].resize(ZSTD_compressBound(chunks[i].size()));
-      zstd_out[i].resize(ZSTD_compressCCtx(zc, zstd_out[i].data(), zstd_out[i].size(), chunks[i].data(), chunks[i].size(), 1));
+      zstd_out[i].resize(ZSTD_compressCCtx(zc, zstd_out[i].data(), zstd_out[i].size(),
+                                           chunks[i].data(), chunks[i].size(), 1));
     }
   });
   ZSTD_DCtx* zd = ZSTD_createDCtx();
@@ -223,14 +234,24 @@ int main(int argc, char** argv) {
       std::uint16_t ch = 0;
       (void)w.add_channel(0, "/cloud", "x-bench", {}, ch);
       std::uint32_t seq = 0;
-      for (const auto& p : payloads) (void)w.write({ch, seq, 1000ull * seq, 1000ull * seq, p}), ++seq;
+      for (const auto& p : payloads)
+        (void)w.write({ch, seq, 1000ull * seq, 1000ull * seq, p}), ++seq;
       if (!w.close().is_ok()) std::abort();
     });
-    const double base = c == Compression::kNone ? memcpy_s : c == Compression::kLz4 ? lz4_s : zstd_s;
-    const std::string name = std::string("mcap writer, ") + (c == Compression::kNone ? "uncompressed" : std::string(compression_name(c)));
-    if (c != Compression::kNone) print_row({std::string("raw ") + std::string(compression_name(c)) + " (same chunks)", base, total}, 0);
+    const double base = c == Compression::kNone  ? memcpy_s
+                        : c == Compression::kLz4 ? lz4_s
+                                                 : zstd_s;
+    const std::string name =
+        std::string("mcap writer, ") +
+        (c == Compression::kNone ? "uncompressed" : std::string(compression_name(c)));
+    if (c != Compression::kNone)
+      print_row(
+          {std::string("raw ") + std::string(compression_name(c)) + " (same chunks)", base, total},
+          0);
     print_row({name, w_s, total}, base);
-    std::printf("  %-34s %9.2f (file %zu bytes)\n", "  compression ratio", static_cast<double>(total) / static_cast<double>(sink.bytes().size()), sink.bytes().size());
+    std::printf("  %-34s %9.2f (file %zu bytes)\n", "  compression ratio",
+                static_cast<double>(total) / static_cast<double>(sink.bytes().size()),
+                sink.bytes().size());
 
     // Read back what was just written: indexed, all messages in log-time order.
     const Bytes file(sink.bytes().begin(), sink.bytes().end());
@@ -240,19 +261,29 @@ int main(int argc, char** argv) {
       McapReader r;
       if (!r.open(src).is_ok()) std::abort();
       seen = 0;
-      (void)r.read_messages({}, [&](const MessageEvent& e) { return seen += e.message.data.size(), true; });
+      (void)r.read_messages(
+          {}, [&](const MessageEvent& e) { return seen += e.message.data.size(), true; });
     });
-    const double rbase = c == Compression::kNone ? memcpy_s : c == Compression::kLz4 ? unlz4_s : unzstd_s;
-    if (c != Compression::kNone) print_row({std::string("raw ") + std::string(compression_name(c)) + " decompress", rbase, total}, 0);
-    print_row({"mcap indexed reader" + std::string(seen == total ? "" : " (MISMATCH)"), r_s, total}, rbase);
+    const double rbase = c == Compression::kNone  ? memcpy_s
+                         : c == Compression::kLz4 ? unlz4_s
+                                                  : unzstd_s;
+    if (c != Compression::kNone)
+      print_row(
+          {std::string("raw ") + std::string(compression_name(c)) + " decompress", rbase, total},
+          0);
+    print_row({"mcap indexed reader" + std::string(seen == total ? "" : " (MISMATCH)"), r_s, total},
+              rbase);
     std::printf("\n");
   }
-  ZSTD_freeCCtx(zc), ZSTD_freeDCtx(zd), LZ4F_freeCompressionContext(lc), LZ4F_freeDecompressionContext(ld);
+  ZSTD_freeCCtx(zc), ZSTD_freeDCtx(zd), LZ4F_freeCompressionContext(lc),
+      LZ4F_freeDecompressionContext(ld);
 
   // CRC-32 kernels on 1 MiB pieces of the same payload bytes.
   std::printf("crc32 (1 MiB buffers)\n");
   const std::pair<Crc32Path, const char*> paths[] = {
-      {Crc32Path::kReference, "reference slice-by-16"}, {Crc32Path::kPclmul, "pclmul"}, {Crc32Path::kVpclmul, "vpclmul (AVX-512)"}};
+      {Crc32Path::kReference, "reference slice-by-16"},
+      {Crc32Path::kPclmul, "pclmul"},
+      {Crc32Path::kVpclmul, "vpclmul (AVX-512)"}};
   double ref_s = 0;
   for (const auto& [path, name] : paths) {
     if (!set_crc32_path(path)) {

@@ -2,7 +2,6 @@
 // data (a shelf, a sugar box sliding along its floor, a sampled point cloud, scene markers) through
 // the real recorder, then prints the log's summary.
 #include <CLI/CLI.hpp>
-
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -46,8 +45,8 @@ void set_pose(foxglove::Pose* p, double x, double y, double z) {
   p->mutable_orientation()->set_w(1.0);
 }
 
-// The shelf's floor, side walls and back wall in the shelf frame S (origin at the floor's top centre,
-// x along the opening, y into the shelf, z up).
+// The shelf's floor, side walls and back wall in the shelf frame S (origin at the floor's top
+// centre, x along the opening, y into the shelf, z up).
 std::vector<Box> shelf_boxes() {
   const double l = kShelfLength, d = kShelfDepth, h = kShelfHeight;
   return {{"floor", {0, d / 2, -kBottom / 2}, {l + 2 * kWall, d + kWall, kBottom}},
@@ -63,13 +62,16 @@ void sample_box(const Box& b, int n, std::mt19937& rng, double noise, std::vecto
   for (int i = 0; i < n; ++i) {
     double p[3] = {u(rng) * b.size[0], u(rng) * b.size[1], u(rng) * b.size[2]};
     const int face = i % 2;  // top face or front face
-    if (face == 0) p[2] = b.size[2] / 2;
-    else p[1] = -b.size[1] / 2;
+    if (face == 0)
+      p[2] = b.size[2] / 2;
+    else
+      p[1] = -b.size[1] / 2;
     for (int k = 0; k < 3; ++k) xyz.push_back(static_cast<float>(b.center[k] + p[k] + g(rng)));
   }
 }
 
-foxglove::PointCloud make_cloud(const std::vector<Box>& boxes, std::mt19937& rng, std::uint64_t t_ns) {
+foxglove::PointCloud make_cloud(const std::vector<Box>& boxes, std::mt19937& rng,
+                                std::uint64_t t_ns) {
   std::vector<float> xyz;
   for (const Box& b : boxes) sample_box(b, 1500, rng, 0.001, xyz);
   foxglove::PointCloud cloud;
@@ -84,18 +86,22 @@ foxglove::PointCloud make_cloud(const std::vector<Box>& boxes, std::mt19937& rng
     f->set_offset(4 * k);
     f->set_type(foxglove::PackedElementField::FLOAT32);
   }
-  cloud.set_data(std::string(reinterpret_cast<const char*>(xyz.data()), xyz.size() * sizeof(float)));
+  cloud.set_data(
+      std::string(reinterpret_cast<const char*>(xyz.data()), xyz.size() * sizeof(float)));
   return cloud;
 }
 
 void add_cube(foxglove::SceneEntity* e, const Box& b, double r, double g, double bl, double a) {
   auto* c = e->add_cubes();
   set_pose(c->mutable_pose(), b.center[0], b.center[1], b.center[2]);
-  c->mutable_size()->set_x(b.size[0]), c->mutable_size()->set_y(b.size[1]), c->mutable_size()->set_z(b.size[2]);
-  c->mutable_color()->set_r(r), c->mutable_color()->set_g(g), c->mutable_color()->set_b(bl), c->mutable_color()->set_a(a);
+  c->mutable_size()->set_x(b.size[0]), c->mutable_size()->set_y(b.size[1]),
+      c->mutable_size()->set_z(b.size[2]);
+  c->mutable_color()->set_r(r), c->mutable_color()->set_g(g), c->mutable_color()->set_b(bl),
+      c->mutable_color()->set_a(a);
 }
 
-foxglove::SceneUpdate make_scene(const std::vector<Box>& shelf, const Box& object, std::uint64_t t_ns) {
+foxglove::SceneUpdate make_scene(const std::vector<Box>& shelf, const Box& object,
+                                 std::uint64_t t_ns) {
   foxglove::SceneUpdate update;
   auto* s = update.add_entities();
   set_timestamp(s->mutable_timestamp(), t_ns);
@@ -108,13 +114,17 @@ foxglove::SceneUpdate make_scene(const std::vector<Box>& shelf, const Box& objec
   o->set_id("object");
   add_cube(o, object, 0.9, 0.8, 0.2, 1.0);
   auto* arrow = o->add_arrows();  // the push direction, from the fingertip's side
-  set_pose(arrow->mutable_pose(), object.center[0] - object.size[0] / 2 - 0.08, object.center[1], object.center[2]);
-  arrow->set_shaft_length(0.05), arrow->set_shaft_diameter(0.006), arrow->set_head_length(0.02), arrow->set_head_diameter(0.012);
-  arrow->mutable_color()->set_r(0.1), arrow->mutable_color()->set_g(0.8), arrow->mutable_color()->set_a(1.0);
+  set_pose(arrow->mutable_pose(), object.center[0] - object.size[0] / 2 - 0.08, object.center[1],
+           object.center[2]);
+  arrow->set_shaft_length(0.05), arrow->set_shaft_diameter(0.006), arrow->set_head_length(0.02),
+      arrow->set_head_diameter(0.012);
+  arrow->mutable_color()->set_r(0.1), arrow->mutable_color()->set_g(0.8),
+      arrow->mutable_color()->set_a(1.0);
   auto* text = o->add_texts();
   set_pose(text->mutable_pose(), object.center[0], object.center[1], object.center[2] + 0.06);
   text->set_billboard(true), text->set_font_size(0.02), text->set_text("sugar box (synthetic)");
-  text->mutable_color()->set_r(1), text->mutable_color()->set_g(1), text->mutable_color()->set_b(1), text->mutable_color()->set_a(1);
+  text->mutable_color()->set_r(1), text->mutable_color()->set_g(1), text->mutable_color()->set_b(1),
+      text->mutable_color()->set_a(1);
   return update;
 }
 
@@ -123,12 +133,15 @@ foxglove::FrameTransforms make_transforms(const Box& object, double shelf_yaw, s
   auto* ws = tfs.add_transforms();
   set_timestamp(ws->mutable_timestamp(), t_ns);
   ws->set_parent_frame_id("world"), ws->set_child_frame_id("shelf");
-  ws->mutable_translation()->set_x(0.0), ws->mutable_translation()->set_y(0.45), ws->mutable_translation()->set_z(0.1);
-  ws->mutable_rotation()->set_z(std::sin(shelf_yaw / 2)), ws->mutable_rotation()->set_w(std::cos(shelf_yaw / 2));
+  ws->mutable_translation()->set_x(0.0), ws->mutable_translation()->set_y(0.45),
+      ws->mutable_translation()->set_z(0.1);
+  ws->mutable_rotation()->set_z(std::sin(shelf_yaw / 2)),
+      ws->mutable_rotation()->set_w(std::cos(shelf_yaw / 2));
   auto* so = tfs.add_transforms();
   set_timestamp(so->mutable_timestamp(), t_ns);
   so->set_parent_frame_id("shelf"), so->set_child_frame_id("object");
-  so->mutable_translation()->set_x(object.center[0]), so->mutable_translation()->set_y(object.center[1]);
+  so->mutable_translation()->set_x(object.center[0]),
+      so->mutable_translation()->set_y(object.center[1]);
   so->mutable_translation()->set_z(object.center[2]);
   so->mutable_rotation()->set_w(1.0);
   return tfs;
@@ -151,14 +164,19 @@ void run_demo(const std::string& out, std::uint64_t seed) {
   kv->set_key("content"), kv->set_value("synthetic demonstration data; the simulator replaces it");
   set_timestamp(info.mutable_start_time(), 0);
   check(rec.write("/run/info", info, 0), "demo");
-  check(rec.metadata({"scene", {{"shelf_length_m", std::to_string(kShelfLength)}, {"shelf_depth_m", std::to_string(kShelfDepth)},
-                                {"shelf_height_m", std::to_string(kShelfHeight)}, {"object", "sugar box"},
-                                {"seed", std::to_string(seed)}}}), "demo");
+  check(rec.metadata({"scene",
+                      {{"shelf_length_m", std::to_string(kShelfLength)},
+                       {"shelf_depth_m", std::to_string(kShelfDepth)},
+                       {"shelf_height_m", std::to_string(kShelfHeight)},
+                       {"object", "sugar box"},
+                       {"seed", std::to_string(seed)}}}),
+        "demo");
 
   const std::vector<Box> shelf = shelf_boxes();
   Box object{"object", {-0.12, 0.08, kBox[2] / 2}, {kBox[0], kBox[1], kBox[2]}};
   for (int step = 0; step < kSteps; ++step) {
-    const std::uint64_t t = static_cast<std::uint64_t>(step) * static_cast<std::uint64_t>(kDt * 1e9);
+    const std::uint64_t t =
+        static_cast<std::uint64_t>(step) * static_cast<std::uint64_t>(kDt * 1e9);
     object.center[0] = -0.12 + 0.002 * step;  // slides 2 cm/s along the opening
     std::vector<Box> visible = shelf;
     visible.push_back(object);
@@ -169,13 +187,18 @@ void run_demo(const std::string& out, std::uint64_t seed) {
       foxglove::Log line;
       set_timestamp(line.mutable_timestamp(), t);
       line.set_level(foxglove::Log::INFO), line.set_name("demo");
-      line.set_message("step " + std::to_string(step) + ": object at x = " + std::to_string(object.center[0]) + " m");
+      line.set_message("step " + std::to_string(step) +
+                       ": object at x = " + std::to_string(object.center[0]) + " m");
       check(rec.write("/log", line, t), "demo");
     }
   }
-  const std::string scene_json = "{\"shelf\":{\"length\":" + std::to_string(kShelfLength) + ",\"depth\":" + std::to_string(kShelfDepth) +
-                                 ",\"height\":" + std::to_string(kShelfHeight) + "},\"seed\":" + std::to_string(seed) + "}";
-  check(rec.attach({0, 0, "scene.json", "application/json", logs::Bytes(scene_json.begin(), scene_json.end()), 0}), "demo");
+  const std::string scene_json = "{\"shelf\":{\"length\":" + std::to_string(kShelfLength) +
+                                 ",\"depth\":" + std::to_string(kShelfDepth) +
+                                 ",\"height\":" + std::to_string(kShelfHeight) +
+                                 "},\"seed\":" + std::to_string(seed) + "}";
+  check(rec.attach({0, 0, "scene.json", "application/json",
+                    logs::Bytes(scene_json.begin(), scene_json.end()), 0}),
+        "demo");
   check(rec.close(), "demo");
   std::printf("wrote %s\n", out.c_str());
 }
@@ -185,7 +208,8 @@ void run_demo(const std::string& out, std::uint64_t seed) {
 void add_demo_command(CLI::App& app) {
   auto out = std::make_shared<std::string>("demo.mcap");
   auto seed = std::make_shared<std::uint64_t>(1);
-  CLI::App* demo = app.add_subcommand("demo", "Write a demonstration log of synthetic shelf data and print its summary");
+  CLI::App* demo = app.add_subcommand(
+      "demo", "Write a demonstration log of synthetic shelf data and print its summary");
   demo->add_option("--out,-o", *out, "MCAP file to write")->capture_default_str();
   demo->add_option("--seed", *seed, "random seed")->capture_default_str();
   demo->callback([out, seed] {

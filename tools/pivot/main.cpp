@@ -1,13 +1,14 @@
 // pivot: one command line for the whole system (`pivot --help`).
 #include <CLI/CLI.hpp>
-
 #include <cstdio>
 #include <exception>
 
 #include "commands.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{"pivot: contact-rich manipulation in tight spaces (perception, HFVC skills, planner, simulator, logs)"};
+  CLI::App app{
+      "pivot: contact-rich manipulation in tight spaces (perception, HFVC skills, planner, "
+      "simulator, logs)"};
   app.require_subcommand(1);
   pivot::tools::add_demo_command(app);
   pivot::tools::add_log_commands(app);

@@ -55,8 +55,8 @@ class MemorySource final : public ByteSource {
 };
 
 struct ReaderOptions {
-  bool check_crcs = true;                       // chunk, data-section, summary and attachment CRCs
-  std::uint64_t max_record_size = 1ull << 32;   // larger records are refused as absurd
+  bool check_crcs = true;                      // chunk, data-section, summary and attachment CRCs
+  std::uint64_t max_record_size = 1ull << 32;  // larger records are refused as absurd
   std::uint64_t max_chunk_uncompressed_size = 1ull << 30;
 };
 
@@ -86,8 +86,8 @@ class McapStreamReader {
 };
 
 struct ReadMessagesOptions {
-  std::vector<std::string> topics;  // empty: all
-  std::uint64_t start_time = 0;     // log time, inclusive
+  std::vector<std::string> topics;      // empty: all
+  std::uint64_t start_time = 0;         // log time, inclusive
   std::uint64_t end_time = UINT64_MAX;  // log time, exclusive
 };
 
@@ -117,8 +117,12 @@ class McapReader {
   [[nodiscard]] const std::map<std::uint16_t, Channel>& channels() const { return channels_; }
   [[nodiscard]] const std::optional<Statistics>& statistics() const { return statistics_; }
   [[nodiscard]] const std::vector<ChunkIndex>& chunk_indexes() const { return chunk_indexes_; }
-  [[nodiscard]] const std::vector<AttachmentIndex>& attachment_indexes() const { return attachment_indexes_; }
-  [[nodiscard]] const std::vector<MetadataIndex>& metadata_indexes() const { return metadata_indexes_; }
+  [[nodiscard]] const std::vector<AttachmentIndex>& attachment_indexes() const {
+    return attachment_indexes_;
+  }
+  [[nodiscard]] const std::vector<MetadataIndex>& metadata_indexes() const {
+    return metadata_indexes_;
+  }
 
   // Calls `on_message` for each message that matches, in log-time order (ties in file order);
   // returning false from it stops early.

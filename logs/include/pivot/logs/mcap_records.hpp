@@ -176,9 +176,9 @@ struct UnknownRecord {
   Bytes data;
 };
 
-using Record = std::variant<Header, Footer, Schema, Channel, Message, Chunk, MessageIndex, ChunkIndex,
-                            Attachment, AttachmentIndex, Statistics, Metadata, MetadataIndex,
-                            SummaryOffset, DataEnd, UnknownRecord>;
+using Record = std::variant<Header, Footer, Schema, Channel, Message, Chunk, MessageIndex,
+                            ChunkIndex, Attachment, AttachmentIndex, Statistics, Metadata,
+                            MetadataIndex, SummaryOffset, DataEnd, UnknownRecord>;
 
 // The record's name as the MCAP specification spells it ("ChunkIndex").
 [[nodiscard]] std::string_view record_name(const Record& record);

@@ -13,7 +13,7 @@ namespace pivot::logs {
 
 struct ChannelSummary {
   Channel channel;
-  std::string schema_name;      // empty when schemaless
+  std::string schema_name;  // empty when schemaless
   std::string schema_encoding;
   std::uint64_t message_count = 0;
 };

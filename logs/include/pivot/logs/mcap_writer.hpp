@@ -1,7 +1,7 @@
 // MCAP writer: header, schemas, channels, messages in (optionally compressed) chunks with a message
 // index per channel after each chunk, attachments, metadata, and the summary section with offsets
-// and CRCs. Completed chunks are handed to the sink as they close, so a process killed mid-run leaves
-// a file whose completed chunks `recover_mcap` brings back.
+// and CRCs. Completed chunks are handed to the sink as they close, so a process killed mid-run
+// leaves a file whose completed chunks `recover_mcap` brings back.
 #pragma once
 
 #include <cstdint>
@@ -24,7 +24,8 @@ class Sink {
   virtual Status finish() = 0;
 };
 
-// A file, written with write(2) so every handed-over byte is in the kernel at once (survives SIGKILL).
+// A file, written with write(2) so every handed-over byte is in the kernel at once (survives
+// SIGKILL).
 class FileSink final : public Sink {
  public:
   FileSink() = default;
@@ -58,21 +59,21 @@ class MemorySink final : public Sink {
 };
 
 struct WriterOptions {
-  std::string profile;           // MCAP profile; pivot's logs leave it empty
+  std::string profile;  // MCAP profile; pivot's logs leave it empty
   std::string library = "pivot";
-  bool chunked = true;           // messages, schemas and channels go into chunks
+  bool chunked = true;                 // messages, schemas and channels go into chunks
   std::uint64_t chunk_size = 1 << 20;  // a chunk closes once its records reach this many bytes
   Compression compression = Compression::kZstd;
-  int compression_level = 0;     // 0: the library's fast default (zstd 1, lz4 fast)
-  bool message_indexes = true;   // one MessageIndex per channel after each chunk
+  int compression_level = 0;    // 0: the library's fast default (zstd 1, lz4 fast)
+  bool message_indexes = true;  // one MessageIndex per channel after each chunk
   bool chunk_indexes = true;
   bool attachment_indexes = true;
   bool metadata_indexes = true;
   bool statistics = true;
-  bool repeat_schemas = true;    // schemas again in the summary
+  bool repeat_schemas = true;  // schemas again in the summary
   bool repeat_channels = true;
   bool summary_offsets = true;
-  bool crcs = true;              // chunk, data-section, summary and attachment CRCs (0 when off)
+  bool crcs = true;  // chunk, data-section, summary and attachment CRCs (0 when off)
   // Called after each chunk (and its message indexes) reached the sink: messages written so far.
   std::function<void(std::uint64_t chunks, std::uint64_t messages)> on_chunk_written;
 };

@@ -20,8 +20,8 @@ class Message;
 
 namespace pivot::logs {
 
-// The serialized google.protobuf.FileDescriptorSet of `descriptor`'s file and everything it imports,
-// dependencies first, as MCAP's "protobuf" schema encoding asks.
+// The serialized google.protobuf.FileDescriptorSet of `descriptor`'s file and everything it
+// imports, dependencies first, as MCAP's "protobuf" schema encoding asks.
 [[nodiscard]] Bytes file_descriptor_set(const google::protobuf::Descriptor& descriptor);
 
 // Not copyable or movable (owns the writer). Times are nanoseconds of log (simulated) time.
@@ -37,9 +37,10 @@ class Recorder {
 
   // Writes `message` on `topic`; the first write on a topic creates its channel. Writing another
   // message type on an existing topic is an error naming both types.
-  Status write(std::string_view topic, const google::protobuf::Message& message, std::uint64_t log_time_ns);
-  Status write(std::string_view topic, const google::protobuf::Message& message, std::uint64_t log_time_ns,
-               std::uint64_t publish_time_ns);
+  Status write(std::string_view topic, const google::protobuf::Message& message,
+               std::uint64_t log_time_ns);
+  Status write(std::string_view topic, const google::protobuf::Message& message,
+               std::uint64_t log_time_ns, std::uint64_t publish_time_ns);
   Status attach(const Attachment& attachment) { return writer_.write_attachment(attachment); }
   Status metadata(const Metadata& metadata) { return writer_.write_metadata(metadata); }
   Status close() { return writer_.close(); }
@@ -52,7 +53,8 @@ class Recorder {
     std::string type;
     std::uint32_t sequence = 0;
   };
-  Status channel_for(std::string_view topic, const google::protobuf::Descriptor& d, TopicState*& out);
+  Status channel_for(std::string_view topic, const google::protobuf::Descriptor& d,
+                     TopicState*& out);
 
   McapWriter writer_;
   std::map<std::string, TopicState, std::less<>> topics_;

@@ -31,8 +31,8 @@ class [[nodiscard]] Status {
 }  // namespace pivot::logs
 
 // Returns early from the calling function when `expr` yields an error Status.
-#define PIVOT_RETURN_IF_ERROR(expr)              \
-  do {                                           \
-    ::pivot::logs::Status pivot_status_ = (expr); \
+#define PIVOT_RETURN_IF_ERROR(expr)                   \
+  do {                                                \
+    ::pivot::logs::Status pivot_status_ = (expr);     \
     if (!pivot_status_.is_ok()) return pivot_status_; \
   } while (0)
