@@ -18,6 +18,13 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 find_package(Protobuf REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(embree 3 REQUIRED)
+find_package(urdfdom REQUIRED)
+find_package(PNG REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET GLOBAL osmesa)
 
 # Our own targets build warning-free; third-party headers come in as SYSTEM includes.
 function(pivot_target_defaults target)
@@ -25,6 +32,7 @@ function(pivot_target_defaults target)
 endfunction()
 
 add_subdirectory(logs)
+add_subdirectory(sim)
 add_subdirectory(tools)
 
 if(PIVOT_BUILD_TESTS)

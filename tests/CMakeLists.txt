@@ -1,9 +1,8 @@
 # One test executable per source file under test; logs tests also run under ASan/UBSan.
 find_package(GTest REQUIRED)
-find_package(nlohmann_json REQUIRED)
 
 set(PIVOT_TEST_LOG_DIR ${CMAKE_BINARY_DIR}/test-logs)
-file(MAKE_DIRECTORY ${PIVOT_TEST_LOG_DIR})
+file(MAKE_DIRECTORY ${PIVOT_TEST_LOG_DIR} ${CMAKE_BINARY_DIR}/test-scratch)
 get_filename_component(PIVOT_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
 
 function(pivot_test name)
@@ -13,7 +12,8 @@ function(pivot_test name)
   target_compile_definitions(${name} PRIVATE
     PIVOT_TEST_LOG_DIR="${PIVOT_TEST_LOG_DIR}"
     PIVOT_SHARED_DIR="${PIVOT_SHARED_DIR}"
-    PIVOT_BINARY="$<TARGET_FILE:pivot>")
+    PIVOT_BINARY="$<TARGET_FILE:pivot>"
+    PIVOT_TEST_SCRATCH_DIR="${CMAKE_BINARY_DIR}/test-scratch")
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/logs/src ${CMAKE_CURRENT_SOURCE_DIR})
   pivot_target_defaults(${name})
   add_test(NAME ${name} COMMAND ${name})
@@ -30,8 +30,16 @@ pivot_test(test_mcap_kill SOURCES logs/test_mcap_kill.cpp LIBS pivot_logs nlohma
 pivot_test(test_recorder SOURCES logs/test_recorder.cpp LIBS pivot_schemas nlohmann_json::nlohmann_json LABELS logs)
 add_dependencies(test_mcap_kill pivot)
 
+# The simulator.
+pivot_test(test_scene SOURCES sim/test_scene.cpp LIBS pivot_sim nlohmann_json::nlohmann_json LABELS sim)
+pivot_test(test_robot SOURCES sim/test_robot.cpp LIBS pivot_sim urdfdom::urdfdom_model LABELS sim)
+pivot_test(test_depth_camera SOURCES sim/test_depth_camera.cpp LIBS pivot_sim embree LABELS sim)
+pivot_test(test_point_cloud SOURCES sim/test_point_cloud.cpp LIBS pivot_sim embree LABELS sim)
+pivot_test(test_render SOURCES sim/test_render.cpp LIBS pivot_sim PkgConfig::OSMESA PNG::PNG LABELS sim)
+pivot_test(test_capture SOURCES sim/test_capture.cpp LIBS pivot_sim pivot_schemas LABELS sim)
+
 # Logs written by the tests above are read back by the MCAP project's own TypeScript reader.
-set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder PROPERTIES FIXTURES_SETUP test_logs)
+set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_capture PROPERTIES FIXTURES_SETUP test_logs)
 add_test(NAME node_independent_reader
   COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/node/read_logs.mjs ${PIVOT_TEST_LOG_DIR})
 set_tests_properties(node_independent_reader PROPERTIES FIXTURES_REQUIRED test_logs LABELS logs)
@@ -41,5 +49,5 @@ add_test(NAME cli_help COMMAND pivot --help)
 add_test(NAME cli_log_help COMMAND pivot log info --help)
 set_tests_properties(cli_help cli_log_help PROPERTIES PASS_REGULAR_EXPRESSION "Usage")
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_errors.sh $<TARGET_FILE:pivot> ${CMAKE_BINARY_DIR}/test-scratch/cli)
-add_test(NAME cli_demo COMMAND sh -c "$<TARGET_FILE:pivot> demo --out ${PIVOT_TEST_LOG_DIR}/demo.mcap && $<TARGET_FILE:pivot> log validate ${PIVOT_TEST_LOG_DIR}/demo.mcap && $<TARGET_FILE:pivot> log cat ${PIVOT_TEST_LOG_DIR}/demo.mcap --topic /log")
-set_tests_properties(cli_demo PROPERTIES PASS_REGULAR_EXPRESSION "step 40: object at x" FIXTURES_SETUP test_logs)
+add_test(NAME cli_demo COMMAND sh -c "$<TARGET_FILE:pivot> demo --out ${PIVOT_TEST_LOG_DIR}/demo.mcap --png-dir ${CMAKE_BINARY_DIR}/test-scratch/demo && $<TARGET_FILE:pivot> log validate ${PIVOT_TEST_LOG_DIR}/demo.mcap && $<TARGET_FILE:pivot> log cat ${PIVOT_TEST_LOG_DIR}/demo.mcap --topic /truth/object")
+set_tests_properties(cli_demo PROPERTIES PASS_REGULAR_EXPRESSION "/truth/object .*orientation" FIXTURES_SETUP test_logs)

@@ -9,10 +9,11 @@ root="$(cd "$here/.." && pwd)"
 # One list: build tools, then libraries by the part that needs them (docs/dependencies.md says why).
 packages=(
   build-essential cmake ninja-build pkg-config
-  libzstd-dev liblz4-dev libprotobuf-dev protobuf-compiler libcli11-dev
+  libzstd-dev liblz4-dev libprotobuf-dev protobuf-compiler libcli11-dev nlohmann-json3-dev
+  libeigen3-dev libembree-dev liburdfdom-dev libosmesa6-dev libpng-dev
 )
 test_packages=(
-  libgtest-dev libgmock-dev nlohmann-json3-dev nodejs npm
+  libgtest-dev libgmock-dev nodejs npm
 )
 
 want_tests=0

@@ -37,7 +37,7 @@ expect_error "bad closing magic" log info "$dir/cut.mcap"
 expect_error "CRC mismatch" log validate "$dir/flipped.mcap"
 expect_error "IN and OUT must differ" log recover "$dir/cut.mcap" "$dir/cut.mcap"
 expect_error "--seed" demo --seed notanumber
-expect_error "cannot create" demo --out /nonexistent-dir/x.mcap
+expect_error "cannot create /proc/x.mcap" demo --out /proc/x.mcap
 
 # Recovering the cut file works and the result validates.
 if "$pivot" log recover "$dir/cut.mcap" "$dir/recovered.mcap" >/dev/null && "$pivot" log validate "$dir/recovered.mcap" >/dev/null; then

@@ -3,3 +3,7 @@ add_executable(bench_mcap bench_mcap.cpp)
 target_link_libraries(bench_mcap PRIVATE pivot_logs PkgConfig::ZSTD PkgConfig::LZ4)
 target_include_directories(bench_mcap PRIVATE ${CMAKE_SOURCE_DIR}/logs/src)
 pivot_target_defaults(bench_mcap)
+
+add_executable(bench_depth bench_depth.cpp)
+target_link_libraries(bench_depth PRIVATE pivot_sim embree)
+pivot_target_defaults(bench_depth)

@@ -8,6 +8,10 @@ namespace CLI {
 class App;
 }  // namespace CLI
 
+namespace pivot::sim {
+struct Scene;
+}  // namespace pivot::sim
+
 namespace pivot::tools {
 
 // Thrown by a subcommand for a user-facing failure; main prints it on one line and exits 1.
@@ -17,6 +21,11 @@ struct CommandError : std::runtime_error {
 
 void add_log_commands(CLI::App& app);
 void add_demo_command(CLI::App& app);
+void add_sim_commands(CLI::App& app);
+
+// Captures `scene`, logs it to `out` and writes its debug images into `png_dir` (if not empty).
+void write_scene_log(const pivot::sim::Scene& scene, const std::string& out,
+                     const std::string& png_dir);
 
 // Prints what `pivot log info` prints.
 void print_log_summary(const std::string& path);

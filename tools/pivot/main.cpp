@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   pivot::tools::add_demo_command(app);
   pivot::tools::add_log_commands(app);
+  pivot::tools::add_sim_commands(app);
   // CLI11 would report a mistyped command as a missing one; name it instead.
   if (argc > 1 && argv[1][0] != '-') {
     try {

@@ -1,0 +1,23 @@
+# pivot_sim: scenes, the robot model (urdfdom), Embree depth cameras and clouds, the OSMesa debug
+# renderer, and the scene capture that logs it all.
+
+add_library(pivot_sim
+  src/shapes.cpp
+  src/camera_model.cpp
+  src/scene.cpp
+  src/scene_file.cpp
+  src/robot.cpp
+  src/depth_camera.cpp
+  src/point_cloud.cpp
+  src/png.cpp
+  src/gl_context_osmesa.cpp
+  src/render.cpp
+  src/capture.cpp
+  src/scene_log.cpp
+)
+target_include_directories(pivot_sim PUBLIC include)
+target_link_libraries(pivot_sim
+  PUBLIC pivot_logs Eigen3::Eigen
+  PRIVATE pivot_schemas embree urdfdom::urdfdom_model PNG::PNG PkgConfig::OSMESA nlohmann_json::nlohmann_json Threads::Threads)
+target_compile_definitions(pivot_sim PUBLIC PIVOT_SIM_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+pivot_target_defaults(pivot_sim)

@@ -1,0 +1,40 @@
+// Capturing a scene as the rig sees it: every camera's depth and label image by ray casting the
+// shelf, the objects and the robot's links, the fused world-frame cloud, and debug images.
+#pragma once
+
+#include <vector>
+
+#include "pivot/sim/depth_camera.hpp"
+#include "pivot/sim/png.hpp"
+#include "pivot/sim/point_cloud.hpp"
+#include "pivot/sim/scene.hpp"
+
+namespace pivot::sim {
+
+struct CaptureOptions {
+  int threads = 2;            // ray-casting threads
+  double crop_margin = 0.03;  // metres around the shelf's outer box kept in the fused cloud
+  double voxel_size = 0.003;  // metres; 0 keeps every point
+};
+
+struct SceneCapture {
+  std::vector<Body> bodies;       // what was ray cast: shelf boards, objects, robot links
+  std::vector<DepthImage> depth;  // one per scene camera, in scene order
+  PointCloud fused;               // all cameras, world frame, cropped and downsampled
+  CloudStats deprojection, cropping, downsampling;
+};
+
+// The robot's links as world-placed bodies at the scene's configuration (none without a robot).
+Status robot_bodies(const SceneRobot& robot, std::vector<Body>& out);
+
+// Ray casts every camera (noise as the scene says, seeded from scene.seed) and fuses the clouds.
+Status capture_scene(const Scene& scene, const CaptureOptions& options, SceneCapture& out);
+
+// One debug image per camera: the bodies, the fused cloud coloured by label, the object's pose.
+Status render_debug_images(const Scene& scene, const SceneCapture& capture,
+                           std::vector<RgbaImage>& out);
+
+// The colour a label is drawn in.
+[[nodiscard]] std::array<float, 4> label_colour(Label label);
+
+}  // namespace pivot::sim

@@ -1,0 +1,133 @@
+#include "pivot/sim/capture.hpp"
+
+#include "pivot/sim/render.hpp"
+#include "pivot/sim/robot.hpp"
+
+namespace pivot::sim {
+
+Status robot_bodies(const SceneRobot& robot, std::vector<Body>& out) {
+  out.clear();
+  if (robot.urdf.empty()) return Status::ok();
+  const std::string path =
+      robot.urdf.front() == '/' ? robot.urdf : std::string(PIVOT_SIM_DATA_DIR) + "/" + robot.urdf;
+  RobotModel model;
+  PIVOT_RETURN_IF_ERROR(
+      load_robot_model(path, "panda_link0", "panda_fingertip", model).with_context("robot.urdf"));
+  if (static_cast<int>(robot.q.size()) != model.nq) {
+    return Status::error("robot.q has " + std::to_string(robot.q.size()) +
+                         " values, the robot has " + std::to_string(model.nq) + " joints");
+  }
+  RobotData data(model);
+  data.X_WBase = robot.X_WBase;
+  forward_kinematics(model, data, Eigen::Map<const Eigen::VectorXd>(robot.q.data(), model.nq));
+  out = collision_bodies(model, data);
+  return Status::ok();
+}
+
+std::array<float, 4> label_colour(Label label) {
+  switch (label) {
+    case Label::kObject:
+      return {0.95f, 0.25f, 0.15f, 1.0f};
+    case Label::kShelfBottom:
+      return {0.25f, 0.55f, 0.95f, 1.0f};
+    case Label::kShelfWall:
+      return {0.35f, 0.85f, 0.45f, 1.0f};
+    case Label::kRobot:
+      return {0.85f, 0.85f, 0.85f, 1.0f};
+    case Label::kBackground:
+      break;
+  }
+  return {0.5f, 0.5f, 0.5f, 1.0f};
+}
+
+namespace {
+
+// Static shelf, dynamic objects and robot links, in one Embree scene.
+Status build_depth_scene(const std::vector<Body>& bodies, int threads, DepthScene& ds) {
+  DepthSceneOptions o;
+  o.threads = threads;
+  PIVOT_RETURN_IF_ERROR(ds.init(o));
+  for (const Body& b : bodies) {
+    const bool fixed = b.label == Label::kShelfBottom || b.label == Label::kShelfWall;
+    PIVOT_RETURN_IF_ERROR(fixed ? ds.add_static(b) : ds.add_dynamic(b));
+  }
+  return ds.commit();
+}
+
+// The shelf's outer box (with a margin) in world, for cropping the fused cloud.
+void shelf_crop_box(const Shelf& s, double margin, Eigen::Isometry3d& X_WBox,
+                    Eigen::Vector3d& size) {
+  const double outer_depth = s.depth + s.wall_thickness;
+  size = Eigen::Vector3d(s.inner_length + 2 * s.wall_thickness, outer_depth,
+                         s.height + s.bottom_thickness) +
+         Eigen::Vector3d::Constant(2 * margin);
+  X_WBox = s.X_WS() * Eigen::Translation3d(0, outer_depth / 2, (s.height - s.bottom_thickness) / 2);
+}
+
+}  // namespace
+
+Status capture_scene(const Scene& scene, const CaptureOptions& options, SceneCapture& out) {
+  out = SceneCapture{};
+  PIVOT_RETURN_IF_ERROR(validate_scene(scene));
+  out.bodies = shelf_bodies(scene.shelf);
+  for (const SceneObject& o : scene.objects) {
+    Body b;
+    PIVOT_RETURN_IF_ERROR(object_body(o, b));
+    out.bodies.push_back(std::move(b));
+  }
+  std::vector<Body> links;
+  PIVOT_RETURN_IF_ERROR(robot_bodies(scene.robot, links));
+  out.bodies.insert(out.bodies.end(), links.begin(), links.end());
+
+  DepthScene ds;
+  PIVOT_RETURN_IF_ERROR(build_depth_scene(out.bodies, options.threads, ds));
+  const DepthNoise noise = scene.depth_noise ? DepthNoise{} : DepthNoise::off();
+  std::vector<PointCloud> clouds(scene.cameras.size());
+  for (std::size_t i = 0; i < scene.cameras.size(); ++i) {
+    // One stream per camera, so adding a camera does not change the others' noise.
+    std::mt19937 rng(static_cast<std::uint32_t>(scene.seed * 1000003u + i));
+    out.depth.emplace_back();
+    PIVOT_RETURN_IF_ERROR(render_depth(ds, scene.cameras[i], noise, rng, out.depth.back())
+                              .with_context("camera " + scene.cameras[i].name));
+    CloudStats st;
+    PIVOT_RETURN_IF_ERROR(deproject_to_world(out.depth.back(), scene.cameras[i], clouds[i],
+                                             static_cast<int>(i), &st));
+    out.deprojection.points_in += st.points_in, out.deprojection.points_out += st.points_out;
+    out.deprojection.non_finite += st.non_finite;
+  }
+  PointCloud fused, cropped;
+  PIVOT_RETURN_IF_ERROR(fuse(clouds, fused));
+  Eigen::Isometry3d X_WBox;
+  Eigen::Vector3d size;
+  shelf_crop_box(scene.shelf, options.crop_margin, X_WBox, size);
+  PIVOT_RETURN_IF_ERROR(crop_box(fused, X_WBox, size, cropped, &out.cropping));
+  if (options.voxel_size > 0)
+    return voxel_downsample(cropped, options.voxel_size, out.fused, &out.downsampling);
+  out.fused = std::move(cropped);
+  return Status::ok();
+}
+
+Status render_debug_images(const Scene& scene, const SceneCapture& capture,
+                           std::vector<RgbaImage>& out) {
+  out.clear();
+  if (scene.cameras.empty()) return Status::ok();
+  const CameraIntrinsics& k0 = scene.cameras.front().intrinsics;
+  Status st;
+  std::unique_ptr<Renderer> renderer = Renderer::create(k0.width, k0.height, st);
+  PIVOT_RETURN_IF_ERROR(st);
+  MarkerList markers;
+  std::vector<Rgba> colours;
+  for (Label l : capture.fused.labels) colours.push_back(label_colour(l));
+  markers.add_points(capture.fused.positions, colours, 1.0f);
+  for (const SceneObject& o : scene.objects) markers.add_pose(o.X_WO, 0.05);
+  PIVOT_RETURN_IF_ERROR(markers.status());
+  // One renderer serves every camera: it resizes its framebuffer to each camera's image.
+  for (const Camera& cam : scene.cameras) {
+    out.emplace_back();
+    PIVOT_RETURN_IF_ERROR(renderer->render(cam, capture.bodies, markers, out.back())
+                              .with_context("debug image " + cam.name));
+  }
+  return Status::ok();
+}
+
+}  // namespace pivot::sim
