@@ -653,27 +653,18 @@ void finish_tile(const RenderJob& job, int u0, int v0, Tile& t) {
   float* const depth = job.depth;
   float* const exact = job.depth_exact;
   Label* const labels = job.labels;
-  alignas(64) float z[16], nx[16], ny[16], nz[16];
+  alignas(64) float z[16];
   alignas(64) bool hit[16];
+  const InstanceInfo* inst[16];
   for (int i = 0; i < 16; ++i) {
     hit[i] = t.valid[i] && h.geomID[i] != RTC_INVALID_GEOMETRY_ID;
     z[i] = hit[i] ? r.tfar[i] : 0.0f;  // the direction's camera-frame z is 1, so t is the depth
-    Label label = Label::kBackground;
-    nx[i] = ny[i] = 0.0f;
-    nz[i] = 1.0f;
-    if (hit[i]) {
-      // The label, and Embree's object-space normal rotated to W.
-      const InstanceInfo& inst = job.instances[h.instID[0][i]];
-      label = inst.is_static ? job.static_labels[h.geomID[i]] : inst.label;
-      const float* R = inst.R_WB;
-      const float gx = h.Ng_x[i], gy = h.Ng_y[i], gz = h.Ng_z[i];
-      nx[i] = R[0] * gx + R[1] * gy + R[2] * gz;
-      ny[i] = R[3] * gx + R[4] * gy + R[5] * gz;
-      nz[i] = R[6] * gx + R[7] * gy + R[8] * gz;
-    }
+    inst[i] = hit[i] ? &job.instances[h.instID[0][i]] : nullptr;
     if (t.valid[i]) {
       const std::size_t idx = static_cast<std::size_t>(v0 + kLaneV[i]) * job.w + (u0 + kLaneU[i]);
-      labels[idx] = label;
+      labels[idx] = !hit[i]              ? Label::kBackground
+                    : inst[i]->is_static ? job.static_labels[h.geomID[i]]
+                                         : inst[i]->label;
       exact[idx] = z[i];
       depth[idx] = z[i];
     }
@@ -681,11 +672,22 @@ void finish_tile(const RenderJob& job, int u0, int v0, Tile& t) {
   if (!job.noisy) return;
   alignas(64) float sigma[16], g[16], out[16];
   for (int i = 0; i < 16; ++i) {
-    const float nd = nx[i] * r.dir_x[i] + ny[i] * r.dir_y[i] + nz[i] * r.dir_z[i];
-    const float nn = nx[i] * nx[i] + ny[i] * ny[i] + nz[i] * nz[i];
+    sigma[i] = 0.0f;
+    if (!hit[i]) continue;
+    // Incidence: Embree's object-space normal rotated to W (the static instance is the identity).
+    float nx = h.Ng_x[i], ny = h.Ng_y[i], nz = h.Ng_z[i];
+    if (!inst[i]->is_static) {
+      const float* R = inst[i]->R_WB;
+      const float gx = nx, gy = ny, gz = nz;
+      nx = R[0] * gx + R[1] * gy + R[2] * gz;
+      ny = R[3] * gx + R[4] * gy + R[5] * gz;
+      nz = R[6] * gx + R[7] * gy + R[8] * gz;
+    }
+    const float nd = nx * r.dir_x[i] + ny * r.dir_y[i] + nz * r.dir_z[i];
+    const float nn = nx * nx + ny * ny + nz * nz;
     const float dd = r.dir_x[i] * r.dir_x[i] + r.dir_y[i] * r.dir_y[i] + r.dir_z[i] * r.dir_z[i];
-    const float cos_theta = std::abs(nd) / std::sqrt(nn * dd);
-    const float factor = cos_theta * job.grazing_max > 1.0f ? 1.0f / cos_theta : job.grazing_max;
+    const float inv_cos = std::sqrt(nn * dd) / std::abs(nd);  // NaN or inf clip to grazing_max
+    const float factor = inv_cos < job.grazing_max ? inv_cos : job.grazing_max;
     sigma[i] = (job.axial_a + job.axial_b * z[i] * z[i]) * factor;
   }
   for (int i = 0; i < 16; ++i) g[i] = hit[i] ? t.rng[i].normal() : 0.0f;

@@ -367,12 +367,14 @@ TEST(DepthNoiseModel, AxialNoiseMatchesFormula) {
   // The raw numbers at 1 m facing the camera: sigma = a + b = 2.0 mm.
   const DepthScene scene = make_scene({plane_body({0, 0, 1.0}, {0, 0, -1})});
   const DepthImage img = render(scene, cam, noise, 3);
-  double s = 0, s2 = 0;
+  double sum = 0, sum2 = 0;
   for (const float z : img.depth) {
-    s += z - 1.0;
-    s2 += (z - 1.0) * (z - 1.0);
+    sum += z - 1.0;
+    sum2 += (z - 1.0) * (z - 1.0);
   }
-  EXPECT_NEAR(std::sqrt(s2 / img.depth.size()), 0.0020, 0.00006);
+  const double mean = sum / img.depth.size();
+  EXPECT_NEAR(mean, 0.0, 0.00004);
+  EXPECT_NEAR(std::sqrt(sum2 / img.depth.size() - mean * mean), 0.0020, 0.00006);
 }
 
 // Lateral jitter on a plane at 60°: the depth error is the depth gradient times the jitter.

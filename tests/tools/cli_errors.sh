@@ -39,6 +39,18 @@ expect_error "IN and OUT must differ" log recover "$dir/cut.mcap" "$dir/cut.mcap
 expect_error "--seed" demo --seed notanumber
 expect_error "cannot create /proc/x.mcap" demo --out /proc/x.mcap
 
+# Scenes: a bad scene file names its field; render names a missing camera.
+"$pivot" sim scene --seed 3 --out "$dir/s3.mcap" --save-scene "$dir/s3.json" >/dev/null || { echo "FAIL: sim scene"; exit 1; }
+sed 's/"depth": 0\./"depth": -0./' "$dir/s3.json" >"$dir/bad.json"
+expect_error "shelf.depth must be positive" sim scene --scene "$dir/bad.json" --out "$dir/bad.mcap"
+expect_error "no camera named \"nope\"" render "$dir/s3.mcap" --camera nope --out "$dir/r"
+if "$pivot" render "$dir/s3.mcap" --camera front --out "$dir/r" >/dev/null && [[ -s "$dir/r/front.png" ]]; then
+  passes=$((passes + 1))
+else
+  echo "FAIL: render of a logged scene"
+  fails=$((fails + 1))
+fi
+
 # Recovering the cut file works and the result validates.
 if "$pivot" log recover "$dir/cut.mcap" "$dir/recovered.mcap" >/dev/null && "$pivot" log validate "$dir/recovered.mcap" >/dev/null; then
   passes=$((passes + 1))

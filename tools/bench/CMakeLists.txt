@@ -7,3 +7,7 @@ pivot_target_defaults(bench_mcap)
 add_executable(bench_depth bench_depth.cpp)
 target_link_libraries(bench_depth PRIVATE pivot_sim embree)
 pivot_target_defaults(bench_depth)
+
+add_executable(bench_render bench_render.cpp)
+target_link_libraries(bench_render PRIVATE pivot_sim)
+pivot_target_defaults(bench_render)

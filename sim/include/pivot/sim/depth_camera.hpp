@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <random>
@@ -49,28 +50,26 @@ struct DepthImage {
 // The depth noise of an active stereo camera. Defaults resemble a D415 at 640×480 (55 mm baseline,
 // ~0.08 px sub-pixel disparity error, 1 mm depth unit). Applied per pixel in this order:
 //
-//   1. lateral:  the ray goes through (u + 0.5 + du, v + 0.5 + dv), du, dv ~ N(0, lateral_px²)
-//                (constant in pixels, so the lateral error in metres, z·lateral_px/f, grows with
-//                z);
+//   1. lateral:  the ray goes through (u + 0.5 + du, v + 0.5 + dv), du, dv ~ N(0, lateral_px²);
+//                constant in pixels, so the lateral error in metres, z·lateral_px/f, grows with z.
 //   2. axial:    z' = z + sigma_z · n,  n ~ N(0, 1),
 //                sigma_z = (axial_a + axial_b · z²) · min(1 / |cos θ|, grazing_max_factor),
-//                θ the angle between the ray and the surface normal at the hit;
-//   3. range:    z' <= 0 or outside [min_depth, max_depth] gives 0 (no return);
-//   4. quantise: z'' = depth_unit · round(z' / depth_unit), halves rounding up (depth_unit = 0
-//   keeps z');
-//   5. edges:    once the whole image is cast, a returned pixel whose noise-free depth differs from
-//   a
-//                4-neighbour's by more than edge_threshold (or whose neighbour is a miss) is
-//                dropped (depth 0) with probability edge_dropout.
+//                θ the angle between the ray and the surface normal at the hit.
+//   3. range:    z' <= 0 or outside [min_depth, max_depth] gives 0 (no return).
+//   4. quantise: z'' = depth_unit · round(z' / depth_unit), halves up; depth_unit = 0 keeps z'.
+//   5. edges:    once the whole image is cast, a returned pixel whose noise-free depth differs
+//                from a 4-neighbour's by more than edge_threshold (or whose neighbour is a miss)
+//                is dropped (depth 0) with probability edge_dropout.
 //
 // Random numbers come from a counter-based generator keyed by (the two draws render_depth takes
 // from its rng, the camera's name, the pixel index), so a frame depends only on the seed, never
 // on the thread count or the ray path.
 struct DepthNoise {
   bool enabled = true;
-  double axial_a = 0.0005;  // metres, noise floor at z = 0
-  double axial_b =
-      0.0015;  // 1/metre: subpixel / (focal length px · baseline) ≈ 0.08 / (1005 · 0.055)
+  // axial_b = subpixel / (fx · baseline) = 0.08 / (1005 px · 0.055 m) at the D415's 1280 px
+  // width; sigma_z facing the camera is 0.875 mm at 0.5 m and 2.0 mm at 1 m.
+  double axial_a = 0.0005;          // metres, noise floor at z = 0
+  double axial_b = 0.0015;          // 1/metre
   double grazing_max_factor = 4.0;  // clip on 1/|cos θ| (θ = 75.5°), >= 1
   double lateral_px = 0.3;          // pixels, standard deviation of du and dv
   double edge_threshold = 0.02;     // metres, depth jump between neighbours that counts as an edge
@@ -127,8 +126,8 @@ class DepthScene {
   Status add_static(const Body& body, BodyId* id = nullptr);
   // Adds a body that set_pose moves, initially at body.X_WB. Errors as add_static.
   Status add_dynamic(const Body& body, BodyId* id = nullptr);
-  // Moves dynamic body `id` to X_WB (in effect after the next commit). Errors: unknown id, a static
-  // body, non-finite or non-rigid pose; on error the scene is unchanged.
+  // Moves dynamic body `id` to X_WB (in effect after the next commit); allocates nothing. Errors:
+  // unknown id, a static body, non-finite or non-rigid pose; on error the scene is unchanged.
   Status set_pose(BodyId id, const Eigen::Isometry3d& X_WB);
   // Builds what changed: the static BVH if a static body was added, then the top-level BVH.
   Status commit();
@@ -155,12 +154,14 @@ class DepthScene {
 // Renders `camera`'s depth and label images into `out` (resized to the camera's intrinsics): one
 // ray per pixel in 4×4 packets (rtcIntersect16), bands of rows spread across the scene's threads.
 // Takes two numbers from `rng` per call (with noise on or off). Allocates only when out's size
-// changes. Errors: scene not initialised or not committed, a camera check_camera rejects, bad noise
+// changes. Runs with flush-to-zero/denormals-are-zero set (restored on return), as Embree asks.
+// Errors: scene not initialised or not committed, a camera check_camera rejects, bad noise
 // parameters; out is left unchanged on error.
 Status render_depth(const DepthScene& scene, const Camera& camera, const DepthNoise& noise,
                     std::mt19937& rng, DepthImage& out);
 
-// The reference: the same image from one rtcIntersect1 per pixel on the calling thread.
+// The reference: the same rays (same set-up and noise) cast one rtcIntersect1 at a time on the
+// calling thread; gives the same image as render_depth. Errors as render_depth.
 Status render_depth_single_ray(const DepthScene& scene, const Camera& camera,
                                const DepthNoise& noise, std::mt19937& rng, DepthImage& out);
 
