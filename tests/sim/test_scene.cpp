@@ -267,3 +267,43 @@ TEST(Meshes, ClosedBoxAndCylinderHaveOutwardNormals) {
 
 }  // namespace
 }  // namespace pivot::sim
+
+namespace pivot::sim {
+namespace {
+
+// A triangle-mesh object from an OBJ file: it loads, validates against the shelf by its bounds,
+// and is ray-cast like any other object.
+TEST(Scene, MeshObjectsFromFiles) {
+  const std::string obj = tmp_path("cube.obj");
+  {
+    std::ofstream f(obj);
+    const TriangleMesh m = make_box_mesh({0.06, 0.06, 0.06});
+    for (const auto& v : m.vertices) f << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
+    for (const auto& t : m.triangles) f << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+  }
+  Scene s;
+  SamplerOptions opt;
+  opt.random_shelf = false;
+  ASSERT_TRUE(sample_scene(1, opt, s).is_ok());
+  SceneObject& o = s.objects[0];
+  o.name = "my_mesh";
+  o.shape = ObjectShape::kMesh;
+  o.mesh_path = obj;
+  o.scale = {1.0, 1.0, 2.0};  // 6 x 6 x 12 cm
+  o.mass = 0.2;
+  o.X_WO = s.shelf.X_WS() * Eigen::Translation3d(0.0, 0.1, 0.06);
+  ASSERT_TRUE(validate_scene(s).is_ok()) << validate_scene(s).message();
+  Scene back;
+  ASSERT_TRUE(scene_from_json(scene_to_json(s), back).is_ok());
+  EXPECT_EQ(back.objects[0].mesh_path, obj);
+  Body b;
+  ASSERT_TRUE(object_body(back.objects[0], b).is_ok());
+  Eigen::Vector3d lo, hi;
+  mesh_bounds(b.mesh, lo, hi);
+  EXPECT_TRUE((hi - lo).isApprox(Eigen::Vector3d(0.06, 0.06, 0.12), 1e-6));
+  o.X_WO = s.shelf.X_WS() * Eigen::Translation3d(0.0, 0.1, 0.03);  // the scaled mesh sinks into the floor
+  EXPECT_NE(validate_scene(s).message().find("objects[0] (my_mesh) intersects the shelf's floor"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pivot::sim
