@@ -32,6 +32,7 @@ function(pivot_target_defaults target)
 endfunction()
 
 add_subdirectory(logs)
+add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(tools)
 

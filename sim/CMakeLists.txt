@@ -17,7 +17,7 @@ add_library(pivot_sim
 )
 target_include_directories(pivot_sim PUBLIC include)
 target_link_libraries(pivot_sim
-  PUBLIC pivot_logs Eigen3::Eigen
+  PUBLIC pivot_core pivot_logs Eigen3::Eigen
   PRIVATE pivot_schemas embree urdfdom::urdfdom_model PNG::PNG PkgConfig::OSMESA nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(pivot_sim PUBLIC PIVOT_SIM_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 pivot_target_defaults(pivot_sim)

@@ -30,6 +30,9 @@ pivot_test(test_mcap_kill SOURCES logs/test_mcap_kill.cpp LIBS pivot_logs nlohma
 pivot_test(test_recorder SOURCES logs/test_recorder.cpp LIBS pivot_schemas nlohmann_json::nlohmann_json LABELS logs)
 add_dependencies(test_mcap_kill pivot)
 
+# Perception.
+pivot_test(test_perception SOURCES core/test_perception.cpp LIBS pivot_core LABELS core)
+
 # The simulator.
 pivot_test(test_scene SOURCES sim/test_scene.cpp LIBS pivot_sim nlohmann_json::nlohmann_json LABELS sim)
 pivot_test(test_robot SOURCES sim/test_robot.cpp LIBS pivot_sim urdfdom::urdfdom_model LABELS sim)

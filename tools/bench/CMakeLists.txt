@@ -11,3 +11,7 @@ pivot_target_defaults(bench_depth)
 add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE pivot_sim)
 pivot_target_defaults(bench_render)
+
+add_executable(bench_perception bench_perception.cpp)
+target_link_libraries(bench_perception PRIVATE pivot_sim pivot_core)
+pivot_target_defaults(bench_perception)

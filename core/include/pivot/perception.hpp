@@ -2,8 +2,8 @@
 // (environment planes) and one object, fits a cuboid and a cylinder to the object, keeps the better
 // fit, and lists contact candidates between the object's surface and the shelf planes.
 //
-// Frames and units: world W, z up, metres, radians. The object frame O sits at the primitive's centre
-// with its axes along the primitive's principal axes (a cylinder's symmetry axis is O z).
+// Frames and units: world W, z up, metres, radians. The object frame O sits at the primitive's
+// centre with its axes along the primitive's principal axes (a cylinder's symmetry axis is O z).
 #pragma once
 
 #include <Eigen/Geometry>
@@ -29,9 +29,9 @@ struct ObjectPrimitive {
 
 enum class PlaneRole { kFloor, kLeftWall, kRightWall, kBackWall };
 
-// A planar environment constraint: points p on it satisfy normal_W · p_W = offset. normal_W is a unit
-// vector pointing into the free space of the shelf. The plane's supported patch is the rectangle
-// centre_W ± half_size(0) axis_u_W ± half_size(1) axis_v_W (axes in the plane, unit).
+// A planar environment constraint: points p on it satisfy normal_W · p_W = offset. normal_W is a
+// unit vector pointing into the free space of the shelf. The plane's supported patch is the
+// rectangle centre_W ± half_size(0) axis_u_W ± half_size(1) axis_v_W (axes in the plane, unit).
 struct EnvironmentPlane {
   PlaneRole role = PlaneRole::kFloor;
   Eigen::Vector3d normal_W = Eigen::Vector3d::UnitZ();
@@ -47,38 +47,38 @@ struct EnvironmentPlane {
 // A point on the fitted primitive's surface near an environment plane.
 struct ContactCandidate {
   Eigen::Vector3d p_WC = Eigen::Vector3d::Zero();
-  int plane_index = -1;       // into PerceptionResult::planes
-  double distance = 0.0;      // signed distance to the plane (positive in free space), metres
-  bool in_contact = false;    // |distance| <= PerceptionOptions::contact_distance
+  int plane_index = -1;     // into PerceptionResult::planes
+  double distance = 0.0;    // signed distance to the plane (positive in free space), metres
+  bool in_contact = false;  // |distance| <= PerceptionOptions::contact_distance
 };
 
 struct PerceptionDiagnostics {
   int input_points = 0;
-  int dropped_non_finite = 0;        // NaN/inf points, dropped before anything else
-  int object_clusters = 0;           // clusters with at least min_object_points points
-  std::vector<int> cluster_sizes;    // every object cluster, largest first (noise clusters too)
-  double shelf_yaw = 0.0;            // yaw of the fitted scene box (shelf x along its opening)
-  double cuboid_residual = 0.0;      // mean distance of object points to the fitted surface, metres
+  int dropped_non_finite = 0;      // NaN/inf points, dropped before anything else
+  int object_clusters = 0;         // clusters with at least min_object_points points
+  std::vector<int> cluster_sizes;  // every object cluster, largest first (noise clusters too)
+  double shelf_yaw = 0.0;          // yaw of the fitted scene box (shelf x along its opening)
+  double cuboid_residual = 0.0;    // mean distance of object points to the fitted surface, metres
   double cylinder_residual = 0.0;
-  int points_with_normals = 0;       // object points with a planar neighbourhood
+  int points_with_normals = 0;  // object points with a planar neighbourhood
   std::vector<std::string> warnings;
 };
 
 // Thresholds; all distances in metres.
 struct PerceptionOptions {
-  int min_points = 200;                  // finite points needed at all
-  double max_extent = 20.0;              // larger clouds are taken for a unit mistake
-  double floor_threshold = 0.010;        // points this close above the floor are the floor
-  double wall_threshold_max = 0.010;     // walls: 3 × the fitted plane's rms, clamped to
-  double wall_threshold_min = 0.0025;    //   [min, max]
-  double max_wall_thickness = 0.035;     // inner wall faces are searched this far into the box
-  int min_plane_points = 150;            // a wall needs this many inliers to be reported
-  double cluster_distance = 0.012;       // voxel size of the object connectivity grid
-  int min_object_points = 80;            // smaller clusters are noise (counted, ignored)
-  bool allow_multiple_objects = false;   // true: keep the largest cluster and warn
-  double normal_radius = 0.012;          // neighbourhood for PCA normals
-  double normal_cluster_angle = 0.26;    // radians (15°), sign-insensitive normal clustering
-  double contact_spacing = 0.01;         // grid on the primitive's surface
+  int min_points = 200;                 // finite points needed at all
+  double max_extent = 20.0;             // larger clouds are taken for a unit mistake
+  double floor_threshold = 0.010;       // points this close above the floor are the floor
+  double wall_threshold_max = 0.010;    // walls: 3 × the fitted plane's rms, clamped to
+  double wall_threshold_min = 0.0025;   //   [min, max]
+  double max_wall_thickness = 0.035;    // inner wall faces are searched this far into the box
+  int min_plane_points = 150;           // a wall needs this many inliers to be reported
+  double cluster_distance = 0.012;      // voxel size of the object connectivity grid
+  int min_object_points = 80;           // smaller clusters are noise (counted, ignored)
+  bool allow_multiple_objects = false;  // true: keep the largest cluster and warn
+  double normal_radius = 0.012;         // neighbourhood for PCA normals
+  double normal_cluster_angle = 0.26;   // radians (15°), sign-insensitive normal clustering
+  double contact_spacing = 0.01;        // grid on the primitive's surface
   double contact_candidate_distance = 0.005;
   double contact_distance = 0.002;
   // The shelf's open front faces this point (the robot); used only when no back wall is found.
@@ -87,11 +87,11 @@ struct PerceptionOptions {
 
 struct PerceptionResult {
   ObjectPrimitive object;
-  ObjectPrimitive cuboid_fit;    // both fits, for inspection
+  ObjectPrimitive cuboid_fit;  // both fits, for inspection
   ObjectPrimitive cylinder_fit;
-  std::vector<EnvironmentPlane> planes;   // floor first, then walls that were found
-  std::vector<int> object_indices;        // into the input span
-  std::vector<int> environment_indices;   // into the input span
+  std::vector<EnvironmentPlane> planes;  // floor first, then walls that were found
+  std::vector<int> object_indices;       // into the input span
+  std::vector<int> environment_indices;  // into the input span
   std::vector<ContactCandidate> contacts;
   PerceptionDiagnostics diagnostics;
 };
@@ -104,7 +104,8 @@ struct PerceptionResult {
 
 // Smallest rotation angle (radians) between two cuboid frames over the box's 24 proper symmetries
 // (signed axis permutations with determinant +1), i.e. ignoring how each fit labels its axes.
-[[nodiscard]] double cuboid_rotation_error(const Eigen::Matrix3d& R_WA, const Eigen::Matrix3d& R_WB);
+[[nodiscard]] double cuboid_rotation_error(const Eigen::Matrix3d& R_WA,
+                                           const Eigen::Matrix3d& R_WB);
 
 // Angle (radians, in [0, π/2]) between two cylinder axes (O z of each), sign-insensitive.
 [[nodiscard]] double cylinder_axis_error(const Eigen::Matrix3d& R_WA, const Eigen::Matrix3d& R_WB);
@@ -112,11 +113,12 @@ struct PerceptionResult {
 // Error of an estimate against the truth. For cuboids the estimate's axes are paired with the
 // truth's by the symmetry that minimises the rotation error, and dimensions compared in that
 // pairing; for cylinders diameter and height are compared. dimension_error = estimate - truth per
-// truth axis (x, y, z). type_matches is false when the types differ (then only position is meaningful).
+// truth axis (x, y, z). type_matches is false when the types differ (then only position is
+// meaningful).
 struct PrimitiveError {
   bool type_matches = false;
-  double rotation_error = 0.0;   // radians
-  double position_error = 0.0;   // metres, between the two centres
+  double rotation_error = 0.0;  // radians
+  double position_error = 0.0;  // metres, between the two centres
   Eigen::Vector3d dimension_error = Eigen::Vector3d::Zero();
   double max_dimension_error = 0.0;  // max |dimension_error|
 };

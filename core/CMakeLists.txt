@@ -1,0 +1,9 @@
+# pivot_core: perception (and, as they land, skills, the planner and the pipeline). Eigen only;
+# uses logs/ for Status.
+add_library(pivot_core
+  src/perception.cpp
+  src/perception_fit.cpp
+)
+target_include_directories(pivot_core PUBLIC include PRIVATE src)
+target_link_libraries(pivot_core PUBLIC pivot_logs Eigen3::Eigen)
+pivot_target_defaults(pivot_core)

@@ -1,0 +1,403 @@
+// Voxel grid, PCA normals, and the cuboid and cylinder fits of perception (appendix A).
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "perception_internal.hpp"
+
+namespace pivot::internal {
+namespace {
+
+constexpr int kKeyBias = 1 << 20;
+
+// Robust extent of values: the [q, 1 - q] quantiles (scratch is reused).
+void trimmed_range(std::vector<double>& scratch, double q, double& lo, double& hi) {
+  const auto n = static_cast<std::ptrdiff_t>(scratch.size());
+  const auto k = std::min<std::ptrdiff_t>(n - 1, static_cast<std::ptrdiff_t>(q * n));
+  std::nth_element(scratch.begin(), scratch.begin() + k, scratch.end());
+  lo = scratch[k];
+  std::nth_element(scratch.begin(), scratch.begin() + (n - 1 - k), scratch.end());
+  hi = scratch[n - 1 - k];
+}
+
+double median(std::vector<double>& v) {
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// Face positions along unit axis d: trimmed extremes, then each refined to the median of the
+// points near it whose normals are parallel to d (unbiased by noise when the face is seen).
+void face_positions(const std::vector<Eigen::Vector3d>& points,
+                    const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
+                    const Eigen::Vector3d& d, double& lo, double& hi) {
+  std::vector<double> s(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) s[i] = d.dot(points[i]);
+  std::vector<double> scratch = s;
+  trimmed_range(scratch, 0.005, lo, hi);
+  constexpr double kBand = 0.008;
+  const double cos_parallel = std::cos(0.35);
+  std::vector<double> near_lo, near_hi;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!valid[i] || std::abs(normals[i].dot(d)) < cos_parallel) continue;
+    if (s[i] < lo + kBand) near_lo.push_back(s[i]);
+    if (s[i] > hi - kBand) near_hi.push_back(s[i]);
+  }
+  constexpr std::size_t kMinFace = 15;
+  if (near_lo.size() >= kMinFace) lo = median(near_lo);
+  if (near_hi.size() >= kMinFace) hi = median(near_hi);
+}
+
+// The object rests on the floor: along an axis within 10° of the floor normal, move the face
+// toward the floor onto it (the bottom is hidden and its band was labelled floor).
+void extend_to_floor(const Eigen::Vector3d& d, const Eigen::Vector3d& centre_other,
+                     const FloorConstraint& floor, double& lo, double& hi) {
+  const double c = d.dot(floor.normal);
+  if (std::abs(c) < std::cos(0.175)) return;
+  // s where the axis line through centre_other (the box centre off this axis) meets the floor.
+  const double s_floor = (floor.offset - floor.normal.dot(centre_other)) / c;
+  if (c > 0)
+    lo = s_floor;
+  else
+    hi = s_floor;
+}
+
+// Principal eigenvector of sum(n nᵀ) over normals within angle of seed (sign-insensitive).
+Eigen::Vector3d refine_direction(const std::vector<Eigen::Vector3d>& normals,
+                                 const std::vector<char>& usable, Eigen::Vector3d seed,
+                                 double cos_angle, int& count) {
+  for (int iteration = 0; iteration < 3; ++iteration) {
+    Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+    count = 0;
+    for (std::size_t i = 0; i < normals.size(); ++i) {
+      if (!usable[i] || std::abs(normals[i].dot(seed)) < cos_angle) continue;
+      M.noalias() += normals[i] * normals[i].transpose();
+      ++count;
+    }
+    if (count == 0) return seed;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(M);
+    seed = eig.eigenvectors().col(2).normalized();
+  }
+  return seed;
+}
+
+// Most populated direction among usable normals, seeds strided over the normals; directions
+// within min_sin of `avoid` (when given) are skipped.
+bool densest_direction(const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& usable,
+                       double cos_angle, const Eigen::Vector3d* avoid, Eigen::Vector3d& best,
+                       int& best_count) {
+  std::vector<int> candidates;
+  for (std::size_t i = 0; i < normals.size(); ++i)
+    if (usable[i]) candidates.push_back(static_cast<int>(i));
+  if (candidates.empty()) return false;
+  constexpr std::size_t kSeeds = 160;
+  const std::size_t stride = std::max<std::size_t>(1, candidates.size() / kSeeds);
+  best_count = 0;
+  for (std::size_t c = 0; c < candidates.size(); c += stride) {
+    const Eigen::Vector3d& seed = normals[candidates[c]];
+    if (avoid && std::abs(seed.dot(*avoid)) > std::cos(0.785)) continue;
+    int count = 0;
+    for (int j : candidates) count += std::abs(normals[j].dot(seed)) >= cos_angle;
+    if (count > best_count) {
+      best_count = count;
+      best = seed;
+    }
+  }
+  if (best_count == 0) return false;
+  best = refine_direction(normals, usable, best, cos_angle, best_count);
+  return true;
+}
+
+// Orders the columns of an orthonormal frame so that the most vertical axis is z, pointing up,
+// and the frame is right-handed.
+Eigen::Matrix3d upright_frame(Eigen::Matrix3d R) {
+  int vertical = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::abs(R(2, k)) > std::abs(R(2, vertical))) vertical = k;
+  R.col(vertical).swap(R.col(2));
+  if (R(2, 2) < 0) R.col(2) = -R.col(2);
+  if (R(0, 0) < 0) R.col(0) = -R.col(0);
+  R.col(1) = R.col(2).cross(R.col(0));
+  return R;
+}
+
+// Box with the given orthonormal axes fitted to the points: centre and sizes.
+void box_on_axes(const std::vector<Eigen::Vector3d>& points,
+                 const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
+                 const FloorConstraint& floor, const Eigen::Matrix3d& R, Eigen::Vector3d& centre,
+                 Eigen::Vector3d& size) {
+  Eigen::Vector3d lo, hi;
+  for (int k = 0; k < 3; ++k) face_positions(points, normals, valid, R.col(k), lo(k), hi(k));
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d centre_other = Eigen::Vector3d::Zero();
+    for (int j = 0; j < 3; ++j)
+      if (j != k) centre_other += R.col(j) * 0.5 * (lo(j) + hi(j));
+    extend_to_floor(R.col(k), centre_other, floor, lo(k), hi(k));
+  }
+  centre = R * (0.5 * (lo + hi));
+  size = hi - lo;
+}
+
+}  // namespace
+
+std::uint64_t VoxelGrid::key(int x, int y, int z) {
+  const auto u = [](int v) { return static_cast<std::uint64_t>(v + kKeyBias) & 0x1FFFFF; };
+  return (u(x) << 42) | (u(y) << 21) | u(z);
+}
+
+Eigen::Vector3i VoxelGrid::cell_of(const Eigen::Vector3d& p) const {
+  return {static_cast<int>(std::floor(p.x() / cell_)), static_cast<int>(std::floor(p.y() / cell_)),
+          static_cast<int>(std::floor(p.z() / cell_))};
+}
+
+void VoxelGrid::build(const std::vector<Eigen::Vector3d>& points, double cell) {
+  cell_ = cell;
+  std::vector<std::pair<std::uint64_t, int>> keyed(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3i c = cell_of(points[i]);
+    keyed[i] = {key(c.x(), c.y(), c.z()), static_cast<int>(i)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  order_.resize(points.size());
+  ranges_.clear();
+  ranges_.reserve(points.size() / 2 + 1);
+  for (std::size_t i = 0; i < keyed.size();) {
+    std::size_t j = i;
+    while (j < keyed.size() && keyed[j].first == keyed[i].first) {
+      order_[j] = keyed[j].second;
+      ++j;
+    }
+    ranges_.emplace(keyed[i].first, std::pair<int, int>(static_cast<int>(i), static_cast<int>(j)));
+    i = j;
+  }
+}
+
+void VoxelGrid::range(int x, int y, int z, int& begin, int& end) const {
+  const auto it = ranges_.find(key(x, y, z));
+  if (it == ranges_.end()) {
+    begin = end = 0;
+    return;
+  }
+  begin = it->second.first;
+  end = it->second.second;
+}
+
+void estimate_normals(const std::vector<Eigen::Vector3d>& points, double radius,
+                      std::vector<Eigen::Vector3d>& normals, std::vector<char>& valid) {
+  VoxelGrid grid;
+  grid.build(points, radius);
+  normals.assign(points.size(), Eigen::Vector3d::UnitZ());
+  valid.assign(points.size(), 0);
+  const double r2 = radius * radius;
+  constexpr int kMinNeighbours = 6;
+  constexpr double kMaxCurvature = 0.04;  // λ_min / Σλ of a flat patch with noise
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d& p = points[i];
+    const Eigen::Vector3i c = grid.cell_of(p);
+    // Accumulate first and second moments about p (no per-point allocation).
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    int n = 0;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          int begin = 0, end = 0;
+          grid.range(c.x() + dx, c.y() + dy, c.z() + dz, begin, end);
+          for (int k = begin; k < end; ++k) {
+            const Eigen::Vector3d q = points[grid.order()[k]] - p;
+            if (q.squaredNorm() > r2) continue;
+            sum += q;
+            scatter.noalias() += q * q.transpose();
+            ++n;
+          }
+        }
+    if (n < kMinNeighbours) continue;
+    const Eigen::Vector3d mean = sum / n;
+    const Eigen::Matrix3d cov = scatter / n - mean * mean.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(cov);
+    const double total = eig.eigenvalues().sum();
+    if (total <= 0 || eig.eigenvalues()(0) / total > kMaxCurvature) continue;
+    normals[i] = eig.eigenvectors().col(0).normalized();
+    valid[i] = 1;
+  }
+}
+
+bool fit_cuboid(const std::vector<Eigen::Vector3d>& points,
+                const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
+                const FloorConstraint& floor, double cluster_angle, ObjectPrimitive& cuboid) {
+  const double cos_angle = std::cos(cluster_angle);
+  Eigen::Vector3d d1, d2;
+  int count1 = 0, count2 = 0;
+  if (!densest_direction(normals, valid, cos_angle, nullptr, d1, count1)) return false;
+  // Second cluster: among normals outside the first, far from d1.
+  std::vector<char> rest = valid;
+  for (std::size_t i = 0; i < normals.size(); ++i)
+    if (rest[i] && std::abs(normals[i].dot(d1)) >= cos_angle) rest[i] = 0;
+  if (!densest_direction(normals, rest, cos_angle, &d1, d2, count2)) {
+    // One visible face direction only: take any perpendicular.
+    d2 = d1.unitOrthogonal();
+  }
+  d2 = (d2 - d2.dot(d1) * d1).normalized();
+  Eigen::Matrix3d R;
+  R.col(0) = d1;
+  R.col(1) = d2;
+  R.col(2) = d1.cross(d2);
+  R = upright_frame(R);
+  Eigen::Vector3d centre, size;
+  box_on_axes(points, normals, valid, floor, R, centre, size);
+  cuboid.type = PrimitiveType::kCuboid;
+  cuboid.dimensions = size;
+  cuboid.X_WO = Eigen::Isometry3d::Identity();
+  cuboid.X_WO.linear() = R;
+  cuboid.X_WO.translation() = centre;
+  return true;
+}
+
+namespace {
+
+// Volume of the box on axes R around the points and their copies turned 90° about axis k.
+double rotated_union_volume(const std::vector<Eigen::Vector3d>& points, const Eigen::Matrix3d& R,
+                            const Eigen::Vector3d& centre, int k, std::vector<double>& scratch) {
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(M_PI / 2, R.col(k)).toRotationMatrix();
+  double volume = 1.0;
+  for (int j = 0; j < 3; ++j) {
+    scratch.clear();
+    for (const Eigen::Vector3d& p : points) {
+      scratch.push_back(R.col(j).dot(p));
+      scratch.push_back(R.col(j).dot(centre + turn * (p - centre)));
+    }
+    double lo = 0, hi = 0;
+    trimmed_range(scratch, 0.005, lo, hi);
+    volume *= hi - lo;
+  }
+  return volume;
+}
+
+// Geometric least-squares circle through 2D points: algebraic (Kåsa) start, Gauss-Newton steps.
+bool fit_circle(const std::vector<Eigen::Vector2d>& xy, Eigen::Vector2d& centre, double& radius) {
+  if (xy.size() < 10) return false;
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  const Eigen::Vector2d origin = xy.front();
+  for (const Eigen::Vector2d& q0 : xy) {
+    const Eigen::Vector2d q = q0 - origin;
+    const Eigen::Vector3d row(q.x(), q.y(), 1.0);
+    A.noalias() += row * row.transpose();
+    b += row * -q.squaredNorm();
+  }
+  const Eigen::Vector3d def = A.ldlt().solve(b);
+  centre = origin + Eigen::Vector2d(-def(0) / 2, -def(1) / 2);
+  radius = std::sqrt(std::max(0.0, (centre - origin).squaredNorm() - def(2)));
+  for (int iteration = 0; iteration < 10; ++iteration) {
+    Eigen::Matrix3d JtJ = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d Jtr = Eigen::Vector3d::Zero();
+    for (const Eigen::Vector2d& q : xy) {
+      const Eigen::Vector2d d = q - centre;
+      const double rho = d.norm();
+      if (rho < 1e-12) continue;
+      const Eigen::Vector3d J(-d.x() / rho, -d.y() / rho, -1.0);
+      JtJ.noalias() += J * J.transpose();
+      Jtr += J * (rho - radius);
+    }
+    const Eigen::Vector3d step = JtJ.ldlt().solve(-Jtr);
+    centre += step.head<2>();
+    radius += step(2);
+    if (step.norm() < 1e-9) break;
+  }
+  return std::isfinite(radius) && radius > 0;
+}
+
+}  // namespace
+
+void fit_cylinder(const std::vector<Eigen::Vector3d>& points,
+                  const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
+                  const FloorConstraint& floor, const ObjectPrimitive& cuboid,
+                  ObjectPrimitive& cylinder) {
+  const Eigen::Matrix3d R_box = cuboid.X_WO.linear();
+  const Eigen::Vector3d centre_box = cuboid.X_WO.translation();
+  // Paper step: the candidate axis whose rotated union has the smallest box.
+  std::vector<double> scratch;
+  scratch.reserve(2 * points.size());
+  int best = 0;
+  double best_volume = INFINITY;
+  for (int k = 0; k < 3; ++k) {
+    const double v = rotated_union_volume(points, R_box, centre_box, k, scratch);
+    if (v < best_volume) {
+      best_volume = v;
+      best = k;
+    }
+  }
+  Eigen::Vector3d axis = R_box.col(best);
+  // Refinement: the side normals are perpendicular to the axis.
+  constexpr double kSideCos = 0.35;
+  for (int iteration = 0; iteration < 2; ++iteration) {
+    Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
+    int n = 0;
+    for (std::size_t i = 0; i < normals.size(); ++i) {
+      if (!valid[i] || std::abs(normals[i].dot(axis)) > kSideCos) continue;
+      M.noalias() += normals[i] * normals[i].transpose();
+      ++n;
+    }
+    if (n < 30) break;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(M);
+    const Eigen::Vector3d refined = eig.eigenvectors().col(0);
+    if (std::abs(refined.dot(axis)) < std::cos(0.35)) break;
+    axis = refined.dot(axis) > 0 ? refined : -refined;
+  }
+  if (axis.z() < 0) axis = -axis;
+  Eigen::Matrix3d R;
+  R.col(2) = axis.normalized();
+  R.col(0) = (std::abs(R(2, 2)) > 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ());
+  R.col(0) = (R.col(0) - R.col(0).dot(R.col(2)) * R.col(2)).normalized();
+  R.col(1) = R.col(2).cross(R.col(0));
+  // Circle in the plane normal to the axis, from the side points (all points when too few).
+  std::vector<Eigen::Vector2d> xy;
+  xy.reserve(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (valid[i] && std::abs(normals[i].dot(axis)) < kSideCos)
+      xy.emplace_back(R.col(0).dot(points[i]), R.col(1).dot(points[i]));
+  Eigen::Vector2d c2;
+  double radius = 0;
+  Eigen::Vector3d box_centre, box_size;
+  box_on_axes(points, normals, valid, floor, R, box_centre, box_size);
+  if (!fit_circle(xy, c2, radius) || radius > box_size.head<2>().maxCoeff()) {
+    radius = 0.25 * (box_size(0) + box_size(1));
+    c2 = Eigen::Vector2d(R.col(0).dot(box_centre), R.col(1).dot(box_centre));
+  }
+  const double s_mid = R.col(2).dot(box_centre);
+  cylinder.type = PrimitiveType::kCylinder;
+  cylinder.dimensions = Eigen::Vector3d(2 * radius, 2 * radius, box_size(2));
+  cylinder.X_WO = Eigen::Isometry3d::Identity();
+  cylinder.X_WO.linear() = R;
+  cylinder.X_WO.translation() = R * Eigen::Vector3d(c2.x(), c2.y(), s_mid);
+}
+
+double surface_residual(const std::vector<Eigen::Vector3d>& points,
+                        const ObjectPrimitive& primitive) {
+  if (points.empty()) return 0.0;
+  const Eigen::Isometry3d X_OW = primitive.X_WO.inverse();
+  const Eigen::Vector3d half = 0.5 * primitive.dimensions;
+  double total = 0;
+  for (const Eigen::Vector3d& p_W : points) {
+    const Eigen::Vector3d p = X_OW * p_W;
+    if (primitive.type == PrimitiveType::kCuboid) {
+      const Eigen::Vector3d q = p.cwiseAbs() - half;
+      const double outside = q.cwiseMax(0.0).norm();
+      total += outside > 0 ? outside : -q.maxCoeff();
+    } else {
+      const double radial = p.head<2>().norm() - half.x();
+      const double axial = std::abs(p.z()) - half.z();
+      if (radial > 0 || axial > 0)
+        total += std::hypot(std::max(radial, 0.0), std::max(axial, 0.0));
+      else
+        total += std::min(-radial, -axial);
+    }
+  }
+  return total / static_cast<double>(points.size());
+}
+
+}  // namespace pivot::internal

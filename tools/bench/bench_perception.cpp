@@ -1,0 +1,122 @@
+// Perception over simulated scenes against their ground truth: position, rotation (symmetry-aware)
+// and dimension errors, shape choice, segmentation IoU, and time per scene. See docs/benchmarks.md.
+//
+//   bench_perception [--scenes N] [--first-seed S] [--no-noise]
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "pivot/perception.hpp"
+#include "pivot/sim/capture.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(
+      std::min<double>(v.size() - 1, std::floor(p * (v.size() - 1) + 0.5)))];
+}
+
+pivot::ObjectPrimitive truth_of(const pivot::sim::SceneObject& o) {
+  pivot::ObjectPrimitive t;
+  t.type = o.shape == pivot::sim::ObjectShape::kCylinder ? pivot::PrimitiveType::kCylinder
+                                                         : pivot::PrimitiveType::kCuboid;
+  t.dimensions = o.dimensions;
+  t.X_WO = o.X_WO;
+  t.confidence = 1;
+  return t;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace pivot;
+  int scenes = 500;
+  std::uint64_t first = 1000;
+  bool noise = true;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--scenes" && i + 1 < argc)
+      scenes = std::atoi(argv[++i]);
+    else if (a == "--first-seed" && i + 1 < argc)
+      first = std::strtoull(argv[++i], nullptr, 10);
+    else if (a == "--no-noise")
+      noise = false;
+    else
+      return std::fprintf(stderr, "bench_perception: unknown option %s\n", a.c_str()), 2;
+  }
+  std::vector<double> pos, rot, dim, iou, ms;
+  int right_shape = 0, failed = 0;
+  std::map<std::string, int> failures;
+  std::map<std::string, std::vector<double>> dim_by_object;
+  const auto start = Clock::now();
+  for (int k = 0; k < scenes; ++k) {
+    sim::Scene scene;
+    if (!sim::sample_scene(first + static_cast<std::uint64_t>(k), {}, scene).is_ok()) continue;
+    scene.depth_noise = noise;
+    sim::SceneCapture cap;
+    if (!sim::capture_scene(scene, {}, cap).is_ok()) continue;
+    PerceptionResult r;
+    const auto t0 = Clock::now();
+    const logs::Status st = perceive(cap.fused.positions, {}, r);
+    ms.push_back(std::chrono::duration<double>(Clock::now() - t0).count() * 1e3);
+    if (!st.is_ok()) {
+      ++failed;
+      ++failures[st.message().substr(0, 60)];
+      continue;
+    }
+    const sim::SceneObject& o = scene.objects[0];
+    const PrimitiveError e = compare_primitives(r.object, truth_of(o));
+    right_shape += e.type_matches;
+    pos.push_back(e.position_error * 1e3);
+    rot.push_back(e.rotation_error * 180 / M_PI);
+    dim.push_back(e.max_dimension_error * 1e3);
+    dim_by_object[o.name].push_back(e.max_dimension_error * 1e3);
+    // Segmentation IoU of the object's points against the simulator's labels.
+    std::size_t truth = 0, inter = 0;
+    std::vector<char> est(cap.fused.size(), 0);
+    for (int i : r.object_indices) est[static_cast<std::size_t>(i)] = 1;
+    std::size_t est_n = r.object_indices.size();
+    for (std::size_t i = 0; i < cap.fused.size(); ++i) {
+      const bool t = cap.fused.labels[i] == sim::Label::kObject;
+      truth += t;
+      inter += t && est[i];
+    }
+    iou.push_back(truth + est_n - inter
+                      ? static_cast<double>(inter) / static_cast<double>(truth + est_n - inter)
+                      : 1.0);
+    if ((k + 1) % 50 == 0) {
+      const double el = std::chrono::duration<double>(Clock::now() - start).count();
+      std::fprintf(stderr, "\r%d/%d scenes, %.1f scenes/s, ETA %.0f s   ", k + 1, scenes,
+                   (k + 1) / el, (scenes - k - 1) / ((k + 1) / el));
+    }
+  }
+  std::fprintf(stderr, "\n");
+  const int ok = static_cast<int>(pos.size());
+  std::printf("bench_perception: %d scenes (seeds %llu..), noise %s; %d perceived, %d refused\n",
+              scenes, static_cast<unsigned long long>(first), noise ? "on" : "off", ok, failed);
+  for (const auto& [why, n] : failures) std::printf("  refused %d x: %s\n", n, why.c_str());
+  std::printf("  position error    median %.1f mm, p95 %.1f mm\n", percentile(pos, 0.5),
+              percentile(pos, 0.95));
+  std::printf("  rotation error    median %.2f deg, p95 %.2f deg\n", percentile(rot, 0.5),
+              percentile(rot, 0.95));
+  std::printf("  dimension error   median %.1f mm, p95 %.1f mm (largest of the three)\n",
+              percentile(dim, 0.5), percentile(dim, 0.95));
+  std::printf("  shape choice      %.1f%% right\n", ok ? 100.0 * right_shape / ok : 0.0);
+  std::printf("  segmentation IoU  median %.3f, p5 %.3f\n", percentile(iou, 0.5),
+              percentile(iou, 0.05));
+  std::printf("  time per scene    median %.1f ms, p95 %.1f ms (%zu-point clouds typical)\n",
+              percentile(ms, 0.5), percentile(ms, 0.95), std::size_t{0});
+  for (const auto& [name, v] : dim_by_object)
+    std::printf("    %-16s n=%3zu  dimension error median %.1f mm\n", name.c_str(), v.size(),
+                percentile(v, 0.5));
+  return 0;
+}
