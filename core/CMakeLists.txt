@@ -3,7 +3,9 @@
 add_library(pivot_core
   src/perception.cpp
   src/perception_fit.cpp
+  src/perception_log.cpp
+  src/foxglove_convert.cpp
 )
 target_include_directories(pivot_core PUBLIC include PRIVATE src)
-target_link_libraries(pivot_core PUBLIC pivot_logs Eigen3::Eigen)
+target_link_libraries(pivot_core PUBLIC pivot_logs Eigen3::Eigen PRIVATE pivot_schemas)
 pivot_target_defaults(pivot_core)

@@ -4,8 +4,9 @@ add_executable(pivot
   pivot/cmd_log.cpp
   pivot/cmd_demo.cpp
   pivot/cmd_sim.cpp
+  pivot/cmd_perceive.cpp
 )
-target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim CLI11::CLI11)
+target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim pivot_core CLI11::CLI11)
 pivot_target_defaults(pivot)
 set_target_properties(pivot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 

@@ -150,24 +150,31 @@ SceneBox scene_box(const std::vector<Eigen::Vector3d>& points, double yaw) {
   return box;
 }
 
-// Wall candidate on the side of the box whose outward direction is `out` with boundary at
-// `boundary` (= max of out · p): the innermost dense face within max_wall_thickness.
-bool find_wall(const std::vector<Eigen::Vector3d>& points, const std::vector<char>& above_floor,
-               const Eigen::Vector3d& out, double boundary, const PerceptionOptions& options,
-               EnvironmentPlane& wall) {
-  std::vector<double> depth;
-  depth.reserve(points.size() / 4);
-  for (std::size_t i = 0; i < points.size(); ++i)
-    if (above_floor[i]) depth.push_back(boundary - out.dot(points[i]));
-  double peak = 0;
-  if (!histogram_peak(depth, options.max_wall_thickness, 0.002, true, peak)) return false;
+// Fraction of the 2 cm bins of [lo, hi] along the unit axis `along` that hold inliers.
+double coverage(const std::vector<Eigen::Vector3d>& points, const std::vector<int>& inliers,
+                const Eigen::Vector3d& along, double lo, double hi) {
+  constexpr double kBin = 0.02;
+  const int bins = std::max(1, static_cast<int>(std::ceil((hi - lo) / kBin)));
+  std::vector<char> hit(bins, 0);
+  for (int i : inliers) {
+    const int b = static_cast<int>(std::floor((along.dot(points[i]) - lo) / kBin));
+    if (b >= 0 && b < bins) hit[b] = 1;
+  }
+  return static_cast<double>(std::count(hit.begin(), hit.end(), 1)) / bins;
+}
+
+// The wall face at `peak` (depth from the boundary): points within 4 mm, refitted once on the
+// plane; false unless it faces into the box and spans the side.
+bool fit_wall_at(double peak, const std::vector<Eigen::Vector3d>& points,
+                 const std::vector<char>& above_floor, const Eigen::Vector3d& out, double boundary,
+                 const Eigen::Vector3d& along, double along_lo, double along_hi,
+                 const PerceptionOptions& options, EnvironmentPlane& wall) {
   std::vector<int> inliers;
   for (std::size_t i = 0; i < points.size(); ++i)
     if (above_floor[i] && std::abs(boundary - out.dot(points[i]) - peak) < 0.004)
       inliers.push_back(static_cast<int>(i));
   if (static_cast<int>(inliers.size()) < options.min_plane_points) return false;
   fit_plane(points, inliers, -out, wall);
-  // Re-collect inliers on the refined plane, refit once.
   const double band =
       std::clamp(3 * wall.rms_residual, options.wall_threshold_min, options.wall_threshold_max);
   inliers.clear();
@@ -176,7 +183,143 @@ bool find_wall(const std::vector<Eigen::Vector3d>& points, const std::vector<cha
       inliers.push_back(static_cast<int>(i));
   if (static_cast<int>(inliers.size()) < options.min_plane_points) return false;
   fit_plane(points, inliers, -out, wall);
-  return true;
+  // A strip of a neighbouring wall (a missing side wall) tilts away; the end faces of side walls
+  // (a missing back wall) or a tall object's face leave much of the side empty.
+  if (wall.normal_W.dot(-out) < std::cos(options.max_wall_tilt)) return false;
+  return coverage(points, inliers, along, along_lo, along_hi) >= options.min_wall_coverage;
+}
+
+// Wall candidate on the side of the box whose outward direction is `out` with boundary at
+// `boundary` (= max of out · p): the innermost dense face within max_wall_thickness.
+// `along` spans the box side over [along_lo, along_hi].
+bool find_wall(const std::vector<Eigen::Vector3d>& points, const std::vector<char>& above_floor,
+               const Eigen::Vector3d& out, double boundary, const Eigen::Vector3d& along,
+               double along_lo, double along_hi, const PerceptionOptions& options,
+               EnvironmentPlane& wall) {
+  constexpr double kBin = 0.002;
+  const int bins = static_cast<int>(std::ceil(options.max_wall_thickness / kBin));
+  std::vector<int> count(bins, 0);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const double d = boundary - out.dot(points[i]);
+    if (above_floor[i] && d >= 0 && d < options.max_wall_thickness)
+      ++count[std::min(bins - 1, static_cast<int>(d / kBin))];
+  }
+  const int max_count = *std::max_element(count.begin(), count.end());
+  // Dense faces innermost first: the first that is a wall wins, so that a tall object's face in
+  // front of the wall (covering only part of the side) is passed over.
+  for (int b = bins - 1; b >= 0; --b) {
+    const bool local =
+        (b == 0 || count[b] >= count[b - 1]) && (b == bins - 1 || count[b] >= count[b + 1]);
+    if (!local || count[b] == 0 || count[b] < 0.3 * max_count) continue;
+    if (fit_wall_at((b + 0.5) * kBin, points, above_floor, out, boundary, along, along_lo, along_hi,
+                    options, wall))
+      return true;
+  }
+  return false;
+}
+
+// Median of the values (reordered).
+double median(std::vector<double>& v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// One face of a divider near x_S = face, normal `toward` (into the free side): the points within
+// 4 mm, refitted once on the plane like a wall; false unless it is upright and spans the depth
+// [y_front, y_back] along `along`.
+bool fit_divider_face(const std::vector<Eigen::Vector3d>& points, const std::vector<double>& x,
+                      const std::vector<double>& h, const std::vector<char>& environment,
+                      double face, const Eigen::Vector3d& toward, const Eigen::Vector3d& along,
+                      double y_front, double y_back, const PerceptionOptions& options,
+                      EnvironmentPlane& plane) {
+  constexpr double kFaceBand = 0.004;
+  std::vector<int> inliers;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!environment[i] && h[i] > options.floor_threshold && std::abs(x[i] - face) < kFaceBand)
+      inliers.push_back(static_cast<int>(i));
+  if (static_cast<int>(inliers.size()) < options.min_plane_points) return false;
+  fit_plane(points, inliers, toward, plane);
+  const double band =
+      std::clamp(3 * plane.rms_residual, options.wall_threshold_min, options.wall_threshold_max);
+  inliers.clear();
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (!environment[i] && h[i] > options.floor_threshold &&
+        std::abs(plane.normal_W.dot(points[i]) - plane.offset) < band)
+      inliers.push_back(static_cast<int>(i));
+  if (static_cast<int>(inliers.size()) < options.min_plane_points) return false;
+  fit_plane(points, inliers, toward, plane);
+  plane.role = PlaneRole::kMiddleWall;
+  return plane.normal_W.dot(toward) >= std::cos(options.max_wall_tilt) &&
+         coverage(points, inliers, along, y_front, y_back) >= options.min_wall_coverage;
+}
+
+// Internal divider: a thin slab across the shelf (normal along x_S) from the floor's front edge to
+// the back. Objects stand at least kObjectSetBack behind that edge, so the points above the floor
+// in front of it are the divider's front strip; they locate its two side faces, each of which is
+// then fitted like a wall. The slab between the faces becomes environment, reported as two
+// kMiddleWall planes.
+void find_divider(const std::vector<Eigen::Vector3d>& points, const EnvironmentPlane& floor,
+                  const SceneBox& box, const PerceptionOptions& options,
+                  std::vector<char>& environment, std::vector<EnvironmentPlane>& planes) {
+  constexpr double kObjectSetBack = 0.008, kFaceBand = 0.004;
+  const std::size_t n = points.size();
+  std::vector<double> x(n), y(n), h(n);
+  std::vector<double> floor_y;
+  double top = 0;  // highest candidate point above the floor
+  for (std::size_t i = 0; i < n; ++i) {
+    x[i] = box.x_axis.dot(points[i]);
+    y[i] = box.y_axis.dot(points[i]);
+    h[i] = floor.normal_W.dot(points[i]) - floor.offset;
+    if (std::abs(h[i]) < kFaceBand) floor_y.push_back(y[i]);
+    if (!environment[i]) top = std::max(top, h[i]);
+  }
+  if (floor_y.size() < 100) return;
+  // Floor's front and back edges (robust to strays).
+  const std::size_t k = floor_y.size() / 100;
+  std::nth_element(floor_y.begin(), floor_y.begin() + k, floor_y.end());
+  const double y_front = floor_y[k];
+  std::nth_element(floor_y.begin(), floor_y.end() - 1 - k, floor_y.end());
+  const double y_back = *(floor_y.end() - 1 - k);
+  std::vector<double> strip_x;
+  double strip_lo = INFINITY, strip_hi = -INFINITY;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!environment[i] && h[i] > options.floor_threshold && y[i] < y_front + kObjectSetBack) {
+      strip_x.push_back(x[i]);
+      strip_lo = std::min(strip_lo, h[i]);
+      strip_hi = std::max(strip_hi, h[i]);
+    }
+  if (static_cast<int>(strip_x.size()) < options.min_object_points ||
+      strip_hi - strip_lo < 0.5 * top)
+    return;
+  const double mid = median(strip_x);
+  // Strays off the slab (wall edges) are dropped: the divider is at most max_wall_thickness thick.
+  std::erase_if(strip_x, [&](double v) { return std::abs(v - mid) > options.max_wall_thickness; });
+  if (static_cast<int>(strip_x.size()) < options.min_object_points) return;
+  std::array<EnvironmentPlane, 2> faces;
+  for (int side = 0; side < 2; ++side) {
+    const double sign = side == 0 ? -1.0 : 1.0;
+    // The face: the median of the strip's outermost points on this side.
+    double edge = 0;
+    for (double v : strip_x) edge = std::max(edge, sign * (v - mid));
+    std::vector<double> outer;
+    for (double v : strip_x)
+      if (sign * (v - mid) > edge - kFaceBand) outer.push_back(v);
+    const double face = median(outer);
+    if (!fit_divider_face(points, x, h, environment, face, sign * box.x_axis, box.y_axis, y_front,
+                          y_back, options, faces[side]))
+      return;
+  }
+  // The slab: behind both faces.
+  std::array<double, 2> band;
+  for (int side = 0; side < 2; ++side)
+    band[side] = std::clamp(3 * faces[side].rms_residual, options.wall_threshold_min,
+                            options.wall_threshold_max);
+  for (std::size_t i = 0; i < n; ++i)
+    if (faces[0].normal_W.dot(points[i]) - faces[0].offset < band[0] &&
+        faces[1].normal_W.dot(points[i]) - faces[1].offset < band[1])
+      environment[i] = 1;
+  planes.push_back(faces[0]);
+  planes.push_back(faces[1]);
 }
 
 Status check_input(std::span<const Eigen::Vector3f> points_W, const PerceptionOptions& options,
@@ -346,10 +489,13 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
   EnvironmentPlane floor;
   floor.role = PlaneRole::kFloor;
   fit_plane(points, floor_inliers, Eigen::Vector3d::UnitZ(), floor);
+  // The floor band: 3 × the fit's rms, so that low objects stay above it; at most floor_threshold.
+  const double floor_band =
+      std::clamp(3 * floor.rms_residual, options.wall_threshold_min, options.floor_threshold);
   std::vector<char> environment(n, 0), above_floor(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
     const double h = floor.normal_W.dot(points[i]) - floor.offset;
-    environment[i] = h < options.floor_threshold;
+    environment[i] = h < floor_band;
     above_floor[i] = !environment[i];
   }
 
@@ -358,8 +504,12 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
   std::array<bool, 4> found{};
   const std::array<Eigen::Vector3d, 4> outward = {-box.x_axis, box.x_axis, -box.y_axis, box.y_axis};
   const std::array<double, 4> boundary = {-box.lo_x, box.hi_x, -box.lo_y, box.hi_y};
-  for (int s = 0; s < 4; ++s)
-    found[s] = find_wall(points, above_floor, outward[s], boundary[s], options, walls[s]);
+  for (int s = 0; s < 4; ++s) {
+    const bool side = s < 2;  // walls on ±x_S run along y_S
+    found[s] =
+        find_wall(points, above_floor, outward[s], boundary[s], side ? box.y_axis : box.x_axis,
+                  side ? box.lo_y : box.lo_x, side ? box.hi_y : box.hi_x, options, walls[s]);
+  }
   Eigen::Vector3d centre_W = floor.centre_W;
   const bool back_is_plus =
       found[3] != found[2] ? found[3] : box.y_axis.dot(centre_W - options.p_W_front) > 0;
@@ -382,6 +532,8 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
     for (std::size_t i = 0; i < n; ++i)
       if (walls[s].normal_W.dot(points[i]) - walls[s].offset < band) environment[i] = 1;
   }
+
+  find_divider(points, floor, box, options, environment, result.planes);
 
   // Object: what is left, clustered by connectivity.
   std::vector<Eigen::Vector3d> candidates;

@@ -24,6 +24,24 @@ Status robot_bodies(const SceneRobot& robot, std::vector<Body>& out) {
   return Status::ok();
 }
 
+ObjectPrimitive true_primitive(const SceneObject& o) {
+  ObjectPrimitive t;
+  t.type = o.shape == ObjectShape::kCylinder ? PrimitiveType::kCylinder : PrimitiveType::kCuboid;
+  t.dimensions = o.dimensions;
+  t.X_WO = o.X_WO;
+  t.confidence = 1;
+  if (o.shape == ObjectShape::kMesh) {
+    Body b;
+    if (object_body(o, b).is_ok()) {
+      Eigen::Vector3d lo, hi;
+      mesh_bounds(b.mesh, lo, hi);
+      t.dimensions = hi - lo;
+      t.X_WO = o.X_WO * Eigen::Translation3d((hi + lo) / 2);
+    }
+  }
+  return t;
+}
+
 std::array<float, 4> label_colour(Label label) {
   switch (label) {
     case Label::kObject:
@@ -108,14 +126,14 @@ Status capture_scene(const Scene& scene, const CaptureOptions& options, SceneCap
 }
 
 Status render_debug_images(const Scene& scene, const SceneCapture& capture,
-                           std::vector<RgbaImage>& out) {
+                           std::vector<RgbaImage>& out, const MarkerList* extra) {
   out.clear();
   if (scene.cameras.empty()) return Status::ok();
   const CameraIntrinsics& k0 = scene.cameras.front().intrinsics;
   Status st;
   std::unique_ptr<Renderer> renderer = Renderer::create(k0.width, k0.height, st);
   PIVOT_RETURN_IF_ERROR(st);
-  MarkerList markers;
+  MarkerList markers = extra ? *extra : MarkerList();  // the caller's markers, then ours
   std::vector<Rgba> colours;
   for (Label l : capture.fused.labels) colours.push_back(label_colour(l));
   markers.add_points(capture.fused.positions, colours, 1.0f);

@@ -9,6 +9,7 @@
 #include "foxglove/PoseInFrame.pb.h"
 #include "foxglove/RawImage.pb.h"
 #include "foxglove/SceneUpdate.pb.h"
+#include "pivot/foxglove_convert.hpp"
 #include "pivot/logs/mcap_reader.hpp"
 #include "pivot/logs/recorder.hpp"
 
@@ -16,24 +17,10 @@ namespace pivot::sim {
 
 namespace {
 
-void stamp(google::protobuf::Timestamp* t, std::uint64_t ns) {
-  t->set_seconds(static_cast<std::int64_t>(ns / 1000000000ull));
-  t->set_nanos(static_cast<std::int32_t>(ns % 1000000000ull));
-}
-
-void set_pose(foxglove::Pose* p, const Eigen::Isometry3d& X) {
-  const Eigen::Quaterniond q(X.linear());
-  p->mutable_position()->set_x(X.translation().x());
-  p->mutable_position()->set_y(X.translation().y());
-  p->mutable_position()->set_z(X.translation().z());
-  p->mutable_orientation()->set_x(q.x()), p->mutable_orientation()->set_y(q.y());
-  p->mutable_orientation()->set_z(q.z()), p->mutable_orientation()->set_w(q.w());
-}
-
 void add_transform(foxglove::FrameTransforms& tfs, const std::string& parent,
                    const std::string& child, const Eigen::Isometry3d& X, std::uint64_t t) {
   auto* tf = tfs.add_transforms();
-  stamp(tf->mutable_timestamp(), t);
+  set_timestamp(tf->mutable_timestamp(), t);
   tf->set_parent_frame_id(parent), tf->set_child_frame_id(child);
   const Eigen::Quaterniond q(X.linear());
   tf->mutable_translation()->set_x(X.translation().x());
@@ -45,7 +32,7 @@ void add_transform(foxglove::FrameTransforms& tfs, const std::string& parent,
 
 foxglove::CameraCalibration calibration(const Camera& c, std::uint64_t t) {
   foxglove::CameraCalibration m;
-  stamp(m.mutable_timestamp(), t);
+  set_timestamp(m.mutable_timestamp(), t);
   m.set_frame_id("cam_" + c.name);
   m.set_width(static_cast<std::uint32_t>(c.intrinsics.width));
   m.set_height(static_cast<std::uint32_t>(c.intrinsics.height));
@@ -62,7 +49,7 @@ foxglove::CameraCalibration calibration(const Camera& c, std::uint64_t t) {
 
 foxglove::RawImage depth_image(const Camera& c, const DepthImage& d, std::uint64_t t) {
   foxglove::RawImage m;
-  stamp(m.mutable_timestamp(), t);
+  set_timestamp(m.mutable_timestamp(), t);
   m.set_frame_id("cam_" + c.name);
   m.set_width(static_cast<std::uint32_t>(d.width)),
       m.set_height(static_cast<std::uint32_t>(d.height));
@@ -75,7 +62,7 @@ foxglove::RawImage depth_image(const Camera& c, const DepthImage& d, std::uint64
 
 foxglove::PointCloud cloud_message(const PointCloud& cloud, std::uint64_t t) {
   foxglove::PointCloud m;
-  stamp(m.mutable_timestamp(), t);
+  set_timestamp(m.mutable_timestamp(), t);
   m.set_frame_id("world");
   set_pose(m.mutable_pose(), Eigen::Isometry3d::Identity());
   m.set_point_stride(16);
@@ -103,7 +90,7 @@ foxglove::SceneUpdate truth_scene(const Scene& scene, const SceneCapture& cap, s
   foxglove::SceneUpdate u;
   for (const Body& b : cap.bodies) {
     auto* e = u.add_entities();
-    stamp(e->mutable_timestamp(), t);
+    set_timestamp(e->mutable_timestamp(), t);
     e->set_frame_id("world"), e->set_id(b.name);
     Eigen::Vector3d lo, hi;
     mesh_bounds(b.mesh, lo, hi);
@@ -153,7 +140,7 @@ Status log_scene(logs::Recorder& rec, const Scene& scene, const SceneCapture& ca
       std::vector<std::uint8_t> png;
       PIVOT_RETURN_IF_ERROR(encode_png(debug[i], png));
       foxglove::CompressedImage img;
-      stamp(img.mutable_timestamp(), t);
+      set_timestamp(img.mutable_timestamp(), t);
       img.set_frame_id("cam_" + c.name), img.set_format("png");
       img.set_data(std::string(png.begin(), png.end()));
       PIVOT_RETURN_IF_ERROR(rec.write(base + "/debug", img, t));
@@ -162,7 +149,7 @@ Status log_scene(logs::Recorder& rec, const Scene& scene, const SceneCapture& ca
   PIVOT_RETURN_IF_ERROR(rec.write("/perception/cloud", cloud_message(cap.fused, t), t));
   for (const SceneObject& o : scene.objects) {
     foxglove::PoseInFrame pose;
-    stamp(pose.mutable_timestamp(), t);
+    set_timestamp(pose.mutable_timestamp(), t);
     pose.set_frame_id("world");
     set_pose(pose.mutable_pose(), o.X_WO);
     PIVOT_RETURN_IF_ERROR(rec.write("/truth/object", pose, t));

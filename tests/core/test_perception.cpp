@@ -2,6 +2,7 @@
 // planes and a box or cylinder on its floor, seen whole or from three cameras with noise and holes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -18,9 +19,11 @@ struct SceneSpec {
   double length = 0.47, depth = 0.19, height = 0.31, wall = 0.015;
   double spacing = 0.005;  // shelf sample spacing
   double object_spacing = 0.003;
-  double sigma = 0.0;     // Gaussian noise per coordinate
-  bool all_faces = true;  // false: only what the three cameras face
-  int holes = 0;          // random spherical holes of 1.5 cm radius
+  double sigma = 0.0;      // Gaussian noise per coordinate
+  bool all_faces = true;   // false: only what the three cameras face
+  int holes = 0;           // random spherical holes of 1.5 cm radius
+  bool right_wall = true;  // false: a corner shelf (left and back walls only)
+  bool divider = false;    // a slab of thickness `wall` at x_S = 0 across the depth, full height
   unsigned seed = 1;
 };
 
@@ -74,13 +77,23 @@ class CloudBuilder {
     patch({-L / 2, 0, 0}, L * X, D * Y, Z, sp, object);                         // floor top
     patch({-L / 2 - t, 0, -0.02}, (L + 2 * t) * X, 0.02 * Z, -Y, sp, nullptr);  // floor front
     patch({-L / 2, 0, 0}, D * Y, H * Z, X, sp, object);                         // left inner
-    patch({L / 2, 0, 0}, D * Y, H * Z, -X, sp, object);                         // right inner
-    patch({-L / 2, D, 0}, L * X, H * Z, -Y, sp, object);                        // back inner
-    patch({-L / 2 - t, 0, H}, t * X, (D + t) * Y, Z, sp, nullptr);              // wall tops
-    patch({L / 2, 0, H}, t * X, (D + t) * Y, Z, sp, nullptr);
+    if (s_.right_wall) patch({L / 2, 0, 0}, D * Y, H * Z, -X, sp, object);      // right inner
+    if (!s_.right_wall) {  // the floor board runs on; the back wall's end shows
+      patch({L / 2, 0, 0}, t * X, (D + t) * Y, Z, sp, nullptr);
+      patch({L / 2, D, 0}, t * Y, H * Z, X, sp, nullptr);
+    }
+    patch({-L / 2, D, 0}, L * X, H * Z, -Y, sp, object);            // back inner
+    patch({-L / 2 - t, 0, H}, t * X, (D + t) * Y, Z, sp, nullptr);  // wall tops
+    if (s_.right_wall) patch({L / 2, 0, H}, t * X, (D + t) * Y, Z, sp, nullptr);
     patch({-L / 2, D, H}, L * X, t * Y, Z, sp, nullptr);
     patch({-L / 2 - t, 0, -0.02}, t * X, (H + 0.02) * Z, -Y, sp, nullptr);  // wall front edges
-    patch({L / 2, 0, -0.02}, t * X, (H + 0.02) * Z, -Y, sp, nullptr);
+    if (s_.right_wall) patch({L / 2, 0, -0.02}, t * X, (H + 0.02) * Z, -Y, sp, nullptr);
+    if (s_.divider) {
+      patch({-t / 2, 0, 0}, D * Y, H * Z, -X, sp, object);  // divider faces
+      patch({t / 2, 0, 0}, D * Y, H * Z, X, sp, object);
+      patch({-t / 2, 0, 0}, t * X, H * Z, -Y, sp, nullptr);  // its front edge and top
+      patch({-t / 2, 0, H}, t * X, D * Y, Z, sp, nullptr);
+    }
   }
 
   void box(const ObjectPrimitive& o) {
@@ -271,6 +284,95 @@ TEST(Perception, ObjectAgainstWallGivesContactsOnWallAndFloor) {
   }
   EXPECT_GT(floor_contacts, 20);
   EXPECT_GT(wall_candidates, 20);
+}
+
+int count_role(const PerceptionResult& r, PlaneRole role) {
+  return static_cast<int>(std::count_if(r.planes.begin(), r.planes.end(),
+                                        [&](const EnvironmentPlane& p) { return p.role == role; }));
+}
+
+// A divider wall is environment (two kMiddleWall planes, one per face), not a second object, for
+// an object beside it and for one in the middle of its compartment.
+TEST(Perception, MiddleDividerIsEnvironment) {
+  for (const double gap : {0.003, 0.06}) {
+    SceneSpec s;
+    s.divider = true;
+    s.all_faces = false;
+    s.sigma = 0.0012;
+    s.spacing = 0.003;
+    const Eigen::Vector3d dims(0.06, 0.08, 0.10);
+    const ObjectPrimitive truth =
+        make_object(PrimitiveType::kCuboid, dims, s.wall / 2 + gap + 0.5 * dims.x(), 0.10,
+                    Eigen::Matrix3d::Identity(), s);
+    const PerceptionResult r = perceive_ok(scene_cloud(s, truth));
+    EXPECT_EQ(count_role(r, PlaneRole::kMiddleWall), 2) << "gap " << gap;
+    for (const EnvironmentPlane& p : r.planes) {
+      if (p.role != PlaneRole::kMiddleWall) continue;
+      // Faces at x_S = ±wall/2, normals along ±x_S.
+      const Eigen::Vector3d x_W = shelf_pose(s).linear().col(0);
+      EXPECT_GT(std::abs(p.normal_W.dot(x_W)), std::cos(2 * kDeg));
+      EXPECT_NEAR(std::abs(p.offset - p.normal_W.dot(shelf_pose(s).translation())), s.wall / 2,
+                  0.002);
+    }
+    const PrimitiveError e = compare_primitives(r.object, truth);
+    EXPECT_TRUE(e.type_matches) << "gap " << gap;
+    EXPECT_LT(e.max_dimension_error, 0.004)
+        << "gap " << gap << ": " << e.dimension_error.transpose();
+    EXPECT_LT(e.position_error, 0.004) << "gap " << gap;
+  }
+}
+
+// Without a divider nothing is reported as one, even with a tall thin object near the front.
+TEST(Perception, TallThinObjectIsNotADivider) {
+  SceneSpec s;
+  s.all_faces = false;
+  s.sigma = 0.0012;
+  const ObjectPrimitive truth = make_object(PrimitiveType::kCuboid, {0.03, 0.14, 0.25}, 0.05, 0.09,
+                                            Eigen::Matrix3d::Identity(), s);
+  const PerceptionResult r = perceive_ok(scene_cloud(s, truth));
+  EXPECT_EQ(count_role(r, PlaneRole::kMiddleWall), 0);
+  const PrimitiveError e = compare_primitives(r.object, truth);
+  EXPECT_LT(e.max_dimension_error, 0.004) << e.dimension_error.transpose();
+}
+
+// A corner shelf (no right wall): the right side is open, not a copy of the back wall that would
+// swallow the object; the object sits in the left-back corner.
+TEST(Perception, CornerShelfWithoutRightWall) {
+  SceneSpec s;
+  s.right_wall = false;
+  s.all_faces = false;
+  s.sigma = 0.0012;
+  const Eigen::Vector3d dims(0.07, 0.05, 0.09);
+  const ObjectPrimitive truth =
+      make_object(PrimitiveType::kCuboid, dims, -s.length / 2 + 0.5 * dims.x() + 0.004,
+                  s.depth - 0.5 * dims.y() - 0.004, Eigen::Matrix3d::Identity(), s);
+  const PerceptionResult r = perceive_ok(scene_cloud(s, truth));
+  EXPECT_EQ(count_role(r, PlaneRole::kRightWall), 0);
+  EXPECT_EQ(count_role(r, PlaneRole::kLeftWall), 1);
+  EXPECT_EQ(count_role(r, PlaneRole::kBackWall), 1);
+  const PrimitiveError e = compare_primitives(r.object, truth);
+  EXPECT_TRUE(e.type_matches);
+  EXPECT_LT(e.max_dimension_error, 0.004) << e.dimension_error.transpose();
+  EXPECT_LT(e.position_error, 0.004);
+}
+
+// A low flat object (2 cm: the old fixed 1 cm floor band took half of it) is kept apart from the
+// floor: the band shrinks to 3 × the floor fit's rms.
+TEST(Perception, LowFlatObjectIsNotFloor) {
+  for (const double sigma : {0.0, 0.0012}) {
+    SceneSpec s;
+    s.all_faces = false;
+    s.sigma = sigma;
+    const Eigen::Vector3d dims(0.09, 0.07, 0.02);
+    const ObjectPrimitive truth = make_object(PrimitiveType::kCuboid, dims, 0.03, 0.09,
+                                              rot(0.4, Eigen::Vector3d::UnitZ()), s);
+    const PerceptionResult r = perceive_ok(scene_cloud(s, truth));
+    const PrimitiveError e = compare_primitives(r.object, truth);
+    EXPECT_TRUE(e.type_matches) << "sigma " << sigma;
+    EXPECT_LT(e.max_dimension_error, 0.004)
+        << "sigma " << sigma << ": " << e.dimension_error.transpose();
+    EXPECT_LT(e.position_error, 0.004) << "sigma " << sigma;
+  }
 }
 
 std::string perceive_error(const std::vector<Eigen::Vector3f>& cloud) {

@@ -51,6 +51,15 @@ else
   fails=$((fails + 1))
 fi
 
+# Perception on a logged scene; a log without a cloud is named.
+if "$pivot" perceive "$dir/s3.mcap" --out "$dir/p3.mcap" | grep -q "^estimate: " && "$pivot" log validate "$dir/p3.mcap" >/dev/null; then
+  passes=$((passes + 1))
+else
+  echo "FAIL: perceive a logged scene"
+  fails=$((fails + 1))
+fi
+expect_error "has no readable point cloud on /nope" perceive "$dir/s3.mcap" --topic /nope --out "$dir/none.mcap"
+
 # Recovering the cut file works and the result validates.
 if "$pivot" log recover "$dir/cut.mcap" "$dir/recovered.mcap" >/dev/null && "$pivot" log validate "$dir/recovered.mcap" >/dev/null; then
   passes=$((passes + 1))

@@ -25,16 +25,6 @@ double percentile(std::vector<double> v, double p) {
       std::min<double>(v.size() - 1, std::floor(p * (v.size() - 1) + 0.5)))];
 }
 
-pivot::ObjectPrimitive truth_of(const pivot::sim::SceneObject& o) {
-  pivot::ObjectPrimitive t;
-  t.type = o.shape == pivot::sim::ObjectShape::kCylinder ? pivot::PrimitiveType::kCylinder
-                                                         : pivot::PrimitiveType::kCuboid;
-  t.dimensions = o.dimensions;
-  t.X_WO = o.X_WO;
-  t.confidence = 1;
-  return t;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -53,7 +43,7 @@ int main(int argc, char** argv) {
     else
       return std::fprintf(stderr, "bench_perception: unknown option %s\n", a.c_str()), 2;
   }
-  std::vector<double> pos, rot, dim, iou, ms;
+  std::vector<double> pos, rot, dim, iou, ms, points;
   int right_shape = 0, failed = 0;
   std::map<std::string, int> failures;
   std::map<std::string, std::vector<double>> dim_by_object;
@@ -65,6 +55,8 @@ int main(int argc, char** argv) {
     sim::SceneCapture cap;
     if (!sim::capture_scene(scene, {}, cap).is_ok()) continue;
     PerceptionResult r;
+    points.push_back(static_cast<double>(cap.fused.size()));
+    points.push_back(static_cast<double>(cap.fused.size()));
     const auto t0 = Clock::now();
     const logs::Status st = perceive(cap.fused.positions, {}, r);
     ms.push_back(std::chrono::duration<double>(Clock::now() - t0).count() * 1e3);
@@ -74,7 +66,7 @@ int main(int argc, char** argv) {
       continue;
     }
     const sim::SceneObject& o = scene.objects[0];
-    const PrimitiveError e = compare_primitives(r.object, truth_of(o));
+    const PrimitiveError e = compare_primitives(r.object, sim::true_primitive(o));
     right_shape += e.type_matches;
     pos.push_back(e.position_error * 1e3);
     rot.push_back(e.rotation_error * 180 / M_PI);
@@ -113,8 +105,8 @@ int main(int argc, char** argv) {
   std::printf("  shape choice      %.1f%% right\n", ok ? 100.0 * right_shape / ok : 0.0);
   std::printf("  segmentation IoU  median %.3f, p5 %.3f\n", percentile(iou, 0.5),
               percentile(iou, 0.05));
-  std::printf("  time per scene    median %.1f ms, p95 %.1f ms (%zu-point clouds typical)\n",
-              percentile(ms, 0.5), percentile(ms, 0.95), std::size_t{0});
+  std::printf("  time per scene    median %.1f ms, p95 %.1f ms (median cloud %.0f points)\n",
+              percentile(ms, 0.5), percentile(ms, 0.95), percentile(points, 0.5));
   for (const auto& [name, v] : dim_by_object)
     std::printf("    %-16s n=%3zu  dimension error median %.1f mm\n", name.c_str(), v.size(),
                 percentile(v, 0.5));

@@ -1,6 +1,8 @@
 // `pivot demo`: the main job, the most complete pipeline that exists. Today: sample a shelf scene
 // from the published ranges, capture it with the three-camera rig (Embree depth with noise, fused
-// cloud), draw debug images (OSMesa), log everything, and print the scene and the log's summary.
+// cloud), perceive it (shelf planes, object primitive and pose, contact candidates), draw debug
+// images (OSMesa) with the estimate, log everything, and print the estimate beside the truth and
+// the log's summary.
 #include <CLI/CLI.hpp>
 #include <filesystem>
 
@@ -26,7 +28,7 @@ void add_demo_command(CLI::App& app) {
     if (!s.is_ok()) throw CommandError("sampling a scene: " + s.message());
     const std::string dir =
         a->png_dir.empty() ? std::filesystem::path(a->out).parent_path().string() : a->png_dir;
-    write_scene_log(scene, a->out, dir.empty() ? "." : dir);
+    write_scene_log(scene, a->out, dir.empty() ? "." : dir, /*with_perception=*/true);
     print_log_summary(a->out);
   });
 }

@@ -8,7 +8,9 @@
 #include "foxglove/PoseInFrame.pb.h"
 #include "pivot/logs/mcap_reader.hpp"
 #include "pivot/logs/recorder.hpp"
+#include "pivot/perception_log.hpp"
 #include "pivot/sim/capture.hpp"
+#include "pivot/sim/render.hpp"
 #include "pivot/sim/scene_log.hpp"
 
 namespace pivot::tools {
@@ -40,18 +42,61 @@ void print_scene(const sim::Scene& s, const sim::SceneCapture& cap) {
 
 }  // namespace
 
-void write_scene_log(const sim::Scene& scene, const std::string& out, const std::string& png_dir) {
+namespace {
+
+// Perceives the fused cloud; prints the estimate beside the truth. False when perception refused.
+bool perceive_capture(const sim::Scene& scene, const sim::SceneCapture& cap, PerceptionResult& r) {
+  const logs::Status st = perceive(cap.fused.positions, {}, r);
+  if (!st.is_ok()) {
+    std::printf("perception: %s\n", st.message().c_str());
+    return false;
+  }
+  std::printf("estimate: %s\n", describe(r.object).c_str());
+  if (!scene.objects.empty()) {
+    const ObjectPrimitive truth = sim::true_primitive(scene.objects[0]);
+    const PrimitiveError e = compare_primitives(r.object, truth);
+    std::printf("truth:    %s\n", describe(truth).c_str());
+    std::printf(
+        "error:    position %.1f mm, rotation %.2f deg, dimensions %.1f mm, shape %s; %zu planes, "
+        "%zu contact candidates\n",
+        e.position_error * 1e3, e.rotation_error * 180 / M_PI, e.max_dimension_error * 1e3,
+        e.type_matches ? "right" : "WRONG", r.planes.size(), r.contacts.size());
+  }
+  return true;
+}
+
+// The estimate drawn into the debug images: the primitive's box and the contact candidates.
+sim::MarkerList estimate_markers(const PerceptionResult& r) {
+  sim::MarkerList m;
+  m.add_box(r.object.X_WO, r.object.dimensions, {1.0f, 0.85f, 0.1f, 1.0f},
+            sim::BoxStyle::kWireframe, 2.0f);
+  for (const ContactCandidate& c : r.contacts) {
+    m.add_point(
+        c.p_WC,
+        c.in_contact ? sim::Rgba{1.0f, 0.1f, 0.1f, 1.0f} : sim::Rgba{0.1f, 0.1f, 0.1f, 1.0f}, 4.0f);
+  }
+  return m;
+}
+
+}  // namespace
+
+void write_scene_log(const sim::Scene& scene, const std::string& out, const std::string& png_dir,
+                     bool with_perception) {
   sim::SceneCapture cap;
   check(sim::capture_scene(scene, {}, cap), "capturing the scene");
+  print_scene(scene, cap);
+  PerceptionResult estimate;
+  const bool perceived = with_perception && perceive_capture(scene, cap, estimate);
+  const sim::MarkerList extra = perceived ? estimate_markers(estimate) : sim::MarkerList();
   std::vector<sim::RgbaImage> debug;
-  check(sim::render_debug_images(scene, cap, debug), "rendering debug images");
+  check(sim::render_debug_images(scene, cap, debug, &extra), "rendering debug images");
   if (const auto dir = std::filesystem::path(out).parent_path(); !dir.empty())
     std::filesystem::create_directories(dir);
   logs::Recorder rec;
   check(rec.open(out), "log");
   check(sim::log_scene(rec, scene, cap, debug, 0), "logging the scene");
+  if (perceived) check(log_perception(rec, estimate, cap.fused.positions, 0), "logging perception");
   check(rec.close(), "log");
-  print_scene(scene, cap);
   if (!png_dir.empty()) {
     std::filesystem::create_directories(png_dir);
     for (std::size_t i = 0; i < debug.size(); ++i) {
@@ -131,7 +176,7 @@ void add_sim_commands(CLI::App& app) {
   struct SceneArgs {
     std::uint64_t seed = 1;
     std::string out = "scene.mcap", scene_file, save, png_dir;
-    bool no_noise = false;
+    bool no_noise = false, perceive = false;
   };
   auto a = std::make_shared<SceneArgs>();
   CLI::App* scene = sim->add_subcommand(
@@ -142,6 +187,7 @@ void add_sim_commands(CLI::App& app) {
   scene->add_option("--save-scene", a->save, "also write the scene file here");
   scene->add_option("--png-dir", a->png_dir, "also write each camera's debug image here");
   scene->add_flag("--no-noise", a->no_noise, "ideal depth (noise model off)");
+  scene->add_flag("--perceive", a->perceive, "also run perception and log its estimate");
   scene->callback([a] {
     sim::Scene s;
     if (a->scene_file.empty())
@@ -150,7 +196,7 @@ void add_sim_commands(CLI::App& app) {
       check(sim::load_scene(a->scene_file, s), "scene");
     if (a->no_noise) s.depth_noise = false;
     if (!a->save.empty()) check(sim::save_scene(s, a->save), "saving the scene");
-    write_scene_log(s, a->out, a->png_dir);
+    write_scene_log(s, a->out, a->png_dir, a->perceive);
   });
 
   struct RenderArgs {

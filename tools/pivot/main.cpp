@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   pivot::tools::add_demo_command(app);
   pivot::tools::add_log_commands(app);
   pivot::tools::add_sim_commands(app);
+  pivot::tools::add_perceive_command(app);
   // CLI11 would report a mistyped command as a missing one; name it instead.
   if (argc > 1 && argv[1][0] != '-') {
     try {

@@ -27,7 +27,8 @@ struct ObjectPrimitive {
   double confidence = 0.0;
 };
 
-enum class PlaneRole { kFloor, kLeftWall, kRightWall, kBackWall };
+// kMiddleWall: one face of an internal divider across the shelf (each face is its own plane).
+enum class PlaneRole { kFloor, kLeftWall, kRightWall, kBackWall, kMiddleWall };
 
 // A planar environment constraint: points p on it satisfy normal_W · p_W = offset. normal_W is a
 // unit vector pointing into the free space of the shelf. The plane's supported patch is the
@@ -68,11 +69,14 @@ struct PerceptionDiagnostics {
 struct PerceptionOptions {
   int min_points = 200;                 // finite points needed at all
   double max_extent = 20.0;             // larger clouds are taken for a unit mistake
-  double floor_threshold = 0.010;       // points this close above the floor are the floor
+  double floor_threshold = 0.010;       // floor band: 3 × the floor fit's rms, clamped to
+                                        //   [wall_threshold_min, floor_threshold]
   double wall_threshold_max = 0.010;    // walls: 3 × the fitted plane's rms, clamped to
   double wall_threshold_min = 0.0025;   //   [min, max]
   double max_wall_thickness = 0.035;    // inner wall faces are searched this far into the box
   int min_plane_points = 150;           // a wall needs this many inliers to be reported
+  double max_wall_tilt = 0.35;          // radians (20°): a wall's normal against the box side's
+  double min_wall_coverage = 0.5;       // share of the box side's length (2 cm bins) with inliers
   double cluster_distance = 0.012;      // voxel size of the object connectivity grid
   int min_object_points = 80;           // smaller clusters are noise (counted, ignored)
   bool allow_multiple_objects = false;  // true: keep the largest cluster and warn
@@ -89,7 +93,8 @@ struct PerceptionResult {
   ObjectPrimitive object;
   ObjectPrimitive cuboid_fit;  // both fits, for inspection
   ObjectPrimitive cylinder_fit;
-  std::vector<EnvironmentPlane> planes;  // floor first, then walls that were found
+  // Floor first, then the walls that were found, then a divider's two faces (kMiddleWall).
+  std::vector<EnvironmentPlane> planes;
   std::vector<int> object_indices;       // into the input span
   std::vector<int> environment_indices;  // into the input span
   std::vector<ContactCandidate> contacts;

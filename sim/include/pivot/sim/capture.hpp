@@ -4,6 +4,7 @@
 
 #include <vector>
 
+#include "pivot/perception.hpp"
 #include "pivot/sim/depth_camera.hpp"
 #include "pivot/sim/png.hpp"
 #include "pivot/sim/point_cloud.hpp"
@@ -30,9 +31,15 @@ Status robot_bodies(const SceneRobot& robot, std::vector<Body>& out);
 // Ray casts every camera (noise as the scene says, seeded from scene.seed) and fuses the clouds.
 Status capture_scene(const Scene& scene, const CaptureOptions& options, SceneCapture& out);
 
-// One debug image per camera: the bodies, the fused cloud coloured by label, the object's pose.
+class MarkerList;
+
+// One debug image per camera: the bodies, the fused cloud coloured by label, the object's pose, and
+// any extra markers (an estimate, contacts).
 Status render_debug_images(const Scene& scene, const SceneCapture& capture,
-                           std::vector<RgbaImage>& out);
+                           std::vector<RgbaImage>& out, const MarkerList* extra = nullptr);
+
+// The ground truth of an object as perception would report it (meshes by their bounding box).
+[[nodiscard]] ObjectPrimitive true_primitive(const SceneObject& object);
 
 // The colour a label is drawn in.
 [[nodiscard]] std::array<float, 4> label_colour(Label label);

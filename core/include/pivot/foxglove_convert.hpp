@@ -1,0 +1,23 @@
+// Filling Foxglove schema messages from pivot's types: log times and rigid poses. For the few
+// .cpp files that write Foxglove messages (they include the generated headers themselves).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <cstdint>
+
+namespace google::protobuf {
+class Timestamp;
+}  // namespace google::protobuf
+
+namespace foxglove {
+class Pose;
+}  // namespace foxglove
+
+namespace pivot {
+
+// Nanoseconds of log time as a protobuf Timestamp.
+void set_timestamp(google::protobuf::Timestamp* t, std::uint64_t log_time_ns);
+// X_AB as a Foxglove pose (position, unit quaternion x, y, z, w).
+void set_pose(foxglove::Pose* pose, const Eigen::Isometry3d& X_AB);
+
+}  // namespace pivot
