@@ -11,6 +11,7 @@
 #include <new>
 
 #include "pivot/sim/depth_camera.hpp"
+#include "sim/sim_test_util.hpp"
 
 namespace {
 std::atomic<bool> g_count_allocations{false};
@@ -61,20 +62,8 @@ Body plane_body(const Vector3d& p0, const Vector3d& n, Label label = Label::kShe
   return b;
 }
 
-Body box_body(const std::string& name, const Vector3d& size, const Isometry3d& X_WB, Label label) {
-  Body b;
-  b.name = name;
-  b.label = label;
-  b.mesh = make_box_mesh(size);
-  b.X_WB = X_WB;
-  return b;
-}
-
-Isometry3d translation(double x, double y, double z) {
-  Isometry3d X = Isometry3d::Identity();
-  X.translation() = Vector3d(x, y, z);
-  return X;
-}
+using testing::box_body;
+using testing::translation;
 
 // Analytic depth (camera-frame z) at pixel (u, v) of the plane {p : n·p = n·p0}, all in W, for a
 // camera at X_WCam.

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "pivot/sim/point_cloud.hpp"
+#include "sim/sim_test_util.hpp"
 
 namespace pivot::sim {
 namespace {
@@ -16,20 +17,8 @@ using Eigen::Isometry3d;
 using Eigen::Vector3d;
 using Eigen::Vector3f;
 
-Body box_body(const std::string& name, const Vector3d& size, const Isometry3d& X_WB, Label label) {
-  Body b;
-  b.name = name;
-  b.label = label;
-  b.mesh = make_box_mesh(size);
-  b.X_WB = X_WB;
-  return b;
-}
-
-Isometry3d translation(double x, double y, double z) {
-  Isometry3d X = Isometry3d::Identity();
-  X.translation() = Vector3d(x, y, z);
-  return X;
-}
+using testing::box_body;
+using testing::translation;
 
 // A floor, a wall and a tilted object seen from the front-right, rendered without noise.
 struct Rendered {
