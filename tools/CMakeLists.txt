@@ -8,6 +8,7 @@ add_executable(pivot
 )
 target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim pivot_core CLI11::CLI11)
 pivot_target_defaults(pivot)
+target_compile_definitions(pivot PRIVATE PIVOT_VERSION="${PROJECT_VERSION}")
 set_target_properties(pivot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 if(PIVOT_BUILD_BENCHMARKS)

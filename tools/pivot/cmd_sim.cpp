@@ -6,6 +6,7 @@
 
 #include "commands.hpp"
 #include "foxglove/PoseInFrame.pb.h"
+#include "pivot/RunInfo.pb.h"
 #include "pivot/logs/mcap_reader.hpp"
 #include "pivot/logs/recorder.hpp"
 #include "pivot/perception_log.hpp"
@@ -94,6 +95,13 @@ void write_scene_log(const sim::Scene& scene, const std::string& out, const std:
     std::filesystem::create_directories(dir);
   logs::Recorder rec;
   check(rec.open(out), "log");
+  // The run's identity first: what made this log, from which seed (log time, never wall clock).
+  pivot::RunInfo info;
+  info.set_command(with_perception ? "pivot demo" : "pivot sim scene");
+  info.set_seed(scene.seed);
+  info.set_version(PIVOT_VERSION);
+  info.mutable_start_time();
+  check(rec.write("/run/info", info, 0), "log");
   check(sim::log_scene(rec, scene, cap, debug, 0), "logging the scene");
   if (perceived) check(log_perception(rec, estimate, cap.fused.positions, 0), "logging perception");
   check(rec.close(), "log");
