@@ -60,6 +60,15 @@ else
 fi
 expect_error "has no readable point cloud on /nope" perceive "$dir/s3.mcap" --topic /nope --out "$dir/none.mcap"
 
+# Deterministic: the same seed gives the same log, byte for byte.
+"$pivot" demo --seed 4 --out "$dir/again1/demo.mcap" >/dev/null && "$pivot" demo --seed 4 --out "$dir/again2/demo.mcap" >/dev/null
+if cmp -s "$dir/again1/demo.mcap" "$dir/again2/demo.mcap"; then
+  passes=$((passes + 1))
+else
+  echo "FAIL: two runs of the same seed wrote different logs"
+  fails=$((fails + 1))
+fi
+
 # Recovering the cut file works and the result validates.
 if "$pivot" log recover "$dir/cut.mcap" "$dir/recovered.mcap" >/dev/null && "$pivot" log validate "$dir/recovered.mcap" >/dev/null; then
   passes=$((passes + 1))
