@@ -443,25 +443,7 @@ TEST(DepthNoiseModel, EdgeDropoutAtDepthDiscontinuities) {
   }
 }
 
-// A shelf-like scene that exercises every path: static floor and wall, a tilted dynamic object.
-DepthScene shelf_scene(const DepthSceneOptions& options = {}) {
-  DepthScene scene;
-  EXPECT_TRUE(scene.init(options).is_ok());
-  EXPECT_TRUE(scene
-                  .add_static(box_body("floor", {0.5, 0.3, 0.02}, translation(0, 0.15, -0.01),
-                                       Label::kShelfBottom))
-                  .is_ok());
-  EXPECT_TRUE(scene
-                  .add_static(box_body("wall", {0.5, 0.02, 0.3}, translation(0, 0.31, 0.15),
-                                       Label::kShelfWall))
-                  .is_ok());
-  Isometry3d X_WO = translation(0.02, 0.15, 0.03);
-  X_WO.linear() = Eigen::AngleAxisd(0.4, Vector3d::UnitZ()).toRotationMatrix();
-  EXPECT_TRUE(
-      scene.add_dynamic(box_body("object", {0.09, 0.18, 0.045}, X_WO, Label::kObject)).is_ok());
-  EXPECT_TRUE(scene.commit().is_ok());
-  return scene;
-}
+using testing::shelf_scene;
 
 Camera shelf_camera(int w = 200, int h = 150) {
   return camera_at(look_at({0.2, -0.35, 0.3}, {0, 0.15, 0.05}), CameraIntrinsics::d415(w, h),

@@ -27,21 +27,7 @@ struct Rendered {
 };
 
 Rendered render_shelf(bool noise) {
-  DepthScene scene;
-  EXPECT_TRUE(scene.init().is_ok());
-  EXPECT_TRUE(scene
-                  .add_static(box_body("floor", {0.5, 0.3, 0.02}, translation(0, 0.15, -0.01),
-                                       Label::kShelfBottom))
-                  .is_ok());
-  EXPECT_TRUE(scene
-                  .add_static(box_body("wall", {0.5, 0.02, 0.3}, translation(0, 0.31, 0.15),
-                                       Label::kShelfWall))
-                  .is_ok());
-  Isometry3d X_WO = translation(0.02, 0.15, 0.03);
-  X_WO.linear() = Eigen::AngleAxisd(0.4, Vector3d::UnitZ()).toRotationMatrix();
-  EXPECT_TRUE(
-      scene.add_dynamic(box_body("object", {0.09, 0.18, 0.045}, X_WO, Label::kObject)).is_ok());
-  EXPECT_TRUE(scene.commit().is_ok());
+  DepthScene scene = testing::shelf_scene();
   Rendered r{Camera{"front-right", CameraIntrinsics::d415(160, 120),
                     look_at({0.2, -0.35, 0.3}, {0, 0.15, 0.05})},
              {}};

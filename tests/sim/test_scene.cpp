@@ -279,7 +279,8 @@ TEST(Scene, MeshObjectsFromFiles) {
     std::ofstream f(obj);
     const TriangleMesh m = make_box_mesh({0.06, 0.06, 0.06});
     for (const auto& v : m.vertices) f << "v " << v.x() << " " << v.y() << " " << v.z() << "\n";
-    for (const auto& t : m.triangles) f << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
+    for (const auto& t : m.triangles)
+      f << "f " << t[0] + 1 << " " << t[1] + 1 << " " << t[2] + 1 << "\n";
   }
   Scene s;
   SamplerOptions opt;
@@ -301,8 +302,10 @@ TEST(Scene, MeshObjectsFromFiles) {
   Eigen::Vector3d lo, hi;
   mesh_bounds(b.mesh, lo, hi);
   EXPECT_TRUE((hi - lo).isApprox(Eigen::Vector3d(0.06, 0.06, 0.12), 1e-6));
-  o.X_WO = s.shelf.X_WS() * Eigen::Translation3d(0.0, 0.1, 0.03);  // the scaled mesh sinks into the floor
-  EXPECT_NE(validate_scene(s).message().find("objects[0] (my_mesh) intersects the shelf's floor"), std::string::npos);
+  o.X_WO = s.shelf.X_WS() *
+           Eigen::Translation3d(0.0, 0.1, 0.03);  // the scaled mesh sinks into the floor
+  EXPECT_NE(validate_scene(s).message().find("objects[0] (my_mesh) intersects the shelf's floor"),
+            std::string::npos);
 }
 
 }  // namespace
