@@ -14,6 +14,11 @@ add_library(pivot_sim
   src/render.cpp
   src/capture.cpp
   src/scene_log.cpp
+  src/contact_geometry.cpp
+  src/physics_model.cpp
+  src/physics_solver.cpp
+  src/physics_step.cpp
+  src/physics_log.cpp
 )
 target_include_directories(pivot_sim PUBLIC include)
 target_link_libraries(pivot_sim

@@ -40,9 +40,12 @@ pivot_test(test_depth_camera SOURCES sim/test_depth_camera.cpp LIBS pivot_sim em
 pivot_test(test_point_cloud SOURCES sim/test_point_cloud.cpp LIBS pivot_sim embree LABELS sim)
 pivot_test(test_render SOURCES sim/test_render.cpp LIBS pivot_sim PkgConfig::OSMESA PNG::PNG LABELS sim)
 pivot_test(test_capture SOURCES sim/test_capture.cpp LIBS pivot_sim pivot_schemas LABELS sim)
+pivot_test(test_physics SOURCES sim/test_physics.cpp LIBS pivot_sim LABELS sim)
+pivot_test(test_contact SOURCES sim/test_contact.cpp LIBS pivot_sim LABELS sim)
+pivot_test(test_physics_log SOURCES sim/test_physics_log.cpp LIBS pivot_sim pivot_proto LABELS sim)
 
 # Logs written by the tests above are read back by the MCAP project's own TypeScript reader.
-set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_capture PROPERTIES FIXTURES_SETUP test_logs)
+set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_capture test_physics_log PROPERTIES FIXTURES_SETUP test_logs)
 add_test(NAME node_independent_reader
   COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/node/read_logs.mjs ${PIVOT_TEST_LOG_DIR})
 set_tests_properties(node_independent_reader PROPERTIES FIXTURES_REQUIRED test_logs LABELS logs)
@@ -54,3 +57,5 @@ set_tests_properties(cli_help cli_log_help PROPERTIES PASS_REGULAR_EXPRESSION "U
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_errors.sh $<TARGET_FILE:pivot> ${CMAKE_BINARY_DIR}/test-scratch/cli)
 add_test(NAME cli_demo COMMAND sh -c "$<TARGET_FILE:pivot> demo --out ${PIVOT_TEST_LOG_DIR}/demo.mcap --png-dir ${CMAKE_BINARY_DIR}/test-scratch/demo && $<TARGET_FILE:pivot> log validate ${PIVOT_TEST_LOG_DIR}/demo.mcap && $<TARGET_FILE:pivot> log cat ${PIVOT_TEST_LOG_DIR}/demo.mcap --topic /truth/object")
 set_tests_properties(cli_demo PROPERTIES PASS_REGULAR_EXPRESSION "/truth/object .*orientation" FIXTURES_SETUP test_logs)
+add_test(NAME cli_sim_push COMMAND sh -c "$<TARGET_FILE:pivot> sim push --seed 3 --duration 1 --out ${PIVOT_TEST_LOG_DIR}/sim_push.mcap && $<TARGET_FILE:pivot> log validate ${PIVOT_TEST_LOG_DIR}/sim_push.mcap")
+set_tests_properties(cli_sim_push PROPERTIES PASS_REGULAR_EXPRESSION "push: tomato_soup_can moved .*valid" FIXTURES_SETUP test_logs)

@@ -4,6 +4,7 @@ add_executable(pivot
   pivot/cmd_log.cpp
   pivot/cmd_demo.cpp
   pivot/cmd_sim.cpp
+  pivot/cmd_push.cpp
   pivot/cmd_perceive.cpp
 )
 target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim pivot_core CLI11::CLI11)

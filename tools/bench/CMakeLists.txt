@@ -15,3 +15,7 @@ pivot_target_defaults(bench_render)
 add_executable(bench_perception bench_perception.cpp)
 target_link_libraries(bench_perception PRIVATE pivot_sim pivot_core)
 pivot_target_defaults(bench_perception)
+
+add_executable(bench_physics bench_physics.cpp)
+target_link_libraries(bench_physics PRIVATE pivot_sim)
+pivot_target_defaults(bench_physics)

@@ -1,8 +1,9 @@
 // `pivot demo`: the main job, the most complete pipeline that exists. Today: sample a shelf scene
 // from the published ranges, capture it with the three-camera rig (Embree depth with noise, fused
 // cloud), perceive it (shelf planes, object primitive and pose, contact candidates), draw debug
-// images (OSMesa) with the estimate, log everything, and print the estimate beside the truth and
-// the log's summary.
+// images (OSMesa) with the estimate, push the object into the shelf with the fingertip in the
+// contact engine (execution law, arm following by IK), log everything, and print the estimate
+// beside the truth, the push's outcome and the log's summary.
 #include <CLI/CLI.hpp>
 #include <filesystem>
 
@@ -28,7 +29,8 @@ void add_demo_command(CLI::App& app) {
     if (!s.is_ok()) throw CommandError("sampling a scene: " + s.message());
     const std::string dir =
         a->png_dir.empty() ? std::filesystem::path(a->out).parent_path().string() : a->png_dir;
-    write_scene_log(scene, a->out, dir.empty() ? "." : dir, /*with_perception=*/true);
+    write_scene_log(scene, a->out, dir.empty() ? "." : dir, /*with_perception=*/true,
+                    /*push_seconds=*/1.5);
     print_log_summary(a->out);
   });
 }

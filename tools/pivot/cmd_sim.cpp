@@ -82,7 +82,7 @@ sim::MarkerList estimate_markers(const PerceptionResult& r) {
 }  // namespace
 
 void write_scene_log(const sim::Scene& scene, const std::string& out, const std::string& png_dir,
-                     bool with_perception) {
+                     bool with_perception, double push_seconds) {
   sim::SceneCapture cap;
   check(sim::capture_scene(scene, {}, cap), "capturing the scene");
   print_scene(scene, cap);
@@ -104,6 +104,8 @@ void write_scene_log(const sim::Scene& scene, const std::string& out, const std:
   check(rec.write("/run/info", info, 0), "log");
   check(sim::log_scene(rec, scene, cap, debug, 0), "logging the scene");
   if (perceived) check(log_perception(rec, estimate, cap.fused.positions, 0), "logging perception");
+  // The push is logged from t = 1 s on, after the captured scene.
+  if (push_seconds > 0) push_object(scene, rec, 1'000'000'000, 0.02, push_seconds, png_dir);
   check(rec.close(), "log");
   if (!png_dir.empty()) {
     std::filesystem::create_directories(png_dir);
@@ -181,6 +183,7 @@ void render(const std::string& in, double time_s, const std::string& camera,
 void add_sim_commands(CLI::App& app) {
   CLI::App* sim = app.add_subcommand("sim", "Simulated shelf scenes");
   sim->require_subcommand(1);
+  add_push_command(*sim);
   struct SceneArgs {
     std::uint64_t seed = 1;
     std::string out = "scene.mcap", scene_file, save, png_dir;

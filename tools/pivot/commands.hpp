@@ -1,6 +1,7 @@
 // The pivot subcommands: each registers itself on the CLI11 app and runs when chosen.
 #pragma once
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -11,6 +12,10 @@ class App;
 namespace pivot::sim {
 struct Scene;
 }  // namespace pivot::sim
+
+namespace pivot::logs {
+class Recorder;
+}  // namespace pivot::logs
 
 namespace pivot::tools {
 
@@ -24,10 +29,18 @@ void add_demo_command(CLI::App& app);
 void add_sim_commands(CLI::App& app);
 void add_perceive_command(CLI::App& app);
 
-// Captures `scene`, optionally perceives it (printing the estimate beside the truth), logs it all
-// to `out` and writes its debug images into `png_dir` (if not empty).
+// Captures `scene`, optionally perceives it (printing the estimate beside the truth), optionally
+// pushes its object in the contact engine (push_seconds > 0), logs it all to `out` and writes its
+// debug images into `png_dir` (if not empty).
 void write_scene_log(const pivot::sim::Scene& scene, const std::string& out,
-                     const std::string& png_dir, bool with_perception);
+                     const std::string& png_dir, bool with_perception, double push_seconds = 0);
+
+// `pivot sim push` (cmd_push.cpp), and the push itself: the fingertip pushes the scene's first
+// object into the shelf at `speed` m/s for `duration` s; every control step is logged from t0_ns,
+// and the end state is drawn into png_dir (if not empty).
+void add_push_command(CLI::App& sim);
+void push_object(const pivot::sim::Scene& scene, pivot::logs::Recorder& rec, std::uint64_t t0_ns,
+                 double speed, double duration, const std::string& png_dir = "");
 
 // Prints what `pivot log info` prints.
 void print_log_summary(const std::string& path);

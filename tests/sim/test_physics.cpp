@@ -1,0 +1,300 @@
+// The contact engine against mechanics with known answers: Coulomb friction on an incline and
+// under a horizontal push, the stopping distance of a sliding box, the tip-or-slide threshold of a
+// pushed box, pivoting against a wall; rest without drift, bounded penetration, no energy gain,
+// determinism and bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numbers>
+
+#include "pivot/sim/physics.hpp"
+
+namespace pivot::sim {
+namespace {
+
+constexpr double kG = 9.81;
+
+Eigen::Isometry3d at(double x, double y, double z) {
+  return Eigen::Isometry3d(Eigen::Translation3d(x, y, z));
+}
+
+// A 2 m × 2 m ground whose top surface is z = 0 (geometry 0); optionally a wall whose face is
+// x = 0 and which fills x < 0 (geometry 1).
+struct World {
+  PhysicsModel model;
+  int ground = 0, wall = -1, box = -1;
+};
+
+World ground_world(const PhysicsOptions& options, bool with_wall = false) {
+  World w{PhysicsModel(options)};
+  EXPECT_TRUE(
+      w.model
+          .add_static_box("ground", at(0, 0, -0.05), {2, 2, 0.1}, Material::kShelfBottom, &w.ground)
+          .is_ok());
+  if (with_wall) {
+    EXPECT_TRUE(w.model
+                    .add_static_box("wall", at(-0.05, 0, 0.25), {0.1, 2, 0.5}, Material::kShelfWall,
+                                    &w.wall)
+                    .is_ok());
+  }
+  return w;
+}
+
+PhysicsOptions dynamic_options() {
+  PhysicsOptions o;
+  o.inertia = true;
+  return o;
+}
+
+double rotation_angle(const Eigen::Isometry3d& X) { return Eigen::AngleAxisd(X.linear()).angle(); }
+
+// --- friction on an incline (gravity tilted by θ about y) ----------------------------------------
+
+double incline_displacement(double mu, double tan_theta, bool inertia, double seconds) {
+  PhysicsOptions o;
+  o.inertia = inertia;
+  const double theta = std::atan(tan_theta);
+  o.gravity = Eigen::Vector3d(kG * std::sin(theta), 0, -kG * std::cos(theta));
+  World w = ground_world(o);
+  EXPECT_TRUE(w.model.add_box("box", {0.1, 0.08, 0.05}, 0.5, at(0, 0, 0.025), &w.box).is_ok());
+  EXPECT_TRUE(w.model.set_pair_friction(w.ground, w.model.bodies()[w.box].geometry, mu).is_ok());
+  PhysicsData d(w.model);
+  const int steps = static_cast<int>(std::lround(seconds / o.control_dt));
+  for (int i = 0; i < steps; ++i) EXPECT_TRUE(step(w.model, d).is_ok());
+  EXPECT_EQ(d.diagnostics.unconverged_steps, 0u) << "mu " << mu << " tan " << tan_theta;
+  return d.X_WB[w.box].translation().x();
+}
+
+TEST(Physics, BoxOnInclineSticksBelowTheFrictionAngle) {
+  for (const double mu : {0.3, 0.5, 0.8}) {
+    for (const bool inertia : {false, true}) {
+      const double x = incline_displacement(mu, mu - 0.05, inertia, 5.0);
+      EXPECT_LT(std::abs(x), 1e-4) << "mu " << mu << " inertia " << inertia;
+    }
+  }
+}
+
+TEST(Physics, BoxOnInclineSlidesAboveTheFrictionAngleWithTheAnalyticAcceleration) {
+  for (const double mu : {0.3, 0.5, 0.8}) {
+    const double tan_theta = mu + 0.05, theta = std::atan(tan_theta), t = 1.0;
+    const double a = kG * (std::sin(theta) - mu * std::cos(theta));
+    const double x = incline_displacement(mu, tan_theta, true, t);
+    EXPECT_NEAR(x, 0.5 * a * t * t, 0.05 * 0.5 * a * t * t) << "mu " << mu;
+    // Quasi-dynamic: each solver step's velocity is h times the acceleration.
+    const double h = PhysicsOptions{}.control_dt / PhysicsOptions{}.substeps;
+    EXPECT_NEAR(incline_displacement(mu, tan_theta, false, t), a * h * t, 0.05 * a * h * t)
+        << "quasi-dynamic, mu " << mu;
+  }
+}
+
+// --- a horizontal push by the fingertip under force control --------------------------------------
+
+TEST(Physics, PushedBoxStartsSlidingAtMuMg) {
+  for (const double mu : {0.3, 0.5}) {
+    World w = ground_world(dynamic_options());
+    const double m = 0.5;
+    ASSERT_TRUE(w.model.add_box("box", {0.1, 0.08, 0.05}, m, at(0, 0, 0.025), &w.box).is_ok());
+    ASSERT_TRUE(w.model.set_pair_friction(w.ground, w.model.bodies()[w.box].geometry, mu).is_ok());
+    FingertipSpec tip;
+    ASSERT_TRUE(w.model.add_fingertip(tip, at(-0.05 - tip.radius, 0, 0.02)).is_ok());
+    PhysicsData d(w.model);
+    // Force control along +x, every other direction held still; the force ramps at 0.5 N/s.
+    HfvcCommand c;
+    c.n_velocity = 5;
+    c.T.setZero();
+    for (int k = 0; k < 5; ++k) c.T(k, k + 1) = 1.0;
+    c.T(5, 0) = 1.0;
+    double onset = -1.0;
+    for (int i = 0; i < 1000 && onset < 0; ++i) {
+      c.eta.setZero();
+      c.eta[5] = 0.5 * d.time;
+      ASSERT_TRUE(set_command(w.model, d, c).is_ok());
+      ASSERT_TRUE(step(w.model, d).is_ok());
+      if (d.V_WB[w.box].head<3>().norm() > 1e-3) onset = -d.external_wrench_fingertip_W.x();
+    }
+    EXPECT_NEAR(onset, mu * m * kG, 0.05 * mu * m * kG) << "mu " << mu;
+  }
+}
+
+// --- stopping distance with inertia --------------------------------------------------------------
+
+TEST(Physics, SlidingBoxStopsAfterTheAnalyticDistance) {
+  for (const double v0 : {0.3, 0.6}) {
+    World w = ground_world(dynamic_options());
+    ASSERT_TRUE(w.model.add_box("box", {0.1, 0.08, 0.05}, 0.5, at(0, 0, 0.025), &w.box).is_ok());
+    PhysicsData d(w.model);
+    d.V_WB[w.box][0] = v0;
+    for (int i = 0; i < 100; ++i) ASSERT_TRUE(step(w.model, d).is_ok());
+    const double mu = 0.5, expected = v0 * v0 / (2 * mu * kG);
+    EXPECT_NEAR(d.X_WB[w.box].translation().x(), expected, 0.05 * expected) << "v0 " << v0;
+    EXPECT_LT(d.V_WB[w.box].norm(), 1e-6);
+    // The floor's four contacts stay while it slides.
+    EXPECT_EQ(d.contacts.size(), 4u);
+  }
+}
+
+// --- tip or slide
+// ---------------------------------------------------------------------------------
+
+TEST(Physics, PushedTallBoxTipsAboveAndSlidesBelowTheThreshold) {
+  const double width = 0.05, height = 0.15, push_height = 0.10;
+  const double threshold = width / (2 * push_height);  // 0.25
+  for (const double ratio : {0.6, 0.8, 1.2, 1.4}) {
+    const double mu = threshold * ratio;
+    World w = ground_world(dynamic_options());
+    ASSERT_TRUE(
+        w.model.add_box("box", {width, 0.06, height}, 0.3, at(0, 0, height / 2), &w.box).is_ok());
+    ASSERT_TRUE(w.model.set_pair_friction(w.ground, w.model.bodies()[w.box].geometry, mu).is_ok());
+    FingertipSpec tip;
+    ASSERT_TRUE(w.model.add_fingertip(tip, at(-width / 2 - tip.radius, 0, push_height)).is_ok());
+    const int tip_geometry = w.model.bodies()[w.model.fingertip()].geometry;
+    ASSERT_TRUE(
+        w.model.set_pair_friction(tip_geometry, w.model.bodies()[w.box].geometry, 0.0).is_ok());
+    PhysicsData d(w.model);
+    ASSERT_TRUE(set_command(w.model, d, HfvcCommand::velocity({0.02, 0, 0})).is_ok());
+    for (int i = 0; i < 150; ++i) ASSERT_TRUE(step(w.model, d).is_ok());
+    const double tilt = rotation_angle(d.X_WB[w.box]) * 180 / std::numbers::pi;
+    const double moved = d.X_WB[w.box].translation().x();
+    if (ratio > 1) {
+      EXPECT_GT(tilt, 10.0) << "mu " << mu << " should tip";
+    } else {
+      EXPECT_LT(tilt, 1.0) << "mu " << mu << " should slide";
+      EXPECT_GT(moved, 0.01) << "mu " << mu << " should slide";
+    }
+  }
+}
+
+// --- pivoting against a wall ---------------------------------------------------------------------
+
+TEST(Physics, BoxPushedAtItsTopEdgeTowardsAWallPivotsAndEndsStandingAgainstIt) {
+  World w = ground_world(dynamic_options(), true);
+  const double L = 0.10, H = 0.04;
+  ASSERT_TRUE(
+      w.model.add_box("box", {L, 0.08, H}, 0.1, at(L / 2 + 1e-4, 0, H / 2), &w.box).is_ok());
+  FingertipSpec tip;
+  ASSERT_TRUE(w.model.add_fingertip(tip, at(L + tip.radius + 1e-4, 0, H - tip.radius)).is_ok());
+  PhysicsData d(w.model);
+  // Velocity up, force towards the wall: the far top edge is lifted while the box is pressed
+  // against the wall, so it turns about the wall-floor corner.
+  HfvcCommand c;
+  c.n_velocity = 5;
+  c.T.setZero();
+  c.T(0, 2) = 1, c.T(1, 1) = 1, c.T(2, 3) = 1, c.T(3, 4) = 1, c.T(4, 5) = 1, c.T(5, 0) = 1;
+  c.eta << 0.03, 0, 0, 0, 0, -3.0;
+  ASSERT_TRUE(set_command(w.model, d, c).is_ok());
+  for (int i = 0; i < 400; ++i) {
+    ASSERT_TRUE(step(w.model, d).is_ok());
+    const Eigen::Vector3d x_axis = d.X_WB[w.box].linear().col(0);
+    if (std::abs(x_axis.z()) > std::sin(75 * std::numbers::pi / 180)) break;
+  }
+  // Move the fingertip away and let the box settle.
+  ASSERT_TRUE(set_command(w.model, d, HfvcCommand::velocity({0.05, 0, 0.05})).is_ok());
+  for (int i = 0; i < 100; ++i) ASSERT_TRUE(step(w.model, d).is_ok());
+  const Eigen::Isometry3d X = d.X_WB[w.box];
+  EXPECT_GT(std::abs(X.linear().col(0).z()), std::cos(2 * std::numbers::pi / 180))
+      << "the box's long axis is vertical";
+  EXPECT_NEAR(X.translation().z(), L / 2, 1e-3) << "it stands on its end";
+  EXPECT_NEAR(X.translation().x(), H / 2, 2e-3) << "against the wall";
+  EXPECT_LT(d.V_WB[w.box].norm(), 1e-3);
+}
+
+// --- rest, penetration, energy
+// --------------------------------------------------------------------
+
+TEST(Physics, RestingBodiesDoNotDrift) {
+  World w = ground_world(PhysicsOptions{});
+  ASSERT_TRUE(w.model.add_box("box", {0.1, 0.08, 0.05}, 0.5, at(0, 0, 0.025), &w.box).is_ok());
+  int can;
+  ASSERT_TRUE(w.model.add_cylinder("can", 0.034, 0.10, 0.35, at(0.3, 0, 0.05), &can).is_ok());
+  PhysicsData d(w.model);
+  const Eigen::Isometry3d box0 = d.X_WB[w.box], can0 = d.X_WB[can];
+  for (int i = 0; i < 1000; ++i) ASSERT_TRUE(step(w.model, d).is_ok());
+  EXPECT_LT((d.X_WB[w.box].translation() - box0.translation()).norm(), 1e-4);
+  EXPECT_LT((d.X_WB[can].translation() - can0.translation()).norm(), 1e-4);
+  EXPECT_LT(d.diagnostics.max_penetration, 1e-3);
+}
+
+TEST(Physics, DroppedBoxesNeverGainEnergyOrPenetrateMoreThanAMillimetre) {
+  World w = ground_world(dynamic_options());
+  ASSERT_TRUE(w.model.add_box("box", {0.1, 0.08, 0.05}, 0.5, at(0, 0, 0.08), &w.box).is_ok());
+  int top;
+  const Eigen::Isometry3d tilted =
+      at(0.01, 0, 0.2) * Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 1, 0).normalized());
+  ASSERT_TRUE(w.model.add_box("top", {0.06, 0.06, 0.04}, 0.2, tilted, &top).is_ok());
+  PhysicsData d(w.model);
+  double e = mechanical_energy(w.model, d);
+  for (int i = 0; i < 200; ++i) {
+    ASSERT_TRUE(step(w.model, d).is_ok());
+    const double e1 = mechanical_energy(w.model, d);
+    EXPECT_LE(e1, e + 1e-6) << "step " << i;
+    e = e1;
+  }
+  EXPECT_LT(d.diagnostics.max_penetration, 1e-3);
+}
+
+// --- determinism, bad input
+// -----------------------------------------------------------------------
+
+TEST(Physics, SameInputGivesBitIdenticalTrajectories) {
+  const auto run = [] {
+    World w = ground_world(dynamic_options(), true);
+    EXPECT_TRUE(
+        w.model.add_box("box", {0.09, 0.17, 0.045}, 0.5, at(0.2, 0, 0.0226), &w.box).is_ok());
+    EXPECT_TRUE(w.model.add_fingertip(FingertipSpec{}, at(0.2 + 0.05, 0, 0.02)).is_ok());
+    PhysicsData d(w.model);
+    EXPECT_TRUE(set_command(w.model, d, HfvcCommand::velocity({-0.05, 0.01, 0})).is_ok());
+    std::vector<double> trace;
+    for (int i = 0; i < 300; ++i) {
+      EXPECT_TRUE(step(w.model, d).is_ok());
+      for (int k = 0; k < 3; ++k) trace.push_back(d.X_WB[w.box].translation()[k]);
+      trace.push_back(d.X_WB[w.box].linear()(0, 1));
+    }
+    return trace;
+  };
+  const auto a = run(), b = run();
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
+}
+
+TEST(Physics, BadInputGetsAClearErrorAndLeavesTheStateAlone) {
+  World w = ground_world(PhysicsOptions{});
+  EXPECT_EQ(w.model.add_box("flat", {0.1, 0.0, 0.05}, 0.5, at(0, 0, 0.1)).message(),
+            "flat: size[1] must be positive and finite (got 0.000000)");
+  EXPECT_EQ(w.model.add_box("ghost", {0.1, 0.1, 0.05}, 0.0, at(0, 0, 0.1)).message(),
+            "ghost: mass must be positive and finite (got 0.000000)");
+  EXPECT_EQ(w.model.add_cylinder("can", std::nan(""), 0.1, 0.3, at(0, 0, 0.1)).message(),
+            "can: radius must be positive and finite (got nan)");
+  TriangleMesh flat;
+  flat.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  flat.triangles = {{0, 1, 2}};
+  EXPECT_EQ(w.model.add_mesh("sheet", flat, 0.1, at(0, 0, 0.1)).message(),
+            "sheet: mesh has 3 distinct vertices; a convex body needs at least 4");
+  ASSERT_TRUE(w.model.add_box("box", {0.1, 0.08, 0.05}, 0.5, at(0, 0, 0.025), &w.box).is_ok());
+  PhysicsData no_tip(w.model);
+  EXPECT_EQ(set_command(w.model, no_tip, HfvcCommand::velocity({0.01, 0, 0})).message(),
+            "set_command: the world has no fingertip");
+  ASSERT_TRUE(w.model.add_fingertip(FingertipSpec{}, at(-0.06, 0, 0.02)).is_ok());
+  PhysicsData d(w.model);
+  ASSERT_TRUE(step(w.model, d).is_ok());
+  const PhysicsData before = d;
+  HfvcCommand nan_command = HfvcCommand::velocity({std::nan(""), 0, 0});
+  EXPECT_EQ(set_command(w.model, d, nan_command).message(),
+            "set_command: the command has non-finite entries");
+  HfvcCommand skew = HfvcCommand::velocity({0.01, 0, 0});
+  skew.T(0, 1) = 0.5;
+  EXPECT_EQ(set_command(w.model, d, skew).message().substr(0, 42),
+            "set_command: rows of T are not orthonormal");
+  HfvcCommand bad_n = HfvcCommand::velocity({0.01, 0, 0});
+  bad_n.n_velocity = 7;
+  EXPECT_EQ(set_command(w.model, d, bad_n).message(),
+            "set_command: n_velocity must be in 0..6 (got 7)");
+  d.external_wrench_W[w.box][2] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(step(w.model, d).message(), "external wrench on body 'box' is not finite");
+  EXPECT_EQ(d.X_WB[w.box].matrix(), before.X_WB[w.box].matrix());
+  EXPECT_EQ(d.command.eta, before.command.eta);
+}
+
+}  // namespace
+}  // namespace pivot::sim
