@@ -34,6 +34,7 @@ endfunction()
 add_subdirectory(logs)
 add_subdirectory(core)
 add_subdirectory(sim)
+add_subdirectory(inference)
 add_subdirectory(tools)
 
 if(PIVOT_BUILD_TESTS)

@@ -5,6 +5,8 @@ add_library(pivot_core
   src/perception_fit.cpp
   src/perception_log.cpp
   src/foxglove_convert.cpp
+  src/tsdf.cpp
+  src/point_cloud_io.cpp
 )
 target_include_directories(pivot_core PUBLIC include PRIVATE src)
 target_link_libraries(pivot_core PUBLIC pivot_logs Eigen3::Eigen PRIVATE pivot_schemas)

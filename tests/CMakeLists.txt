@@ -32,6 +32,9 @@ add_dependencies(test_mcap_kill pivot)
 
 # Perception.
 pivot_test(test_perception SOURCES core/test_perception.cpp LIBS pivot_core LABELS core)
+pivot_test(test_tsdf SOURCES core/test_tsdf.cpp LIBS pivot_core LABELS core)
+pivot_test(test_point_cloud_io SOURCES core/test_point_cloud_io.cpp LIBS pivot_core pivot_sim LABELS core)
+pivot_test(test_perception_workspace SOURCES core/test_perception_workspace.cpp LIBS pivot_core pivot_sim LABELS core)
 
 # The simulator.
 pivot_test(test_scene SOURCES sim/test_scene.cpp LIBS pivot_sim nlohmann_json::nlohmann_json LABELS sim)
@@ -59,3 +62,43 @@ add_test(NAME cli_demo COMMAND sh -c "$<TARGET_FILE:pivot> demo --out ${PIVOT_TE
 set_tests_properties(cli_demo PROPERTIES PASS_REGULAR_EXPRESSION "/truth/object .*orientation" FIXTURES_SETUP test_logs)
 add_test(NAME cli_sim_push COMMAND sh -c "$<TARGET_FILE:pivot> sim push --seed 3 --duration 1 --out ${PIVOT_TEST_LOG_DIR}/sim_push.mcap && $<TARGET_FILE:pivot> log validate ${PIVOT_TEST_LOG_DIR}/sim_push.mcap")
 set_tests_properties(cli_sim_push PROPERTIES PASS_REGULAR_EXPRESSION "push: tomato_soup_can moved .*valid" FIXTURES_SETUP test_logs)
+# `pivot train|serve|score` run their own binaries; `pivot` itself links neither libtorch nor Fast DDS.
+add_test(NAME cli_forwarding COMMAND sh -c "$<TARGET_FILE:pivot> train --help | head -3 && $<TARGET_FILE:pivot> score --help | head -3 && if ldd $<TARGET_FILE:pivot> | grep -E 'libtorch|libc10|fastrtps'; then echo linked; else echo pivot_is_lean; fi")
+set_tests_properties(cli_forwarding PROPERTIES PASS_REGULAR_EXPRESSION "train.*score.*pivot_is_lean")
+
+# The inference engine (issue 7): sampling, weight file, kernels per ISA, forward, bad input,
+# no allocation after warm-up.
+pivot_test(test_inference_sampling SOURCES inference/test_sampling.cpp LIBS pivot_inference LABELS inference)
+target_include_directories(test_inference_sampling PRIVATE ${CMAKE_SOURCE_DIR}/inference/src)
+pivot_test(test_inference_weights SOURCES inference/test_weights.cpp LIBS pivot_inference LABELS inference)
+pivot_test(test_inference_kernels SOURCES inference/test_kernels.cpp LIBS pivot_inference LABELS inference)
+target_include_directories(test_inference_kernels PRIVATE ${CMAKE_SOURCE_DIR}/inference/src)
+pivot_test(test_inference_engine SOURCES inference/test_engine.cpp LIBS pivot_inference LABELS inference)
+pivot_test(test_inference_errors SOURCES inference/test_engine_errors.cpp LIBS pivot_inference LABELS inference)
+pivot_test(test_inference_no_alloc SOURCES inference/test_no_alloc.cpp LIBS pivot_inference LABELS inference)
+
+# Training (libtorch): dataset shards, generated dataset, metrics, the torch model against the engine.
+pivot_test(test_train_dataset SOURCES train/test_dataset.cpp LIBS pivot_train pivot_schemas LABELS train)
+pivot_test(test_train_metrics SOURCES train/test_metrics.cpp LIBS pivot_train pivot_sim LABELS train)
+pivot_test(test_train_torch_model SOURCES train/test_torch_model.cpp LIBS pivot_train pivot_inference LABELS train)
+pivot_test(test_train_trainer SOURCES train/test_trainer.cpp LIBS pivot_train pivot_inference pivot_sim LABELS train)
+set(PIVOT_TRAIN_CLI_DIR ${CMAKE_BINARY_DIR}/test-scratch/cli_train)
+add_test(NAME cli_train COMMAND sh -c "$<TARGET_FILE:pivot> train --make-dataset ${PIVOT_TRAIN_CLI_DIR}/data --scenes 80 --params-per-scene 3 --shards 2 && $<TARGET_FILE:pivot> train ${PIVOT_TRAIN_CLI_DIR}/data --out ${PIVOT_TRAIN_CLI_DIR}/tiny.pvw --config ${CMAKE_CURRENT_SOURCE_DIR}/train/tiny_config.json --epochs 2 --threads 1 --plots-dir ${PIVOT_TRAIN_CLI_DIR}/plots && test -s ${PIVOT_TRAIN_CLI_DIR}/plots/roc.png && echo cli_train_ok")
+add_test(NAME cli_train_bad_shard COMMAND sh -c "$<TARGET_FILE:pivot> train ${PIVOT_TRAIN_CLI_DIR}/none.mcap --out ${PIVOT_TRAIN_CLI_DIR}/x.pvw 2>&1; echo rc=$?")
+set_tests_properties(cli_train PROPERTIES PASS_REGULAR_EXPRESSION "wrote .*tiny.pvw and plots.*cli_train_ok" LABELS train)
+set_tests_properties(cli_train_bad_shard PROPERTIES PASS_REGULAR_EXPRESSION "pivot: error: reading the dataset: [^\n]*none.mcap: no such file[\r\n]+rc=1" LABELS train)
+
+# The precondition server over Fast DDS (issue 8): `pivot-dds serve` in its own process, loopback
+# only, one DDS domain per test.
+foreach(t parity load restart bad_requests)
+  pivot_test(test_serve_${t} SOURCES dds/test_serve_${t}.cpp LIBS pivot_serve LABELS dds)
+  target_compile_definitions(test_serve_${t} PRIVATE PIVOT_DDS_BINARY="$<TARGET_FILE:pivot_dds>")
+  add_dependencies(test_serve_${t} pivot_dds)
+endforeach()
+set_tests_properties(test_serve_bad_requests PROPERTIES FIXTURES_SETUP dds_model)
+pivot_test(test_serve_batcher SOURCES dds/test_serve_batcher.cpp LIBS pivot_serve LABELS dds)
+target_include_directories(test_serve_batcher PRIVATE ${CMAKE_SOURCE_DIR}/inference/dds/src)
+add_test(NAME cli_serve_score COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dds/cli_serve_score.sh
+  $<TARGET_FILE:pivot_dds> ${CMAKE_BINARY_DIR}/test-scratch/dds/bad.pvw 65)
+set_tests_properties(cli_serve_score PROPERTIES FIXTURES_REQUIRED dds_model LABELS dds
+  PASS_REGULAR_EXPRESSION "cli_serve_score_ok")

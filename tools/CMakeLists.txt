@@ -1,3 +1,4 @@
+add_subdirectory(train)  # pivot_train: precondition dataset, libtorch model and training
 # The pivot command line.
 add_executable(pivot
   pivot/main.cpp
@@ -11,6 +12,14 @@ target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim pivot_cor
 pivot_target_defaults(pivot)
 target_compile_definitions(pivot PRIVATE PIVOT_VERSION="${PROJECT_VERSION}")
 set_target_properties(pivot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# `pivot train` runs pivot-train beside it (libtorch stays out of `pivot`), as `pivot serve` and
+# `pivot score` run pivot-dds (inference/dds).
+add_executable(pivot_train_cli pivot/train_main.cpp pivot/cmd_train.cpp)
+target_link_libraries(pivot_train_cli PRIVATE pivot_train CLI11::CLI11)
+pivot_target_defaults(pivot_train_cli)
+set_target_properties(pivot_train_cli PROPERTIES OUTPUT_NAME pivot-train
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 if(PIVOT_BUILD_BENCHMARKS)
   add_subdirectory(bench)

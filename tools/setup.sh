@@ -11,6 +11,8 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libzstd-dev liblz4-dev libprotobuf-dev protobuf-compiler libcli11-dev nlohmann-json3-dev
   libeigen3-dev libembree-dev liburdfdom-dev libosmesa6-dev libpng-dev
+  libtorch-dev libopenblas0-pthread
+  libfastrtps-dev libfastcdr-dev fastddsgen  # inference/dds: the precondition server
 )
 test_packages=(
   libgtest-dev libgmock-dev nodejs npm

@@ -3,6 +3,7 @@
 #include <google/protobuf/timestamp.pb.h>
 
 #include "foxglove/Pose.pb.h"
+#include "foxglove/SceneUpdate.pb.h"
 
 namespace pivot {
 
@@ -20,6 +21,19 @@ void set_pose(foxglove::Pose* p, const Eigen::Isometry3d& X) {
   p->mutable_orientation()->set_y(q.y());
   p->mutable_orientation()->set_z(q.z());
   p->mutable_orientation()->set_w(q.w());
+}
+
+void set_colour(foxglove::Color* c, double r, double g, double b, double a) {
+  c->set_r(r), c->set_g(g), c->set_b(b), c->set_a(a);
+}
+
+foxglove::SceneEntity* add_entity(foxglove::SceneUpdate& u, const std::string& id,
+                                  std::uint64_t t) {
+  auto* e = u.add_entities();
+  set_timestamp(e->mutable_timestamp(), t);
+  e->set_frame_id("world");
+  e->set_id(id);
+  return e;
 }
 
 }  // namespace pivot

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <numeric>
 
 #include "perception_internal.hpp"
@@ -20,13 +21,18 @@ std::string format(const char* fmt, double a) {
   return buffer;
 }
 
-// Convex hull of 2D points (Andrew's monotone chain), counter-clockwise.
-std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
+using internal::PerceptionScratch;
+
+// Convex hull of 2D points (Andrew's monotone chain), counter-clockwise; sorts p.
+void convex_hull(std::vector<Eigen::Vector2d>& p, std::vector<Eigen::Vector2d>& hull) {
   std::sort(p.begin(), p.end(), [](const auto& a, const auto& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
   });
-  if (p.size() < 3) return p;
-  std::vector<Eigen::Vector2d> hull(2 * p.size());
+  if (p.size() < 3) {
+    hull.assign(p.begin(), p.end());
+    return;
+  }
+  hull.resize(2 * p.size());
   const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a,
                         const Eigen::Vector2d& b) {
     return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
@@ -41,14 +47,15 @@ std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
     hull[k++] = p[i - 1];
   }
   hull.resize(k - 1);
-  return hull;
 }
 
 // Yaw of the minimum-area rectangle around the footprint (rotating calipers over hull edges).
-double footprint_yaw(const std::vector<Eigen::Vector3d>& points) {
-  std::vector<Eigen::Vector2d> xy(points.size());
+double footprint_yaw(const std::vector<Eigen::Vector3d>& points, PerceptionScratch& ws) {
+  std::vector<Eigen::Vector2d>& xy = ws.xy;
+  xy.resize(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) xy[i] = points[i].head<2>();
-  const std::vector<Eigen::Vector2d> hull = convex_hull(std::move(xy));
+  const std::vector<Eigen::Vector2d>& hull = ws.hull;
+  convex_hull(xy, ws.hull);
   double best_area = INFINITY, best_yaw = 0;
   for (std::size_t i = 0; i < hull.size(); ++i) {
     const Eigen::Vector2d edge = hull[(i + 1) % hull.size()] - hull[i];
@@ -108,9 +115,9 @@ void fit_plane(const std::vector<Eigen::Vector3d>& points, const std::vector<int
 // Peak of a histogram of values in [0, range): the innermost local maximum holding at least 30 %
 // of the largest bin when `innermost`, else the largest bin. Returns false when empty.
 bool histogram_peak(const std::vector<double>& values, double range, double bin, bool innermost,
-                    double& peak) {
+                    std::vector<int>& h, double& peak) {
   const int bins = static_cast<int>(std::ceil(range / bin));
-  std::vector<int> h(bins, 0);
+  h.assign(bins, 0);
   for (double v : values)
     if (v >= 0 && v < range) ++h[std::min(bins - 1, static_cast<int>(v / bin))];
   const int max_count = *std::max_element(h.begin(), h.end());
@@ -152,10 +159,10 @@ SceneBox scene_box(const std::vector<Eigen::Vector3d>& points, double yaw) {
 
 // Fraction of the 2 cm bins of [lo, hi] along the unit axis `along` that hold inliers.
 double coverage(const std::vector<Eigen::Vector3d>& points, const std::vector<int>& inliers,
-                const Eigen::Vector3d& along, double lo, double hi) {
+                const Eigen::Vector3d& along, double lo, double hi, std::vector<char>& hit) {
   constexpr double kBin = 0.02;
   const int bins = std::max(1, static_cast<int>(std::ceil((hi - lo) / kBin)));
-  std::vector<char> hit(bins, 0);
+  hit.assign(bins, 0);
   for (int i : inliers) {
     const int b = static_cast<int>(std::floor((along.dot(points[i]) - lo) / kBin));
     if (b >= 0 && b < bins) hit[b] = 1;
@@ -168,8 +175,9 @@ double coverage(const std::vector<Eigen::Vector3d>& points, const std::vector<in
 bool fit_wall_at(double peak, const std::vector<Eigen::Vector3d>& points,
                  const std::vector<char>& above_floor, const Eigen::Vector3d& out, double boundary,
                  const Eigen::Vector3d& along, double along_lo, double along_hi,
-                 const PerceptionOptions& options, EnvironmentPlane& wall) {
-  std::vector<int> inliers;
+                 const PerceptionOptions& options, PerceptionScratch& ws, EnvironmentPlane& wall) {
+  std::vector<int>& inliers = ws.inliers;
+  inliers.clear();
   for (std::size_t i = 0; i < points.size(); ++i)
     if (above_floor[i] && std::abs(boundary - out.dot(points[i]) - peak) < 0.004)
       inliers.push_back(static_cast<int>(i));
@@ -186,7 +194,7 @@ bool fit_wall_at(double peak, const std::vector<Eigen::Vector3d>& points,
   // A strip of a neighbouring wall (a missing side wall) tilts away; the end faces of side walls
   // (a missing back wall) or a tall object's face leave much of the side empty.
   if (wall.normal_W.dot(-out) < std::cos(options.max_wall_tilt)) return false;
-  return coverage(points, inliers, along, along_lo, along_hi) >= options.min_wall_coverage;
+  return coverage(points, inliers, along, along_lo, along_hi, ws.hit) >= options.min_wall_coverage;
 }
 
 // Wall candidate on the side of the box whose outward direction is `out` with boundary at
@@ -195,10 +203,11 @@ bool fit_wall_at(double peak, const std::vector<Eigen::Vector3d>& points,
 bool find_wall(const std::vector<Eigen::Vector3d>& points, const std::vector<char>& above_floor,
                const Eigen::Vector3d& out, double boundary, const Eigen::Vector3d& along,
                double along_lo, double along_hi, const PerceptionOptions& options,
-               EnvironmentPlane& wall) {
+               PerceptionScratch& ws, EnvironmentPlane& wall) {
   constexpr double kBin = 0.002;
   const int bins = static_cast<int>(std::ceil(options.max_wall_thickness / kBin));
-  std::vector<int> count(bins, 0);
+  std::vector<int>& count = ws.counts;
+  count.assign(bins, 0);
   for (std::size_t i = 0; i < points.size(); ++i) {
     const double d = boundary - out.dot(points[i]);
     if (above_floor[i] && d >= 0 && d < options.max_wall_thickness)
@@ -212,7 +221,7 @@ bool find_wall(const std::vector<Eigen::Vector3d>& points, const std::vector<cha
         (b == 0 || count[b] >= count[b - 1]) && (b == bins - 1 || count[b] >= count[b + 1]);
     if (!local || count[b] == 0 || count[b] < 0.3 * max_count) continue;
     if (fit_wall_at((b + 0.5) * kBin, points, above_floor, out, boundary, along, along_lo, along_hi,
-                    options, wall))
+                    options, ws, wall))
       return true;
   }
   return false;
@@ -231,9 +240,10 @@ bool fit_divider_face(const std::vector<Eigen::Vector3d>& points, const std::vec
                       const std::vector<double>& h, const std::vector<char>& environment,
                       double face, const Eigen::Vector3d& toward, const Eigen::Vector3d& along,
                       double y_front, double y_back, const PerceptionOptions& options,
-                      EnvironmentPlane& plane) {
+                      PerceptionScratch& ws, EnvironmentPlane& plane) {
   constexpr double kFaceBand = 0.004;
-  std::vector<int> inliers;
+  std::vector<int>& inliers = ws.inliers;
+  inliers.clear();
   for (std::size_t i = 0; i < points.size(); ++i)
     if (!environment[i] && h[i] > options.floor_threshold && std::abs(x[i] - face) < kFaceBand)
       inliers.push_back(static_cast<int>(i));
@@ -250,7 +260,7 @@ bool fit_divider_face(const std::vector<Eigen::Vector3d>& points, const std::vec
   fit_plane(points, inliers, toward, plane);
   plane.role = PlaneRole::kMiddleWall;
   return plane.normal_W.dot(toward) >= std::cos(options.max_wall_tilt) &&
-         coverage(points, inliers, along, y_front, y_back) >= options.min_wall_coverage;
+         coverage(points, inliers, along, y_front, y_back, ws.hit) >= options.min_wall_coverage;
 }
 
 // Internal divider: a thin slab across the shelf (normal along x_S) from the floor's front edge to
@@ -259,12 +269,15 @@ bool fit_divider_face(const std::vector<Eigen::Vector3d>& points, const std::vec
 // then fitted like a wall. The slab between the faces becomes environment, reported as two
 // kMiddleWall planes.
 void find_divider(const std::vector<Eigen::Vector3d>& points, const EnvironmentPlane& floor,
-                  const SceneBox& box, const PerceptionOptions& options,
+                  const SceneBox& box, const PerceptionOptions& options, PerceptionScratch& ws,
                   std::vector<char>& environment, std::vector<EnvironmentPlane>& planes) {
   constexpr double kObjectSetBack = 0.008, kFaceBand = 0.004;
   const std::size_t n = points.size();
-  std::vector<double> x(n), y(n), h(n);
-  std::vector<double> floor_y;
+  std::vector<double>&x = ws.x, &y = ws.y, &h = ws.h, &floor_y = ws.floor_y;
+  x.resize(n);
+  y.resize(n);
+  h.resize(n);
+  floor_y.clear();
   double top = 0;  // highest candidate point above the floor
   for (std::size_t i = 0; i < n; ++i) {
     x[i] = box.x_axis.dot(points[i]);
@@ -280,7 +293,8 @@ void find_divider(const std::vector<Eigen::Vector3d>& points, const EnvironmentP
   const double y_front = floor_y[k];
   std::nth_element(floor_y.begin(), floor_y.end() - 1 - k, floor_y.end());
   const double y_back = *(floor_y.end() - 1 - k);
-  std::vector<double> strip_x;
+  std::vector<double>& strip_x = ws.strip_x;
+  strip_x.clear();
   double strip_lo = INFINITY, strip_hi = -INFINITY;
   for (std::size_t i = 0; i < n; ++i)
     if (!environment[i] && h[i] > options.floor_threshold && y[i] < y_front + kObjectSetBack) {
@@ -301,12 +315,13 @@ void find_divider(const std::vector<Eigen::Vector3d>& points, const EnvironmentP
     // The face: the median of the strip's outermost points on this side.
     double edge = 0;
     for (double v : strip_x) edge = std::max(edge, sign * (v - mid));
-    std::vector<double> outer;
+    std::vector<double>& outer = ws.outer;
+    outer.clear();
     for (double v : strip_x)
       if (sign * (v - mid) > edge - kFaceBand) outer.push_back(v);
     const double face = median(outer);
     if (!fit_divider_face(points, x, h, environment, face, sign * box.x_axis, box.y_axis, y_front,
-                          y_back, options, faces[side]))
+                          y_back, options, ws, faces[side]))
       return;
   }
   // The slab: behind both faces.
@@ -327,8 +342,8 @@ Status check_input(std::span<const Eigen::Vector3f> points_W, const PerceptionOp
                    PerceptionDiagnostics& diag) {
   diag.input_points = static_cast<int>(points_W.size());
   if (points_W.empty()) return Status::error("empty cloud: no points to perceive");
-  points.reserve(points_W.size());
-  index.reserve(points_W.size());
+  points.clear();
+  index.clear();
   for (std::size_t i = 0; i < points_W.size(); ++i) {
     if (!points_W[i].allFinite()) {
       ++diag.dropped_non_finite;
@@ -355,47 +370,49 @@ Status check_input(std::span<const Eigen::Vector3f> points_W, const PerceptionOp
   return Status::ok();
 }
 
-// Clusters the candidate points by voxel connectivity (26-neighbourhood); labels[i] = cluster id,
-// clusters sorted by size, largest first.
-std::vector<std::vector<int>> cluster_points(const std::vector<Eigen::Vector3d>& points,
-                                             double cell) {
-  internal::VoxelGrid grid;
+// Clusters the candidate points by voxel connectivity (26-neighbourhood): ws.point_cluster[i] is
+// candidate i's cluster, ws.cluster_size the sizes, ws.cluster_order the clusters largest first.
+void cluster_points(const std::vector<Eigen::Vector3d>& points, double cell,
+                    PerceptionScratch& ws) {
+  internal::VoxelGrid& grid = ws.cluster_grid;
   grid.build(points, cell);
-  // Union-find over occupied voxels, indexed by their position in `order` ranges.
-  std::vector<std::pair<std::uint64_t, std::pair<int, int>>> voxels(grid.ranges().begin(),
-                                                                    grid.ranges().end());
-  std::unordered_map<std::uint64_t, int> voxel_id;
-  voxel_id.reserve(voxels.size());
-  for (std::size_t v = 0; v < voxels.size(); ++v)
-    voxel_id.emplace(voxels[v].first, static_cast<int>(v));
-  std::vector<int> parent(voxels.size());
+  // Union-find over occupied voxels.
+  const std::vector<internal::Voxel>& voxels = grid.voxels();
+  std::vector<int>& parent = ws.parent;
+  parent.resize(voxels.size());
   std::iota(parent.begin(), parent.end(), 0);
   const auto find = [&](int v) {
     while (parent[v] != v) v = parent[v] = parent[parent[v]];
     return v;
   };
   for (std::size_t v = 0; v < voxels.size(); ++v) {
-    const Eigen::Vector3i c = grid.cell_of(points[grid.order()[voxels[v].second.first]]);
+    const Eigen::Vector3i c = grid.cell_of(points[grid.order()[voxels[v].begin]]);
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {
-          const auto it =
-              voxel_id.find(internal::VoxelGrid::key(c.x() + dx, c.y() + dy, c.z() + dz));
-          if (it != voxel_id.end()) parent[find(static_cast<int>(v))] = find(it->second);
+          const int other = grid.voxel_index(c.x() + dx, c.y() + dy, c.z() + dz);
+          if (other >= 0) parent[find(static_cast<int>(v))] = find(other);
         }
   }
-  std::unordered_map<int, int> root_cluster;
-  std::vector<std::vector<int>> clusters;
+  // Cluster ids in order of first voxel; sizes; order by size (ties by id, deterministic).
+  ws.root_cluster.assign(voxels.size(), -1);
+  ws.cluster_size.clear();
+  ws.point_cluster.resize(points.size());
   for (std::size_t v = 0; v < voxels.size(); ++v) {
-    const int root = find(static_cast<int>(v));
-    auto [it, inserted] = root_cluster.emplace(root, static_cast<int>(clusters.size()));
-    if (inserted) clusters.emplace_back();
-    for (int k = voxels[v].second.first; k < voxels[v].second.second; ++k)
-      clusters[it->second].push_back(grid.order()[k]);
+    int& id = ws.root_cluster[find(static_cast<int>(v))];
+    if (id < 0) {
+      id = static_cast<int>(ws.cluster_size.size());
+      ws.cluster_size.push_back(0);
+    }
+    ws.cluster_size[id] += voxels[v].end - voxels[v].begin;
+    for (int k = voxels[v].begin; k < voxels[v].end; ++k) ws.point_cluster[grid.order()[k]] = id;
   }
-  std::sort(clusters.begin(), clusters.end(),
-            [](const auto& a, const auto& b) { return a.size() > b.size(); });
-  return clusters;
+  ws.cluster_order.resize(ws.cluster_size.size());
+  std::iota(ws.cluster_order.begin(), ws.cluster_order.end(), 0);
+  std::sort(ws.cluster_order.begin(), ws.cluster_order.end(), [&](int a, int b) {
+    return ws.cluster_size[a] != ws.cluster_size[b] ? ws.cluster_size[a] > ws.cluster_size[b]
+                                                    : a < b;
+  });
 }
 
 // Grid samples on the primitive's surface, spacing about `spacing`.
@@ -439,8 +456,10 @@ void surface_samples(const ObjectPrimitive& object, double spacing,
   samples.push_back(object.X_WO * Eigen::Vector3d(0, 0, -h.z()));
 }
 
-void contact_candidates(const PerceptionOptions& options, PerceptionResult& result) {
-  std::vector<Eigen::Vector3d> samples;
+void contact_candidates(const PerceptionOptions& options, PerceptionScratch& ws,
+                        PerceptionResult& result) {
+  std::vector<Eigen::Vector3d>& samples = ws.samples;
+  samples.clear();
   surface_samples(result.object, options.contact_spacing, samples);
   constexpr double kPatchMargin = 0.02;
   for (const Eigen::Vector3d& p : samples)
@@ -457,30 +476,59 @@ void contact_candidates(const PerceptionOptions& options, PerceptionResult& resu
     }
 }
 
+// Empties the result, keeping its vectors' capacity.
+void clear_result(PerceptionResult& r) {
+  r.object = r.cuboid_fit = r.cylinder_fit = ObjectPrimitive{};
+  r.planes.clear();
+  r.object_indices.clear();
+  r.environment_indices.clear();
+  r.contacts.clear();
+  PerceptionDiagnostics& d = r.diagnostics;
+  d.cluster_sizes.clear();
+  d.warnings.clear();
+  d.input_points = d.dropped_non_finite = d.object_clusters = d.points_with_normals = 0;
+  d.shelf_yaw = d.cuboid_residual = d.cylinder_residual = 0.0;
+}
+
 }  // namespace
+
+PerceptionWorkspace::PerceptionWorkspace()
+    : scratch_(std::make_unique<internal::PerceptionScratch>()) {}
+PerceptionWorkspace::~PerceptionWorkspace() = default;
+PerceptionWorkspace::PerceptionWorkspace(PerceptionWorkspace&&) noexcept = default;
+PerceptionWorkspace& PerceptionWorkspace::operator=(PerceptionWorkspace&&) noexcept = default;
 
 logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const PerceptionOptions& options,
                       PerceptionResult& result) {
-  result = PerceptionResult{};
+  PerceptionWorkspace workspace;
+  return perceive(points_W, options, workspace, result);
+}
+
+logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const PerceptionOptions& options,
+                      PerceptionWorkspace& workspace, PerceptionResult& result) {
+  clear_result(result);
+  PerceptionScratch& ws = workspace.scratch();
   PerceptionDiagnostics& diag = result.diagnostics;
-  std::vector<Eigen::Vector3d> points;
-  std::vector<int> index;
+  std::vector<Eigen::Vector3d>& points = ws.points;
+  std::vector<int>& index = ws.index;
   PIVOT_RETURN_IF_ERROR(check_input(points_W, options, points, index, diag));
   const std::size_t n = points.size();
 
   // Scene box: yaw from the footprint, x along the long side.
-  diag.shelf_yaw = footprint_yaw(points);
+  diag.shelf_yaw = footprint_yaw(points, ws);
   SceneBox box = scene_box(points, diag.shelf_yaw);
   double z_lo = INFINITY;
   for (const Eigen::Vector3d& p : points) z_lo = std::min(z_lo, p.z());
 
   // Floor: the densest horizontal layer near the bottom, refined by least squares.
-  std::vector<double> heights(n);
+  std::vector<double>& heights = ws.heights;
+  heights.resize(n);
   for (std::size_t i = 0; i < n; ++i) heights[i] = points[i].z() - z_lo;
   double floor_peak = 0;
-  if (!histogram_peak(heights, 0.06, 0.002, false, floor_peak))
+  if (!histogram_peak(heights, 0.06, 0.002, false, ws.histogram, floor_peak))
     return Status::error("no floor found: no points near the bottom of the cloud");
-  std::vector<int> floor_inliers;
+  std::vector<int>& floor_inliers = ws.inliers;
+  floor_inliers.clear();
   for (std::size_t i = 0; i < n; ++i)
     if (std::abs(heights[i] - floor_peak) < 0.004) floor_inliers.push_back(static_cast<int>(i));
   if (static_cast<int>(floor_inliers.size()) < options.min_plane_points)
@@ -492,7 +540,9 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
   // The floor band: 3 × the fit's rms, so that low objects stay above it; at most floor_threshold.
   const double floor_band =
       std::clamp(3 * floor.rms_residual, options.wall_threshold_min, options.floor_threshold);
-  std::vector<char> environment(n, 0), above_floor(n, 0);
+  std::vector<char>&environment = ws.environment, &above_floor = ws.above_floor;
+  environment.assign(n, 0);
+  above_floor.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
     const double h = floor.normal_W.dot(points[i]) - floor.offset;
     environment[i] = h < floor_band;
@@ -508,7 +558,7 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
     const bool side = s < 2;  // walls on ±x_S run along y_S
     found[s] =
         find_wall(points, above_floor, outward[s], boundary[s], side ? box.y_axis : box.x_axis,
-                  side ? box.lo_y : box.lo_x, side ? box.hi_y : box.hi_x, options, walls[s]);
+                  side ? box.lo_y : box.lo_x, side ? box.hi_y : box.hi_x, options, ws, walls[s]);
   }
   Eigen::Vector3d centre_W = floor.centre_W;
   const bool back_is_plus =
@@ -533,11 +583,13 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
       if (walls[s].normal_W.dot(points[i]) - walls[s].offset < band) environment[i] = 1;
   }
 
-  find_divider(points, floor, box, options, environment, result.planes);
+  find_divider(points, floor, box, options, ws, environment, result.planes);
 
   // Object: what is left, clustered by connectivity.
-  std::vector<Eigen::Vector3d> candidates;
-  std::vector<int> candidate_index;
+  std::vector<Eigen::Vector3d>& candidates = ws.candidates;
+  std::vector<int>& candidate_index = ws.candidate_index;
+  candidates.clear();
+  candidate_index.clear();
   for (std::size_t i = 0; i < n; ++i) {
     if (environment[i]) {
       result.environment_indices.push_back(index[i]);
@@ -547,44 +599,46 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
     }
   }
   if (candidates.empty()) return Status::error("no object found: all points are on the shelf");
-  const std::vector<std::vector<int>> clusters =
-      cluster_points(candidates, options.cluster_distance);
-  for (const auto& c : clusters) {
-    diag.cluster_sizes.push_back(static_cast<int>(c.size()));
-    if (static_cast<int>(c.size()) >= options.min_object_points) ++diag.object_clusters;
+  cluster_points(candidates, options.cluster_distance, ws);
+  for (int c : ws.cluster_order) {
+    diag.cluster_sizes.push_back(ws.cluster_size[c]);
+    if (ws.cluster_size[c] >= options.min_object_points) ++diag.object_clusters;
   }
   if (diag.object_clusters == 0)
     return Status::error("no object found: all points are on the shelf (" +
                          std::to_string(candidates.size()) + " stray points ignored)");
   if (diag.object_clusters > 1) {
-    const std::string sizes = std::to_string(clusters[0].size()) + " and " +
-                              std::to_string(clusters[1].size()) + " points";
+    const std::string sizes = std::to_string(diag.cluster_sizes[0]) + " and " +
+                              std::to_string(diag.cluster_sizes[1]) + " points";
     if (!options.allow_multiple_objects)
       return Status::error(std::to_string(diag.object_clusters) + " objects found (" + sizes +
                            "): perception handles one object per scene");
     diag.warnings.push_back(std::to_string(diag.object_clusters) + " objects found (" + sizes +
                             "): kept the largest");
   }
-  std::vector<Eigen::Vector3d> object_points;
-  object_points.reserve(clusters[0].size());
-  for (int c : clusters[0]) {
-    object_points.push_back(candidates[c]);
-    result.object_indices.push_back(index[candidate_index[c]]);
+  std::vector<Eigen::Vector3d>& object_points = ws.object_points;
+  object_points.clear();
+  const int object_cluster = ws.cluster_order[0];
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    if (ws.point_cluster[c] == object_cluster) {
+      object_points.push_back(candidates[c]);
+      result.object_indices.push_back(index[candidate_index[c]]);
+    } else {
+      result.environment_indices.push_back(index[candidate_index[c]]);
+    }
   }
-  for (std::size_t k = 1; k < clusters.size(); ++k)
-    for (int c : clusters[k]) result.environment_indices.push_back(index[candidate_index[c]]);
 
   // Both fits; the smaller mean surface distance wins.
-  std::vector<Eigen::Vector3d> normals;
-  std::vector<char> valid;
-  internal::estimate_normals(object_points, options.normal_radius, normals, valid);
+  std::vector<Eigen::Vector3d>& normals = ws.normals;
+  std::vector<char>& valid = ws.valid;
+  internal::estimate_normals(object_points, options.normal_radius, ws.fit, normals, valid);
   diag.points_with_normals = static_cast<int>(std::count(valid.begin(), valid.end(), 1));
   const internal::FloorConstraint floor_constraint{floor.normal_W, floor.offset};
   if (!internal::fit_cuboid(object_points, normals, valid, floor_constraint,
-                            options.normal_cluster_angle, result.cuboid_fit))
+                            options.normal_cluster_angle, ws.fit, result.cuboid_fit))
     return Status::error("object has no planar patches to fit (" +
                          std::to_string(object_points.size()) + " points)");
-  internal::fit_cylinder(object_points, normals, valid, floor_constraint, result.cuboid_fit,
+  internal::fit_cylinder(object_points, normals, valid, floor_constraint, result.cuboid_fit, ws.fit,
                          result.cylinder_fit);
   diag.cuboid_residual = internal::surface_residual(object_points, result.cuboid_fit);
   diag.cylinder_residual = internal::surface_residual(object_points, result.cylinder_fit);
@@ -594,8 +648,18 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
   const double other = std::max(diag.cuboid_residual, diag.cylinder_residual);
   result.object.confidence = other > 0 ? 1.0 - best / other : 0.0;
 
-  contact_candidates(options, result);
+  contact_candidates(options, ws, result);
   return Status::ok();
+}
+
+Status perceive_depth(std::span<const DepthFrame> frames, const TsdfOptions& fusion,
+                      const PerceptionOptions& options, PerceptionWorkspace& workspace,
+                      PerceptionResult& result) {
+  clear_result(result);
+  const Status fused = fuse_depth_frames(frames, fusion, workspace.volume, workspace.fused_points_W,
+                                         workspace.fused_normals_W);
+  if (!fused.is_ok()) return fused.with_context("fusing depth images");
+  return perceive(workspace.fused_points_W, options, workspace, result);
 }
 
 double cuboid_rotation_error(const Eigen::Matrix3d& R_WA, const Eigen::Matrix3d& R_WB) {

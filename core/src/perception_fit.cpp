@@ -31,14 +31,17 @@ double median(std::vector<double>& v) {
 // points near it whose normals are parallel to d (unbiased by noise when the face is seen).
 void face_positions(const std::vector<Eigen::Vector3d>& points,
                     const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
-                    const Eigen::Vector3d& d, double& lo, double& hi) {
-  std::vector<double> s(points.size());
+                    const Eigen::Vector3d& d, FitScratch& fs, double& lo, double& hi) {
+  std::vector<double>& s = fs.s;
+  s.resize(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) s[i] = d.dot(points[i]);
-  std::vector<double> scratch = s;
-  trimmed_range(scratch, 0.005, lo, hi);
+  fs.sorted.assign(s.begin(), s.end());
+  trimmed_range(fs.sorted, 0.005, lo, hi);
   constexpr double kBand = 0.008;
   const double cos_parallel = std::cos(0.35);
-  std::vector<double> near_lo, near_hi;
+  std::vector<double>&near_lo = fs.near_lo, &near_hi = fs.near_hi;
+  near_lo.clear();
+  near_hi.clear();
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (!valid[i] || std::abs(normals[i].dot(d)) < cos_parallel) continue;
     if (s[i] < lo + kBand) near_lo.push_back(s[i]);
@@ -86,9 +89,10 @@ Eigen::Vector3d refine_direction(const std::vector<Eigen::Vector3d>& normals,
 // Most populated direction among usable normals, seeds strided over the normals; directions
 // within min_sin of `avoid` (when given) are skipped.
 bool densest_direction(const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& usable,
-                       double cos_angle, const Eigen::Vector3d* avoid, Eigen::Vector3d& best,
-                       int& best_count) {
-  std::vector<int> candidates;
+                       double cos_angle, const Eigen::Vector3d* avoid, FitScratch& fs,
+                       Eigen::Vector3d& best, int& best_count) {
+  std::vector<int>& candidates = fs.candidates;
+  candidates.clear();
   for (std::size_t i = 0; i < normals.size(); ++i)
     if (usable[i]) candidates.push_back(static_cast<int>(i));
   if (candidates.empty()) return false;
@@ -126,10 +130,10 @@ Eigen::Matrix3d upright_frame(Eigen::Matrix3d R) {
 // Box with the given orthonormal axes fitted to the points: centre and sizes.
 void box_on_axes(const std::vector<Eigen::Vector3d>& points,
                  const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
-                 const FloorConstraint& floor, const Eigen::Matrix3d& R, Eigen::Vector3d& centre,
-                 Eigen::Vector3d& size) {
+                 const FloorConstraint& floor, const Eigen::Matrix3d& R, FitScratch& fs,
+                 Eigen::Vector3d& centre, Eigen::Vector3d& size) {
   Eigen::Vector3d lo, hi;
-  for (int k = 0; k < 3; ++k) face_positions(points, normals, valid, R.col(k), lo(k), hi(k));
+  for (int k = 0; k < 3; ++k) face_positions(points, normals, valid, R.col(k), fs, lo(k), hi(k));
   for (int k = 0; k < 3; ++k) {
     Eigen::Vector3d centre_other = Eigen::Vector3d::Zero();
     for (int j = 0; j < 3; ++j)
@@ -141,6 +145,41 @@ void box_on_axes(const std::vector<Eigen::Vector3d>& points,
 }
 
 }  // namespace
+
+void KeyTable::reset(std::size_t entries) {
+  std::size_t capacity = 16;
+  while (capacity < 2 * entries) capacity *= 2;
+  if (keys_.size() < capacity) {
+    keys_.resize(capacity);
+    values_.resize(capacity);
+  }
+  mask_ = keys_.size() - 1;
+  std::fill(keys_.begin(), keys_.end(), kEmpty);
+}
+
+namespace {
+std::size_t slot_of(std::uint64_t key) {
+  key ^= key >> 33;
+  key *= 0xff51afd7ed558ccdULL;
+  key ^= key >> 33;
+  return static_cast<std::size_t>(key);
+}
+}  // namespace
+
+void KeyTable::insert(std::uint64_t key, int value) {
+  std::size_t slot = slot_of(key) & mask_;
+  while (keys_[slot] != kEmpty) slot = (slot + 1) & mask_;
+  keys_[slot] = key;
+  values_[slot] = value;
+}
+
+int KeyTable::find(std::uint64_t key) const {
+  if (keys_.empty()) return -1;
+  for (std::size_t slot = slot_of(key) & mask_;; slot = (slot + 1) & mask_) {
+    if (keys_[slot] == key) return values_[slot];
+    if (keys_[slot] == kEmpty) return -1;
+  }
+}
 
 std::uint64_t VoxelGrid::key(int x, int y, int z) {
   const auto u = [](int v) { return static_cast<std::uint64_t>(v + kKeyBias) & 0x1FFFFF; };
@@ -154,39 +193,42 @@ Eigen::Vector3i VoxelGrid::cell_of(const Eigen::Vector3d& p) const {
 
 void VoxelGrid::build(const std::vector<Eigen::Vector3d>& points, double cell) {
   cell_ = cell;
-  std::vector<std::pair<std::uint64_t, int>> keyed(points.size());
+  keyed_.resize(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) {
     const Eigen::Vector3i c = cell_of(points[i]);
-    keyed[i] = {key(c.x(), c.y(), c.z()), static_cast<int>(i)};
+    keyed_[i] = {key(c.x(), c.y(), c.z()), static_cast<int>(i)};
   }
-  std::sort(keyed.begin(), keyed.end());
+  std::sort(keyed_.begin(), keyed_.end());
   order_.resize(points.size());
-  ranges_.clear();
-  ranges_.reserve(points.size() / 2 + 1);
-  for (std::size_t i = 0; i < keyed.size();) {
+  voxels_.clear();
+  for (std::size_t i = 0; i < keyed_.size();) {
     std::size_t j = i;
-    while (j < keyed.size() && keyed[j].first == keyed[i].first) {
-      order_[j] = keyed[j].second;
+    while (j < keyed_.size() && keyed_[j].first == keyed_[i].first) {
+      order_[j] = keyed_[j].second;
       ++j;
     }
-    ranges_.emplace(keyed[i].first, std::pair<int, int>(static_cast<int>(i), static_cast<int>(j)));
+    voxels_.push_back(Voxel{keyed_[i].first, static_cast<int>(i), static_cast<int>(j)});
     i = j;
   }
+  table_.reset(voxels_.size());
+  for (std::size_t v = 0; v < voxels_.size(); ++v)
+    table_.insert(voxels_[v].key, static_cast<int>(v));
 }
 
 void VoxelGrid::range(int x, int y, int z, int& begin, int& end) const {
-  const auto it = ranges_.find(key(x, y, z));
-  if (it == ranges_.end()) {
+  const int v = voxel_index(x, y, z);
+  if (v < 0) {
     begin = end = 0;
     return;
   }
-  begin = it->second.first;
-  end = it->second.second;
+  begin = voxels_[v].begin;
+  end = voxels_[v].end;
 }
 
 void estimate_normals(const std::vector<Eigen::Vector3d>& points, double radius,
-                      std::vector<Eigen::Vector3d>& normals, std::vector<char>& valid) {
-  VoxelGrid grid;
+                      FitScratch& scratch, std::vector<Eigen::Vector3d>& normals,
+                      std::vector<char>& valid) {
+  VoxelGrid& grid = scratch.grid;
   grid.build(points, radius);
   normals.assign(points.size(), Eigen::Vector3d::UnitZ());
   valid.assign(points.size(), 0);
@@ -227,16 +269,18 @@ void estimate_normals(const std::vector<Eigen::Vector3d>& points, double radius,
 
 bool fit_cuboid(const std::vector<Eigen::Vector3d>& points,
                 const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
-                const FloorConstraint& floor, double cluster_angle, ObjectPrimitive& cuboid) {
+                const FloorConstraint& floor, double cluster_angle, FitScratch& fs,
+                ObjectPrimitive& cuboid) {
   const double cos_angle = std::cos(cluster_angle);
   Eigen::Vector3d d1, d2;
   int count1 = 0, count2 = 0;
-  if (!densest_direction(normals, valid, cos_angle, nullptr, d1, count1)) return false;
+  if (!densest_direction(normals, valid, cos_angle, nullptr, fs, d1, count1)) return false;
   // Second cluster: among normals outside the first, far from d1.
-  std::vector<char> rest = valid;
+  std::vector<char>& rest = fs.rest;
+  rest.assign(valid.begin(), valid.end());
   for (std::size_t i = 0; i < normals.size(); ++i)
     if (rest[i] && std::abs(normals[i].dot(d1)) >= cos_angle) rest[i] = 0;
-  if (!densest_direction(normals, rest, cos_angle, &d1, d2, count2)) {
+  if (!densest_direction(normals, rest, cos_angle, &d1, fs, d2, count2)) {
     // One visible face direction only: take any perpendicular.
     d2 = d1.unitOrthogonal();
   }
@@ -247,7 +291,7 @@ bool fit_cuboid(const std::vector<Eigen::Vector3d>& points,
   R.col(2) = d1.cross(d2);
   R = upright_frame(R);
   Eigen::Vector3d centre, size;
-  box_on_axes(points, normals, valid, floor, R, centre, size);
+  box_on_axes(points, normals, valid, floor, R, fs, centre, size);
   cuboid.type = PrimitiveType::kCuboid;
   cuboid.dimensions = size;
   cuboid.X_WO = Eigen::Isometry3d::Identity();
@@ -312,27 +356,16 @@ bool fit_circle(const std::vector<Eigen::Vector2d>& xy, Eigen::Vector2d& centre,
 
 }  // namespace
 
-void fit_cylinder(const std::vector<Eigen::Vector3d>& points,
-                  const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
-                  const FloorConstraint& floor, const ObjectPrimitive& cuboid,
-                  ObjectPrimitive& cylinder) {
-  const Eigen::Matrix3d R_box = cuboid.X_WO.linear();
-  const Eigen::Vector3d centre_box = cuboid.X_WO.translation();
-  // Paper step: the candidate axis whose rotated union has the smallest box.
-  std::vector<double> scratch;
-  scratch.reserve(2 * points.size());
-  int best = 0;
-  double best_volume = INFINITY;
-  for (int k = 0; k < 3; ++k) {
-    const double v = rotated_union_volume(points, R_box, centre_box, k, scratch);
-    if (v < best_volume) {
-      best_volume = v;
-      best = k;
-    }
-  }
-  Eigen::Vector3d axis = R_box.col(best);
-  // Refinement: the side normals are perpendicular to the axis.
-  constexpr double kSideCos = 0.35;
+namespace {
+
+// A cylinder about (a refinement of) `seed`: the side normals tilt the axis, a resting cylinder's
+// axis within kSnapAngle of upright or of level is snapped there (it stands or lies on the
+// floor), the radius comes from a circle fit to the side points and the height from the box.
+void cylinder_about(const std::vector<Eigen::Vector3d>& points,
+                    const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
+                    const FloorConstraint& floor, Eigen::Vector3d axis, FitScratch& fs,
+                    ObjectPrimitive& cylinder) {
+  constexpr double kSideCos = 0.35, kSnapAngle = 0.21;  // 12°
   for (int iteration = 0; iteration < 2; ++iteration) {
     Eigen::Matrix3d M = Eigen::Matrix3d::Zero();
     int n = 0;
@@ -348,22 +381,27 @@ void fit_cylinder(const std::vector<Eigen::Vector3d>& points,
     if (std::abs(refined.dot(axis)) < std::cos(0.35)) break;
     axis = refined.dot(axis) > 0 ? refined : -refined;
   }
+  const double up = axis.dot(floor.normal);
+  if (std::abs(up) > std::cos(kSnapAngle))
+    axis = up > 0 ? floor.normal : Eigen::Vector3d(-floor.normal);
+  else if (std::abs(up) < std::sin(kSnapAngle))
+    axis = (axis - up * floor.normal).normalized();
   if (axis.z() < 0) axis = -axis;
   Eigen::Matrix3d R;
   R.col(2) = axis.normalized();
   R.col(0) = (std::abs(R(2, 2)) > 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitZ());
   R.col(0) = (R.col(0) - R.col(0).dot(R.col(2)) * R.col(2)).normalized();
   R.col(1) = R.col(2).cross(R.col(0));
-  // Circle in the plane normal to the axis, from the side points (all points when too few).
-  std::vector<Eigen::Vector2d> xy;
-  xy.reserve(points.size());
+  // Circle in the plane normal to the axis, from the side points.
+  std::vector<Eigen::Vector2d>& xy = fs.xy;
+  xy.clear();
   for (std::size_t i = 0; i < points.size(); ++i)
     if (valid[i] && std::abs(normals[i].dot(axis)) < kSideCos)
       xy.emplace_back(R.col(0).dot(points[i]), R.col(1).dot(points[i]));
   Eigen::Vector2d c2;
   double radius = 0;
   Eigen::Vector3d box_centre, box_size;
-  box_on_axes(points, normals, valid, floor, R, box_centre, box_size);
+  box_on_axes(points, normals, valid, floor, R, fs, box_centre, box_size);
   if (!fit_circle(xy, c2, radius) || radius > box_size.head<2>().maxCoeff()) {
     radius = 0.25 * (box_size(0) + box_size(1));
     c2 = Eigen::Vector2d(R.col(0).dot(box_centre), R.col(1).dot(box_centre));
@@ -374,6 +412,41 @@ void fit_cylinder(const std::vector<Eigen::Vector3d>& points,
   cylinder.X_WO = Eigen::Isometry3d::Identity();
   cylinder.X_WO.linear() = R;
   cylinder.X_WO.translation() = R * Eigen::Vector3d(c2.x(), c2.y(), s_mid);
+}
+
+}  // namespace
+
+void fit_cylinder(const std::vector<Eigen::Vector3d>& points,
+                  const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
+                  const FloorConstraint& floor, const ObjectPrimitive& cuboid, FitScratch& fs,
+                  ObjectPrimitive& cylinder) {
+  const Eigen::Matrix3d R_box = cuboid.X_WO.linear();
+  const Eigen::Vector3d centre_box = cuboid.X_WO.translation();
+  // Paper step: the candidate axis whose rotated union has the smallest box.
+  std::vector<double>& scratch = fs.values;
+  int best = 0;
+  double best_volume = INFINITY;
+  for (int k = 0; k < 3; ++k) {
+    const double v = rotated_union_volume(points, R_box, centre_box, k, scratch);
+    if (v < best_volume) {
+      best_volume = v;
+      best = k;
+    }
+  }
+  cylinder_about(points, normals, valid, floor, R_box.col(best), fs, cylinder);
+  // A squat cylinder (height near its diameter) leaves the volumes close: the other two axes
+  // are tried too, and the cylinder nearest the points wins.
+  double best_residual = surface_residual(points, cylinder);
+  for (int k = 0; k < 3; ++k) {
+    if (k == best) continue;
+    ObjectPrimitive other;
+    cylinder_about(points, normals, valid, floor, R_box.col(k), fs, other);
+    const double residual = surface_residual(points, other);
+    if (residual < best_residual) {
+      best_residual = residual;
+      cylinder = other;
+    }
+  }
 }
 
 double surface_residual(const std::vector<Eigen::Vector3d>& points,

@@ -3,15 +3,42 @@
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 #include "pivot/perception.hpp"
 
 namespace pivot::internal {
 
+// Open-addressing hash from voxel keys to ints; reset() keeps the capacity it has grown to, so a
+// table reused for clouds of the same size allocates nothing.
+class KeyTable {
+ public:
+  KeyTable() = default;
+  KeyTable(const KeyTable&) = delete;
+  KeyTable& operator=(const KeyTable&) = delete;
+
+  // Empties the table, sized for `entries` keys.
+  void reset(std::size_t entries);
+  // Stores key → value; the key must not be present yet.
+  void insert(std::uint64_t key, int value);
+  // The value stored for key, or -1.
+  [[nodiscard]] int find(std::uint64_t key) const;
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  // VoxelGrid keys use 63 bits
+  std::vector<std::uint64_t> keys_;
+  std::vector<int> values_;
+  std::size_t mask_ = 0;
+};
+
+// An occupied voxel: its key and its [begin, end) in VoxelGrid::order().
+struct Voxel {
+  std::uint64_t key = 0;
+  int begin = 0, end = 0;
+};
+
 // Points bucketed by a cubic voxel of side `cell`: `order` lists point indices grouped by voxel,
-// `ranges` maps a voxel key to its [begin, end) in `order`. Built once, queried without allocation.
+// `voxels` the occupied voxels. Rebuilt per cloud without allocation once grown; queried without.
 class VoxelGrid {
  public:
   VoxelGrid() = default;
@@ -23,21 +50,33 @@ class VoxelGrid {
   [[nodiscard]] static std::uint64_t key(int x, int y, int z);
   // Range of `order` in voxel (x, y, z); begin == end when empty.
   void range(int x, int y, int z, int& begin, int& end) const;
+  // Index into voxels() of voxel (x, y, z), or -1 when empty.
+  [[nodiscard]] int voxel_index(int x, int y, int z) const { return table_.find(key(x, y, z)); }
   [[nodiscard]] const std::vector<int>& order() const { return order_; }
-  [[nodiscard]] const std::unordered_map<std::uint64_t, std::pair<int, int>>& ranges() const {
-    return ranges_;
-  }
+  [[nodiscard]] const std::vector<Voxel>& voxels() const { return voxels_; }
 
  private:
   double cell_ = 1.0;
+  std::vector<std::pair<std::uint64_t, int>> keyed_;
   std::vector<int> order_;
-  std::unordered_map<std::uint64_t, std::pair<int, int>> ranges_;
+  std::vector<Voxel> voxels_;
+  KeyTable table_;
+};
+
+// Scratch of the normal estimation and the fits, reused between calls.
+struct FitScratch {
+  VoxelGrid grid;
+  std::vector<double> s, sorted, near_lo, near_hi, values;
+  std::vector<int> candidates;
+  std::vector<char> rest;
+  std::vector<Eigen::Vector2d> xy;
 };
 
 // Per-point PCA normals over neighbours within `radius`; valid[i] is 0 where the neighbourhood is
 // too small or not planar. Normals have unit length and arbitrary sign.
 void estimate_normals(const std::vector<Eigen::Vector3d>& points, double radius,
-                      std::vector<Eigen::Vector3d>& normals, std::vector<char>& valid);
+                      FitScratch& scratch, std::vector<Eigen::Vector3d>& normals,
+                      std::vector<char>& valid);
 
 // The floor the object rests on: n · p = offset, n up.
 struct FloorConstraint {
@@ -49,17 +88,35 @@ struct FloorConstraint {
 // primitive (confidence left 0). False when the normals give no two distinct directions.
 bool fit_cuboid(const std::vector<Eigen::Vector3d>& points,
                 const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
-                const FloorConstraint& floor, double cluster_angle, ObjectPrimitive& cuboid);
+                const FloorConstraint& floor, double cluster_angle, FitScratch& scratch,
+                ObjectPrimitive& cuboid);
 
 // Cylinder: the cuboid's axes as candidate symmetry axes, the one whose 90°-rotated union has the
 // smallest box wins (appendix A), then refined by the side normals and a circle fit.
 void fit_cylinder(const std::vector<Eigen::Vector3d>& points,
                   const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
-                  const FloorConstraint& floor, const ObjectPrimitive& cuboid,
+                  const FloorConstraint& floor, const ObjectPrimitive& cuboid, FitScratch& scratch,
                   ObjectPrimitive& cylinder);
 
 // Mean distance of the points to the primitive's surface, metres.
 [[nodiscard]] double surface_residual(const std::vector<Eigen::Vector3d>& points,
                                       const ObjectPrimitive& primitive);
+
+// Everything perceive() needs between input and result, kept by PerceptionWorkspace.
+struct PerceptionScratch {
+  std::vector<Eigen::Vector3d> points;  // finite input points
+  std::vector<int> index;               // their indices in the input
+  std::vector<Eigen::Vector2d> xy, hull;
+  std::vector<double> heights, floor_y, strip_x, outer, x, y, h;
+  std::vector<int> inliers, histogram, counts;
+  std::vector<char> environment, above_floor, hit;
+  std::vector<Eigen::Vector3d> candidates;  // points left for the object
+  std::vector<int> candidate_index;         // into `points`
+  VoxelGrid cluster_grid;
+  std::vector<int> parent, root_cluster, point_cluster, cluster_size, cluster_order;
+  std::vector<Eigen::Vector3d> object_points, normals, samples;
+  std::vector<char> valid;
+  FitScratch fit;
+};
 
 }  // namespace pivot::internal

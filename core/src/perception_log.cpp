@@ -13,21 +13,9 @@ namespace pivot {
 
 namespace {
 
-void colour(foxglove::Color* c, double r, double g, double b, double a) {
-  c->set_r(r), c->set_g(g), c->set_b(b), c->set_a(a);
-}
-
-foxglove::SceneEntity* entity(foxglove::SceneUpdate& u, const std::string& id, std::uint64_t t) {
-  auto* e = u.add_entities();
-  set_timestamp(e->mutable_timestamp(), t);
-  e->set_frame_id("world");
-  e->set_id(id);
-  return e;
-}
-
 foxglove::SceneUpdate object_update(const PerceptionResult& r, std::uint64_t t) {
   foxglove::SceneUpdate u;
-  auto* e = entity(u, "estimate", t);
+  auto* e = add_entity(u, "estimate", t);
   const ObjectPrimitive& o = r.object;
   auto* kv = e->add_metadata();
   kv->set_key("primitive"), kv->set_value(describe(o));
@@ -37,13 +25,13 @@ foxglove::SceneUpdate object_update(const PerceptionResult& r, std::uint64_t t) 
     c->mutable_size()->set_x(o.dimensions.x()), c->mutable_size()->set_y(o.dimensions.y());
     c->mutable_size()->set_z(o.dimensions.z());
     c->set_bottom_scale(1), c->set_top_scale(1);
-    colour(c->mutable_color(), 1.0, 0.8, 0.1, 0.6);
+    set_colour(c->mutable_color(), 1.0, 0.8, 0.1, 0.6);
   } else {
     auto* c = e->add_cubes();
     set_pose(c->mutable_pose(), o.X_WO);
     c->mutable_size()->set_x(o.dimensions.x()), c->mutable_size()->set_y(o.dimensions.y());
     c->mutable_size()->set_z(o.dimensions.z());
-    colour(c->mutable_color(), 1.0, 0.8, 0.1, 0.6);
+    set_colour(c->mutable_color(), 1.0, 0.8, 0.1, 0.6);
   }
   return u;
 }
@@ -53,7 +41,7 @@ foxglove::SceneUpdate planes_update(const PerceptionResult& r, std::uint64_t t) 
   foxglove::SceneUpdate u;
   for (std::size_t i = 0; i < r.planes.size(); ++i) {
     const EnvironmentPlane& p = r.planes[i];
-    auto* e = entity(u, "plane_" + std::to_string(i), t);
+    auto* e = add_entity(u, "plane_" + std::to_string(i), t);
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.linear().col(0) = p.axis_u_W.normalized();
     X.linear().col(1) = p.axis_v_W.normalized();
@@ -63,7 +51,7 @@ foxglove::SceneUpdate planes_update(const PerceptionResult& r, std::uint64_t t) 
     set_pose(c->mutable_pose(), X);
     c->mutable_size()->set_x(2 * p.half_size.x()), c->mutable_size()->set_y(2 * p.half_size.y());
     c->mutable_size()->set_z(0.002);
-    colour(c->mutable_color(), 0.3, 0.6, 1.0, 0.35);
+    set_colour(c->mutable_color(), 0.3, 0.6, 1.0, 0.35);
     auto* a = e->add_arrows();
     Eigen::Isometry3d A = Eigen::Isometry3d::Identity();
     A.translation() = p.centre_W;
@@ -73,23 +61,23 @@ foxglove::SceneUpdate planes_update(const PerceptionResult& r, std::uint64_t t) 
     set_pose(a->mutable_pose(), A);
     a->set_shaft_length(0.04), a->set_shaft_diameter(0.004), a->set_head_length(0.015),
         a->set_head_diameter(0.01);
-    colour(a->mutable_color(), 0.3, 0.6, 1.0, 1.0);
+    set_colour(a->mutable_color(), 0.3, 0.6, 1.0, 1.0);
   }
   return u;
 }
 
 foxglove::SceneUpdate contacts_update(const PerceptionResult& r, std::uint64_t t) {
   foxglove::SceneUpdate u;
-  auto* e = entity(u, "contacts", t);
+  auto* e = add_entity(u, "contacts", t);
   for (const ContactCandidate& c : r.contacts) {
     auto* s = e->add_spheres();
     set_pose(s->mutable_pose(), Eigen::Isometry3d(Eigen::Translation3d(c.p_WC)));
     s->mutable_size()->set_x(0.004), s->mutable_size()->set_y(0.004),
         s->mutable_size()->set_z(0.004);
     if (c.in_contact)
-      colour(s->mutable_color(), 0.9, 0.1, 0.1, 1.0);
+      set_colour(s->mutable_color(), 0.9, 0.1, 0.1, 1.0);
     else
-      colour(s->mutable_color(), 0.1, 0.1, 0.1, 1.0);
+      set_colour(s->mutable_color(), 0.1, 0.1, 0.1, 1.0);
   }
   return u;
 }

@@ -14,20 +14,8 @@ namespace pivot::sim {
 
 namespace {
 
-void colour(foxglove::Color* c, double r, double g, double b, double a) {
-  c->set_r(r), c->set_g(g), c->set_b(b), c->set_a(a);
-}
-
 void vec(foxglove::Vector3* v, const Eigen::Vector3d& x) {
   v->set_x(x.x()), v->set_y(x.y()), v->set_z(x.z());
-}
-
-foxglove::SceneEntity* entity(foxglove::SceneUpdate& u, const std::string& id, std::uint64_t t) {
-  auto* e = u.add_entities();
-  set_timestamp(e->mutable_timestamp(), t);
-  e->set_frame_id("world");
-  e->set_id(id);
-  return e;
 }
 
 // A geometry as a cube, cylinder, sphere or triangle list at its world pose.
@@ -37,14 +25,14 @@ void add_geometry(foxglove::SceneEntity* e, const Geometry& g, const Eigen::Isom
     auto* s = e->add_spheres();
     set_pose(s->mutable_pose(), X_WG);
     vec(s->mutable_size(), Eigen::Vector3d::Constant(2 * g.shape.radius));
-    colour(s->mutable_color(), r, gr, b, a);
+    set_colour(s->mutable_color(), r, gr, b, a);
     return;
   }
   if (g.size.squaredNorm() > 0 && g.shape.hull.vertices.size() == 8) {
     auto* c = e->add_cubes();
     set_pose(c->mutable_pose(), X_WG);
     vec(c->mutable_size(), g.size);
-    colour(c->mutable_color(), r, gr, b, a);
+    set_colour(c->mutable_color(), r, gr, b, a);
     return;
   }
   if (g.size.squaredNorm() > 0 && g.size.x() == g.size.y()) {
@@ -52,12 +40,12 @@ void add_geometry(foxglove::SceneEntity* e, const Geometry& g, const Eigen::Isom
     set_pose(c->mutable_pose(), X_WG);
     vec(c->mutable_size(), g.size);
     c->set_bottom_scale(1), c->set_top_scale(1);
-    colour(c->mutable_color(), r, gr, b, a);
+    set_colour(c->mutable_color(), r, gr, b, a);
     return;
   }
   auto* t = e->add_triangles();
   set_pose(t->mutable_pose(), X_WG);
-  colour(t->mutable_color(), r, gr, b, a);
+  set_colour(t->mutable_color(), r, gr, b, a);
   for (const auto& f : g.shape.hull.faces) {
     for (std::size_t k = 1; k + 1 < f.loop.size(); ++k) {
       for (int v : {f.loop[0], f.loop[k], f.loop[k + 1]}) {
@@ -82,7 +70,7 @@ void add_arrow(foxglove::SceneEntity* e, const Eigen::Vector3d& p, const Eigen::
   const double head = std::min(0.01, 0.4 * len);
   a->set_shaft_length(len - head), a->set_shaft_diameter(0.002), a->set_head_length(head),
       a->set_head_diameter(0.005);
-  colour(a->mutable_color(), r, g, b, 1.0);
+  set_colour(a->mutable_color(), r, g, b, 1.0);
 }
 
 Eigen::Isometry3d geometry_pose(const PhysicsData& d, const Geometry& g) {
@@ -98,7 +86,7 @@ Status log_physics_state(logs::Recorder& recorder, const PhysicsModel& model,
   foxglove::SceneUpdate u;
   for (const Geometry& g : model.geometries()) {
     if (g.body < 0 && !include_static) continue;
-    auto* e = entity(u, "geometry/" + g.name, t);
+    auto* e = add_entity(u, "geometry/" + g.name, t);
     if (g.body < 0)
       add_geometry(e, g, g.X_BG, 0.70, 0.58, 0.44, 0.5);
     else if (g.material == Material::kFinger)
@@ -106,16 +94,16 @@ Status log_physics_state(logs::Recorder& recorder, const PhysicsModel& model,
     else
       add_geometry(e, g, geometry_pose(data, g), 0.85, 0.20, 0.15, 0.9);
   }
-  auto* contacts = entity(u, "contacts", t);
+  auto* contacts = add_entity(u, "contacts", t);
   for (const Contact& c : data.contacts) {
     auto* s = contacts->add_spheres();
     set_pose(s->mutable_pose(), Eigen::Isometry3d(Eigen::Translation3d(c.p_W)));
     vec(s->mutable_size(), Eigen::Vector3d::Constant(0.003));
-    colour(s->mutable_color(), 0.1, 0.1, 0.1, 1.0);
+    set_colour(s->mutable_color(), 0.1, 0.1, 0.1, 1.0);
     add_arrow(contacts, c.p_W, c.force_W() / newtons_per_metre, 0.9, 0.6, 0.0);
   }
   if (model.fingertip() >= 0) {
-    auto* cmd = entity(u, "command", t);
+    auto* cmd = add_entity(u, "command", t);
     const Eigen::Vector3d p = data.X_WB[model.fingertip()].translation();
     add_arrow(cmd, p, data.applied_wrench_W.head<3>() / newtons_per_metre, 0.9, 0.1, 0.1);
     const int nv = data.command.n_velocity;

@@ -16,6 +16,20 @@ add_executable(bench_perception bench_perception.cpp)
 target_link_libraries(bench_perception PRIVATE pivot_sim pivot_core)
 pivot_target_defaults(bench_perception)
 
+add_executable(bench_inference bench_inference.cpp)
+target_link_libraries(bench_inference PRIVATE pivot_inference Threads::Threads)
+pivot_target_defaults(bench_inference)
+
 add_executable(bench_physics bench_physics.cpp)
 target_link_libraries(bench_physics PRIVATE pivot_sim)
 pivot_target_defaults(bench_physics)
+
+add_executable(bench_libtorch bench_libtorch.cpp)  # libtorch fp32 forward, stock and fairly set up
+target_link_libraries(bench_libtorch PRIVATE pivot_train)
+pivot_target_defaults(bench_libtorch)
+
+add_executable(bench_serve bench_serve.cpp)  # the precondition server over DDS vs in-process
+target_link_libraries(bench_serve PRIVATE pivot_serve)
+target_compile_definitions(bench_serve PRIVATE PIVOT_DDS_BINARY="$<TARGET_FILE:pivot_dds>")
+add_dependencies(bench_serve pivot_dds)
+pivot_target_defaults(bench_serve)

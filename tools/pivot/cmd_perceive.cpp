@@ -1,7 +1,8 @@
-// `pivot perceive IN.mcap --out OUT.mcap`: runs perception on a logged scene's fused cloud and logs
-// the estimate (and the cloud it came from); prints it beside the ground truth where the log has
-// it.
+// `pivot perceive IN.mcap|IN.pcd|IN.ply --out OUT.mcap`: runs perception on a logged scene's fused
+// cloud or on a PCD/PLY file (world frame, metres) and logs the estimate (and the cloud it came
+// from); prints it beside the ground truth where the log has it.
 #include <CLI/CLI.hpp>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -11,6 +12,7 @@
 #include "pivot/logs/mcap_reader.hpp"
 #include "pivot/logs/recorder.hpp"
 #include "pivot/perception_log.hpp"
+#include "pivot/point_cloud_io.hpp"
 #include "pivot/sim/capture.hpp"
 #include "pivot/sim/scene_log.hpp"
 
@@ -49,7 +51,36 @@ std::vector<Eigen::Vector3f> decode_cloud(const foxglove::PointCloud& c) {
   return out;
 }
 
+bool is_cloud_file(const std::string& path) {
+  std::string ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".pcd" || ext == ".ply";
+}
+
+// A PCD or PLY file: read, perceive, log the estimate and the segmented cloud.
+void run_file(const std::string& in, const std::string& out) {
+  std::vector<Eigen::Vector3f> points;
+  CloudFileInfo info;
+  check(read_point_cloud_file(in, points, info), "reading");
+  std::printf("read %s (%s): %lld points declared, %lld non-finite dropped\n", in.c_str(),
+              info.format.c_str(), static_cast<long long>(info.declared),
+              static_cast<long long>(info.dropped_non_finite));
+  PerceptionResult r;
+  check(perceive(points, {}, r), "perception");
+  std::printf(
+      "perceived %zu points: %zu object, %zu environment, %zu planes, %zu contact candidates\n",
+      points.size(), r.object_indices.size(), r.environment_indices.size(), r.planes.size(),
+      r.contacts.size());
+  std::printf("estimate: %s\n", describe(r.object).c_str());
+  logs::Recorder rec;
+  check(rec.open(out), "log");
+  check(log_perception(rec, r, points, 0), "log");
+  check(rec.close(), "log");
+  std::printf("wrote %s\n", out.c_str());
+}
+
 void run(const std::string& in, const std::string& out, const std::string& topic) {
+  if (is_cloud_file(in)) return run_file(in, out);
   logs::McapReader reader;
   check(reader.open(in), in);
   foxglove::PointCloud cloud;
@@ -101,7 +132,9 @@ void add_perceive_command(CLI::App& app) {
   CLI::App* p = app.add_subcommand("perceive",
                                    "Estimate the shelf planes, the object's primitive and pose, "
                                    "and contact candidates from a logged cloud");
-  p->add_option("input", a->in, "MCAP log with a fused world-frame point cloud")->required();
+  p->add_option("input", a->in,
+                "MCAP log with a fused world-frame point cloud, or a .pcd/.ply file (metres)")
+      ->required();
   p->add_option("--out,-o", a->out, "MCAP log to write the estimate to")->capture_default_str();
   p->add_option("--topic", a->topic, "the cloud's topic")->capture_default_str();
   p->callback([a] {

@@ -28,6 +28,7 @@ void add_log_commands(CLI::App& app);
 void add_demo_command(CLI::App& app);
 void add_sim_commands(CLI::App& app);
 void add_perceive_command(CLI::App& app);
+void add_train_command(CLI::App& app);  // cmd_train.cpp
 
 // Captures `scene`, optionally perceives it (printing the estimate beside the truth), optionally
 // pushes its object in the contact engine (push_seconds > 0), logs it all to `out` and writes its

@@ -7,13 +7,19 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "pivot/logs/status.hpp"
+#include "pivot/tsdf.hpp"
 
 namespace pivot {
+
+namespace internal {
+struct PerceptionScratch;
+}
 
 enum class PrimitiveType { kCuboid, kCylinder };
 
@@ -101,11 +107,52 @@ struct PerceptionResult {
   PerceptionDiagnostics diagnostics;
 };
 
-// Segments and fits one scene. Returns an error naming the problem for: an empty cloud, too few
-// finite points, a cloud spanning more than max_extent (units), no floor, no object, or more than
-// one object (unless allow_multiple_objects). On error `result` holds what was found so far.
+// The Data of perception: every buffer perceive() works in, built once and reused across calls.
+// After a first call, perceive() on a scene with no more points than before (and no more planes,
+// contacts, clusters) allocates nothing, provided the same PerceptionResult is passed again (its
+// vectors keep their capacity); only messages allocate (an error Status, a diagnostics warning).
+// Moves; does not copy. Not for use by two threads at once.
+class PerceptionWorkspace {
+ public:
+  PerceptionWorkspace();
+  ~PerceptionWorkspace();
+  PerceptionWorkspace(const PerceptionWorkspace&) = delete;
+  PerceptionWorkspace& operator=(const PerceptionWorkspace&) = delete;
+  PerceptionWorkspace(PerceptionWorkspace&&) noexcept;
+  PerceptionWorkspace& operator=(PerceptionWorkspace&&) noexcept;
+
+  // Depth-image input (perceive_depth): the fusion volume and the cloud extracted from it, world
+  // frame; PerceptionResult's indices then index fused_points_W.
+  TsdfVolume volume;
+  std::vector<Eigen::Vector3f> fused_points_W, fused_normals_W;
+
+  // perceive()'s own buffers (internal).
+  [[nodiscard]] internal::PerceptionScratch& scratch() { return *scratch_; }
+
+ private:
+  std::unique_ptr<internal::PerceptionScratch> scratch_;
+};
+
+// Segments and fits one scene, a fused world-frame cloud (metres, z up). Returns an error naming
+// the problem for: an empty cloud, too few finite points, a cloud spanning more than max_extent
+// (units), no floor, no object, or more than one object (unless allow_multiple_objects). On error
+// `result` holds what was found so far. Indices in `result` refer to points_W.
+[[nodiscard]] logs::Status perceive(std::span<const Eigen::Vector3f> points_W,
+                                    const PerceptionOptions& options,
+                                    PerceptionWorkspace& workspace, PerceptionResult& result);
+
+// The same with a workspace of its own (allocates per call).
 [[nodiscard]] logs::Status perceive(std::span<const Eigen::Vector3f> points_W,
                                     const PerceptionOptions& options, PerceptionResult& result);
+
+// Depth images with known camera poses and intrinsics (tsdf.hpp): fuses them into
+// workspace.volume (TSDF), extracts workspace.fused_points_W, then perceives that cloud. Errors:
+// those of fuse_depth_frames (no frames, a bad frame named by its index, bad volume options), then
+// those of perceive.
+[[nodiscard]] logs::Status perceive_depth(std::span<const DepthFrame> frames,
+                                          const TsdfOptions& fusion,
+                                          const PerceptionOptions& options,
+                                          PerceptionWorkspace& workspace, PerceptionResult& result);
 
 // Smallest rotation angle (radians) between two cuboid frames over the box's 24 proper symmetries
 // (signed axis permutations with determinant +1), i.e. ignoring how each fit labels its axes.

@@ -1,0 +1,33 @@
+# pivot_inference: the weight file, sampling and grouping, and the PointNet++ precondition engine
+# with its scalar reference kernels and AVX2 / AVX-512 / AMX-bf16 kernels chosen at run time.
+add_library(pivot_inference STATIC
+  src/sampling.cpp
+  src/sampling_avx512.cpp
+  src/weights.cpp
+  src/cpu.cpp
+  src/model.cpp
+  src/forward.cpp
+  src/engine.cpp
+  src/kernels_ref.cpp
+  src/kernels_avx2.cpp
+  src/kernels_avx512.cpp
+  src/kernels_amx.cpp
+)
+# Each ISA's kernels are compiled for that ISA only; CPUID picks one at run time. GCC 12 warns
+# falsely about its own _mm512_undefined_ps inside the AVX-512 intrinsics, hence the -Wno.
+set_source_files_properties(src/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-O3")
+set_source_files_properties(src/kernels_avx512.cpp PROPERTIES
+  COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512bw;-mavx512vl;-O3;-Wno-maybe-uninitialized")
+set_source_files_properties(src/kernels_amx.cpp PROPERTIES
+  COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512bw;-mavx512vl;-mamx-tile;-mamx-bf16;-mavx512bf16;-O3;-Wno-maybe-uninitialized")
+# Sampling must give the contract's indices bit for bit: no fused multiply-add in its distances.
+set_source_files_properties(src/sampling.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(src/sampling_avx512.cpp PROPERTIES
+  COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-O3;-ffp-contract=off;-Wno-maybe-uninitialized")
+target_include_directories(pivot_inference PUBLIC include)
+target_link_libraries(pivot_inference
+  PUBLIC pivot_logs
+  PRIVATE nlohmann_json::nlohmann_json Threads::Threads)
+pivot_target_defaults(pivot_inference)
+
+add_subdirectory(dds)  # pivot_serve: the precondition server and client over Fast DDS (issue 8)

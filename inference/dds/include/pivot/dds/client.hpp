@@ -1,0 +1,97 @@
+// The precondition server's client (docs/serve.md): one DDS participant, a request writer and a
+// reply reader that keeps only replies carrying this client's id. Calls are matched to replies by
+// request id; a reply for a request no longer pending (answered, timed out) is counted and dropped.
+// When a server (re)appears, every pending request is sent again, so a restarted server resumes.
+#pragma once
+
+#include <cstdint>
+#include <future>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pivot/dds/transport.hpp"
+#include "pivot/logs/status.hpp"
+
+namespace pivot::dds {
+
+/// Copyable plain data.
+struct ClientOptions {
+  TransportOptions transport;
+  std::string client_id;  ///< "" = "<hostname>-<pid>-<n>", unique per Client in the process
+};
+
+/// One request: spans must stay valid until score/score_async returns (they are copied into the
+/// sample). Points are n × 3 floats, metres, scene frame; params N × param_dim floats.
+struct ScoreRequestView {
+  std::span<const float> object_xyz;
+  std::span<const float> env_xyz;
+  std::span<const float> params;
+  int param_dim = 12;
+  std::string model_name;     ///< "" = any
+  std::string model_version;  ///< "" = any
+  /// Absolute deadline, CLOCK_REALTIME nanoseconds since the epoch; 0 = none.
+  std::int64_t deadline_unix_ns = 0;
+};
+
+/// A reply. status != kOk carries the server's message. Copyable.
+struct ScoreReply {
+  std::uint64_t request_id = 0;
+  ReplyStatus status = ReplyStatus::kOk;
+  std::string message;
+  std::vector<float> probabilities;  ///< N
+  std::vector<float> dynamics;       ///< N × 3 (dx, dy metres, dyaw radians) or empty
+  std::string model_version;
+  double queue_ms = 0, compute_ms = 0;
+};
+
+/// What an async call resolves to: a transport-level Status (timeout, not matched, write failure)
+/// and, when that is ok, the server's reply (which may itself be an error status). Copyable.
+struct ScoreOutcome {
+  logs::Status status;
+  ScoreReply reply;
+};
+
+/// Move-only owner of the participant and its threads.
+class Client {
+ public:
+  [[nodiscard]] static logs::Status create(const ClientOptions& options,
+                                           std::unique_ptr<Client>* out);
+  ~Client();
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+
+  /// Blocks until a server's request reader and reply writer are both matched, or errors with
+  /// "no precondition server matched on domain D within T s".
+  [[nodiscard]] logs::Status wait_for_server(double timeout_s);
+  /// Sends the request and blocks for its reply, at most timeout_s (error "timed out after T s
+  /// waiting for the reply to request N"). A transport error leaves *out untouched.
+  [[nodiscard]] logs::Status score(const ScoreRequestView& request, double timeout_s,
+                                   ScoreReply* out);
+  /// Sends the request; the future resolves with the reply or a timeout after timeout_s.
+  [[nodiscard]] std::future<ScoreOutcome> score_async(const ScoreRequestView& request,
+                                                      double timeout_s);
+
+  /// The latest health / metrics sample of a server (false when none came yet). Health is
+  /// latched (a late client gets the last one); metrics arrive once per server period.
+  [[nodiscard]] bool server_health(ServerHealth* out) const;
+  [[nodiscard]] bool server_metrics(ServerMetrics* out) const;
+
+  [[nodiscard]] const std::string& client_id() const;
+  /// Replies whose request was no longer pending (duplicates after a resend, or late ones).
+  [[nodiscard]] std::uint64_t stray_replies() const;
+  /// Requests sent again because a server (re)matched while they were pending.
+  [[nodiscard]] std::uint64_t resent_requests() const;
+
+  struct Impl;
+
+ private:
+  Client();
+  std::unique_ptr<Impl> impl_;
+};
+
+/// CLOCK_REALTIME now, nanoseconds since the epoch (the deadline clock).
+[[nodiscard]] std::int64_t unix_now_ns();
+
+}  // namespace pivot::dds

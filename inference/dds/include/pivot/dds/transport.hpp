@@ -1,0 +1,78 @@
+// How the precondition server and its clients reach each other over DDS (docs/serve.md): the DDS
+// domain and which transport carries the samples. Plain data; no Fast DDS types here.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "pivot/logs/status.hpp"
+
+namespace pivot::dds {
+
+/// kUdp: UDPv4 on every interface (multicast discovery, the Fast DDS default without shared
+/// memory). kShm: shared memory only (one host; segments in /dev/shm sized for the largest
+/// sample). kLoopback: UDPv4 on 127.0.0.1 only, unicast discovery; what every test uses.
+enum class TransportKind { kUdp, kShm, kLoopback };
+
+/// "udp", "shm", "loopback"; parse_transport rejects anything else naming the valid values.
+[[nodiscard]] const char* transport_name(TransportKind kind);
+[[nodiscard]] logs::Status parse_transport(std::string_view name, TransportKind* out);
+
+/// Copyable plain data.
+struct TransportOptions {
+  int domain = 0;  ///< DDS domain id, 0..232 (tests use 0..101, one each).
+  TransportKind kind = TransportKind::kUdp;
+  /// Socket send/receive buffers in bytes (the Linux default 208 KB drops samples above ~300 KB).
+  int socket_buffer_bytes = 8 << 20;
+  /// Shared-memory segment size in bytes (kShm); must exceed the largest sample.
+  int shm_segment_bytes = 16 << 20;
+  /// Participant announcement period, seconds; 0.25 s lets a new peer match within ~0.3 s.
+  double announcement_period_s = 0.25;
+  /// A peer silent this long is dropped (a killed server unmatches after it), seconds.
+  double lease_duration_s = 2.0;
+};
+
+/// Checks domain range and positive sizes; errors name the field.
+[[nodiscard]] logs::Status validate_transport(const TransportOptions& options);
+
+/// Topic names shared by the server and clients.
+inline constexpr const char* kRequestTopic = "pivot/precondition/request";
+inline constexpr const char* kReplyTopic = "pivot/precondition/reply";
+inline constexpr const char* kHealthTopic = "pivot/precondition/health";
+inline constexpr const char* kMetricsTopic = "pivot/precondition/metrics";
+
+/// Reply status codes (ScoreReply.status on the wire).
+enum class ReplyStatus : int {
+  kOk = 0,
+  kMalformed = 1,         ///< wrong counts, wrong param_dim, non-finite values
+  kTooLarge = 2,          ///< more parameter vectors than the server accepts per request
+  kDeadlineExceeded = 3,  ///< the deadline passed before the request was computed
+  kWrongModel = 4,        ///< asked for a model name / version the server does not serve
+  kShuttingDown = 5,      ///< arrived after shutdown began
+  kInternal = 6,          ///< the engine failed
+};
+[[nodiscard]] const char* reply_status_name(ReplyStatus status);
+
+/// One metrics snapshot (also the metrics topic's content). Times in milliseconds over the last
+/// few thousand requests; rates over the last period. Copyable.
+struct ServerMetrics {
+  std::uint64_t requests = 0;    ///< replies sent, ok or not
+  std::uint64_t errors = 0;      ///< error replies among them
+  std::uint64_t parameters = 0;  ///< parameter vectors scored
+  std::uint64_t batches = 0;
+  double mean_batch_requests = 0, mean_batch_parameters = 0;
+  double queue_p50_ms = 0, queue_p99_ms = 0, compute_p50_ms = 0, compute_p99_ms = 0;
+  double requests_per_s = 0, parameters_per_s = 0;
+};
+
+/// The health topic's content: what the server serves and whether it takes requests (false once
+/// shutdown began). Copyable.
+struct ServerHealth {
+  std::string server_id, model_name, model_version;
+  bool ready = false;
+  int max_batch = 0, workers = 0;
+  double uptime_s = 0;
+};
+
+}  // namespace pivot::dds

@@ -1,0 +1,253 @@
+// Tests of the PCD and PLY readers on files whose bytes are laid out here by hand, following the
+// published PCD 0.7 and PLY 1.0 descriptions (not written by the readers' code).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "pivot/perception.hpp"
+#include "pivot/point_cloud_io.hpp"
+#include "pivot/sim/capture.hpp"
+
+namespace pivot {
+namespace {
+
+template <typename T>
+void put(std::string& bytes, T value) {
+  char raw[sizeof(T)];
+  std::memcpy(raw, &value, sizeof(T));  // little-endian host: the files' byte order
+  bytes.append(raw, sizeof(T));
+}
+
+std::string message(const logs::Status& s) { return s.is_ok() ? "ok" : s.message(); }
+
+TEST(PointCloudIo, AsciiPcdOrganizedWithExtraFieldsAndNaN) {
+  const std::string file =
+      "# .PCD v0.7 - Point Cloud Data file format\n"
+      "VERSION 0.7\n"
+      "FIELDS x y z rgb intensity\n"
+      "SIZE 4 4 4 4 4\n"
+      "TYPE F F F F F\n"
+      "COUNT 1 1 1 1 1\n"
+      "WIDTH 3\n"
+      "HEIGHT 2\n"
+      "VIEWPOINT 0 0 0 1 0 0 0\n"
+      "POINTS 6\n"
+      "DATA ascii\n"
+      "0.1 0.2 0.3 4.2108e+06 7\n"
+      "-1.5 2.25 3e-3 0 0\n"
+      "nan nan nan 0 0\n"
+      "1 2 3 0 1\r\n"
+      "4 5 6 0 1\n"
+      "7 8 -9.5 0 1\n";
+  std::vector<Eigen::Vector3f> points;
+  CloudFileInfo info;
+  ASSERT_EQ(message(parse_pcd(file, "a.pcd", points, info)), "ok");
+  ASSERT_EQ(points.size(), 5u);
+  EXPECT_EQ(info.dropped_non_finite, 1);
+  EXPECT_EQ(info.declared, 6);
+  EXPECT_EQ(info.width, 3);
+  EXPECT_EQ(info.height, 2);
+  EXPECT_EQ(info.format, "pcd ascii");
+  EXPECT_EQ(points[0], Eigen::Vector3f(0.1f, 0.2f, 0.3f));
+  EXPECT_EQ(points[1], Eigen::Vector3f(-1.5f, 2.25f, 0.003f));
+  EXPECT_EQ(points[4], Eigen::Vector3f(7, 8, -9.5f));
+}
+
+// Binary PCD: normal_x F4, x F4, y F4, z F8, label U2, hist F4 × 3 (34 bytes a point).
+std::string binary_pcd(const std::vector<Eigen::Vector3d>& pts, int declared) {
+  std::string s =
+      "VERSION .7\nFIELDS normal_x x y z label hist\nSIZE 4 4 4 8 2 4\nTYPE F F F F U F\n"
+      "COUNT 1 1 1 1 1 3\nWIDTH " +
+      std::to_string(declared) + "\nHEIGHT 1\nPOINTS " + std::to_string(declared) +
+      "\nDATA binary\n";
+  for (const Eigen::Vector3d& p : pts) {
+    put(s, 9.0f);
+    put(s, static_cast<float>(p.x()));
+    put(s, static_cast<float>(p.y()));
+    put(s, p.z());
+    put(s, std::uint16_t{513});
+    for (int k = 0; k < 3; ++k) put(s, -1.0f);
+  }
+  return s;
+}
+
+TEST(PointCloudIo, BinaryPcdSkipsOtherFields) {
+  const std::vector<Eigen::Vector3d> pts = {{0.5, -0.25, 0.125}, {NAN, 1, 1}, {1, 2, 3.000001}};
+  std::vector<Eigen::Vector3f> points;
+  CloudFileInfo info;
+  ASSERT_EQ(message(parse_pcd(binary_pcd(pts, 3), "b.pcd", points, info)), "ok");
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_EQ(info.dropped_non_finite, 1);
+  EXPECT_EQ(info.format, "pcd binary");
+  EXPECT_EQ(points[0], Eigen::Vector3f(0.5f, -0.25f, 0.125f));
+  EXPECT_EQ(points[1], Eigen::Vector3f(1, 2, 3.000001f));
+}
+
+TEST(PointCloudIo, PcdErrorsNameTheLineOrOffset) {
+  std::vector<Eigen::Vector3f> points;
+  CloudFileInfo info;
+  const std::string truncated = binary_pcd({{0, 0, 0}, {1, 1, 1}}, 3);
+  EXPECT_EQ(message(parse_pcd(truncated, "t.pcd", points, info)),
+            "t.pcd: byte offset " + std::to_string(truncated.size()) +
+                ": binary data ends after 2 of 3 points (34 bytes each)");
+  const std::string head = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nPOINTS 2\nDATA ascii\n";
+  EXPECT_EQ(message(parse_pcd(head + "1 2 3\n4 five 6\n", "c.pcd", points, info)),
+            "c.pcd: line 8: 'five' is not a number (field y)");
+  EXPECT_EQ(message(parse_pcd(head + "1 2 3\n4 5\n", "c.pcd", points, info)),
+            "c.pcd: line 8: point has 2 values, the FIELDS need 3");
+  EXPECT_EQ(message(parse_pcd(head + "1 2 3\n", "c.pcd", points, info)),
+            "c.pcd: line 8: file ends after 1 of 2 points");
+  EXPECT_EQ(message(parse_pcd("FIELDS x y\nSIZE 4 4\nTYPE F F\nPOINTS 1\nDATA ascii\n1 2\n",
+                              "d.pcd", points, info)),
+            "d.pcd: line 5: FIELDS lack x, y or z");
+  EXPECT_EQ(message(parse_pcd("FIELDS x y z\nSIZE 4 4 4\nTYPE I F F\nPOINTS 1\nDATA ascii\n",
+                              "e.pcd", points, info)),
+            "e.pcd: line 5: field x must be TYPE F, SIZE 4 or 8, COUNT 1 (is I4 x1)");
+  EXPECT_EQ(message(parse_pcd("FIELDS x y z\nSIZE 4 4\n", "f.pcd", points, info)),
+            "f.pcd: line 2: SIZE has 2 entries for 3 FIELDS");
+  EXPECT_EQ(message(parse_pcd("FIELDS x y z\nDATA binary_compressed\n", "g.pcd", points, info)),
+            "g.pcd: line 2: DATA binary_compressed is not supported");
+  EXPECT_EQ(message(parse_pcd("FIELDS x y z\nWIDTH 2\nHEIGHT 2\nPOINTS 3\nDATA ascii\n", "h.pcd",
+                              points, info)),
+            "h.pcd: line 5: WIDTH x HEIGHT = 4 but POINTS 3");
+  EXPECT_EQ(message(parse_pcd("FIELDS x y z\nCOLOUR 1\n", "i.pcd", points, info)),
+            "i.pcd: line 2: unknown header keyword 'COLOUR'");
+  EXPECT_EQ(message(parse_pcd("", "j.pcd", points, info)),
+            "j.pcd: line 1: file ends in the header (no DATA line)");
+}
+
+TEST(PointCloudIo, AsciiPlyWithFacesAndColours) {
+  const std::string file =
+      "ply\nformat ascii 1.0\ncomment made by hand\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty double z\nproperty uchar red\nproperty uchar green\n"
+      "property uchar blue\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0 255 0 0\n1.5 -2 0.25 0 255 0\ninf 1 1 0 0 255\n3 0 1 2\n";
+  std::vector<Eigen::Vector3f> points;
+  CloudFileInfo info;
+  ASSERT_EQ(message(parse_ply(file, "a.ply", points, info)), "ok");
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_EQ(info.dropped_non_finite, 1);
+  EXPECT_EQ(info.format, "ply ascii");
+  EXPECT_EQ(points[1], Eigen::Vector3f(1.5f, -2, 0.25f));
+}
+
+// Binary PLY: a face element (with a list) before the vertices, which are x float, y double,
+// an int confidence, z float.
+std::string binary_ply(int vertices_written) {
+  std::string s =
+      "ply\nformat binary_little_endian 1.0\nelement face 2\n"
+      "property list uchar int vertex_indices\nelement vertex 3\nproperty float x\n"
+      "property double y\nproperty int confidence\nproperty float32 z\nend_header\n";
+  put(s, std::uint8_t{3});
+  for (int k = 0; k < 3; ++k) put(s, std::int32_t{k});
+  put(s, std::uint8_t{4});
+  for (int k = 0; k < 4; ++k) put(s, std::int32_t{k});
+  for (int v = 0; v < vertices_written; ++v) {
+    put(s, 0.25f * static_cast<float>(v));
+    put(s, -1.0 * v);
+    put(s, std::int32_t{-7});
+    put(s, 10.0f + static_cast<float>(v));
+  }
+  return s;
+}
+
+TEST(PointCloudIo, BinaryPlySkipsFacesAndOtherProperties) {
+  std::vector<Eigen::Vector3f> points;
+  CloudFileInfo info;
+  ASSERT_EQ(message(parse_ply(binary_ply(3), "b.ply", points, info)), "ok");
+  ASSERT_EQ(points.size(), 3u);
+  EXPECT_EQ(info.format, "ply binary_little_endian");
+  EXPECT_EQ(points[2], Eigen::Vector3f(0.5f, -2, 12));
+}
+
+TEST(PointCloudIo, PlyErrorsNameTheLineOrOffset) {
+  std::vector<Eigen::Vector3f> points;
+  CloudFileInfo info;
+  const std::string truncated = binary_ply(2);
+  EXPECT_EQ(message(parse_ply(truncated, "t.ply", points, info)),
+            "t.ply: byte offset " + std::to_string(truncated.size()) +
+                ": file ends inside vertex 2 of 3");
+  EXPECT_EQ(message(parse_ply("ply\nformat binary_big_endian 1.0\n", "b.ply", points, info)),
+            "b.ply: line 2: format binary_big_endian is not supported");
+  EXPECT_EQ(message(parse_ply("PLY\n", "c.ply", points, info)),
+            "c.ply: line 1: not a PLY file (the first line is not 'ply')");
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\n";
+  EXPECT_EQ(message(parse_ply(head + "property float y\nend_header\n", "d.ply", points, info)),
+            "d.ply: line 6: vertex element lacks x, y or z");
+  EXPECT_EQ(message(parse_ply(head + "property float y\nproperty int z\nend_header\n", "e.ply",
+                              points, info)),
+            "e.ply: line 7: vertex property z is int, not float or double");
+  const std::string xyz = head + "property float y\nproperty float z\nend_header\n";
+  EXPECT_EQ(message(parse_ply(xyz + "1 2 3\n1 2 x\n", "f.ply", points, info)),
+            "f.ply: line 9: 'x' is not a number (vertex z)");
+  EXPECT_EQ(message(parse_ply(xyz + "1 2 3\n", "f.ply", points, info)),
+            "f.ply: line 9: file ends after 1 of 2 vertex entries");
+  EXPECT_EQ(message(parse_ply(xyz + "1 2 3 4\n", "f.ply", points, info)),
+            "f.ply: line 8: vertex has 4 values, expected 3");
+  EXPECT_EQ(message(parse_ply(head + "property quad y\n", "g.ply", points, info)),
+            "g.ply: line 5: unknown property type 'quad'");
+}
+
+TEST(PointCloudIo, ReadsFilesByExtension) {
+  const std::string dir = PIVOT_TEST_SCRATCH_DIR;
+  const std::string pcd = dir + "/io_test.PCD", ply = dir + "/io_test.ply";
+  std::ofstream(pcd, std::ios::binary) << binary_pcd({{1, 2, 3}}, 1);
+  std::ofstream(ply, std::ios::binary) << binary_ply(3);
+  std::vector<Eigen::Vector3f> points;
+  CloudFileInfo info;
+  ASSERT_EQ(message(read_point_cloud_file(pcd, points, info)), "ok");
+  EXPECT_EQ(points.size(), 1u);
+  ASSERT_EQ(message(read_point_cloud_file(ply, points, info)), "ok");
+  EXPECT_EQ(points.size(), 3u);
+  EXPECT_EQ(message(read_point_cloud_file(dir + "/missing.ply", points, info)),
+            dir + "/missing.ply: cannot open");
+  EXPECT_EQ(message(read_point_cloud_file(dir + "/cloud.xyz", points, info)),
+            dir + "/cloud.xyz: not a .pcd or .ply file");
+}
+
+// A simulated scene's fused cloud written as binary PLY and ASCII PCD (by hand here), read back and
+// perceived: the same estimate as perceiving the cloud directly. The files stay in the scratch
+// folder for `pivot perceive FILE`.
+TEST(PointCloudIo, SimulatedSceneThroughFilesPerceivesTheSame) {
+  sim::Scene scene;
+  ASSERT_TRUE(sim::sample_scene(1000, {}, scene).is_ok());
+  sim::SceneCapture cap;
+  ASSERT_TRUE(sim::capture_scene(scene, {}, cap).is_ok());
+  const std::vector<Eigen::Vector3f>& cloud = cap.fused.positions;
+  std::string ply = "ply\nformat binary_little_endian 1.0\nelement vertex " +
+                    std::to_string(cloud.size()) +
+                    "\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  std::string pcd = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH " +
+                    std::to_string(cloud.size()) + "\nHEIGHT 1\nPOINTS " +
+                    std::to_string(cloud.size()) + "\nDATA ascii\n";
+  char line[128];
+  for (const Eigen::Vector3f& p : cloud) {
+    for (int k = 0; k < 3; ++k) put(ply, p(k));
+    std::snprintf(line, sizeof(line), "%.9g %.9g %.9g\n", p.x(), p.y(), p.z());
+    pcd += line;
+  }
+  const std::string dir = PIVOT_TEST_SCRATCH_DIR;
+  std::ofstream(dir + "/scene_1000.ply", std::ios::binary) << ply;
+  std::ofstream(dir + "/scene_1000.pcd", std::ios::binary) << pcd;
+  PerceptionResult direct;
+  ASSERT_TRUE(perceive(cloud, {}, direct).is_ok());
+  for (const std::string& file : {dir + "/scene_1000.ply", dir + "/scene_1000.pcd"}) {
+    std::vector<Eigen::Vector3f> points;
+    CloudFileInfo info;
+    ASSERT_EQ(message(read_point_cloud_file(file, points, info)), "ok");
+    ASSERT_EQ(points, cloud) << file;  // %.9g round-trips a float exactly
+    PerceptionResult r;
+    ASSERT_TRUE(perceive(points, {}, r).is_ok());
+    EXPECT_EQ(r.object.dimensions, direct.object.dimensions) << file;
+    EXPECT_EQ(r.object_indices, direct.object_indices) << file;
+  }
+}
+
+}  // namespace
+}  // namespace pivot

@@ -1,0 +1,97 @@
+// 8 concurrent clients (each its own DDS participant) × many requests of mixed sizes against one
+// server process: every request is answered exactly once, with its own results (each request has
+// its own parameters, so a reply matched to the wrong request would differ from the truth).
+#include <atomic>
+#include <deque>
+#include <future>
+#include <map>
+#include <thread>
+
+#include "serve_test_util.hpp"
+
+namespace pivot::dds {
+namespace {
+
+constexpr int kDomain = 62;
+constexpr int kClients = 8;
+constexpr int kRequestsPerClient = 1000;
+constexpr int kWindow = 4;  // requests in flight per client
+
+TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
+  const auto config = testing::small_config(false);
+  const std::string model = testing::write_model("load", config, 12);
+  testing::ServerProcess server(model, kDomain,
+                                {"--workers", "2", "--max-batch", "128", "--max-delay-ms", "1"},
+                                "load_server");
+  // A few shared scenes (so requests batch together), parameters of mixed sizes per request.
+  std::vector<SceneQuery> scenes;
+  for (int s = 0; s < 3; ++s) scenes.push_back(random_scene(config, 0, 40 + s));
+  auto request_query = [&](int client, int i) {
+    SceneQuery q = scenes[static_cast<std::size_t>((client + i) % 3)];
+    const int n = 1 + (client * 131 + i * 37) % 48;
+    q.params = random_scene(config, n,
+                            1000003ull * static_cast<unsigned>(client) + static_cast<unsigned>(i))
+                   .params;
+    return q;
+  };
+  struct Got {
+    std::uint64_t request_id = 0;
+    std::vector<float> probabilities;
+    bool ok = false;
+    std::string error;
+  };
+  std::vector<std::vector<Got>> got(kClients);
+  std::vector<std::uint64_t> strays(kClients);
+  std::vector<std::thread> threads;
+  for (int c = 0; c < kClients; ++c) {
+    threads.emplace_back([&, c] {
+      auto client = testing::connect(kDomain);
+      if (!client) return;
+      std::deque<std::future<ScoreOutcome>> flying;
+      auto drain_one = [&] {
+        ScoreOutcome o = flying.front().get();
+        flying.pop_front();
+        Got g;
+        g.ok = o.status.is_ok() && o.reply.status == ReplyStatus::kOk;
+        g.error = o.status.is_ok() ? o.reply.message : o.status.message();
+        g.request_id = o.reply.request_id;
+        g.probabilities = std::move(o.reply.probabilities);
+        got[static_cast<std::size_t>(c)].push_back(std::move(g));
+      };
+      for (int i = 0; i < kRequestsPerClient; ++i) {
+        const SceneQuery q = request_query(c, i);
+        flying.push_back(client->score_async(testing::view(q), 30));
+        if (static_cast<int>(flying.size()) >= kWindow) drain_one();
+      }
+      while (!flying.empty()) drain_one();
+      strays[static_cast<std::size_t>(c)] = client->stray_replies();
+    });
+  }
+  for (auto& t : threads) t.join();
+
+  auto engine = testing::make_engine(model, 64);
+  for (int c = 0; c < kClients; ++c) {
+    const auto& g = got[static_cast<std::size_t>(c)];
+    ASSERT_EQ(static_cast<int>(g.size()), kRequestsPerClient) << "client " << c;
+    EXPECT_EQ(strays[static_cast<std::size_t>(c)], 0u) << "client " << c << " got duplicates";
+    for (int i = 0; i < kRequestsPerClient; ++i) {
+      const Got& r = g[static_cast<std::size_t>(i)];
+      ASSERT_TRUE(r.ok) << "client " << c << " request " << i << ": " << r.error;
+      // The client numbers its requests 1, 2, … in order; futures resolve in that order here.
+      EXPECT_EQ(r.request_id, static_cast<std::uint64_t>(i + 1));
+      EXPECT_EQ(r.probabilities, testing::engine_truth(*engine, request_query(c, i)).probabilities)
+          << "client " << c << " request " << i;
+    }
+  }
+  server.kill(SIGTERM);
+  const int status = server.wait();
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << server.log();
+  // The server's final metrics line counts every request and no errors.
+  EXPECT_NE(
+      server.log().find(std::to_string(kClients * kRequestsPerClient) + " requests (0 errors)"),
+      std::string::npos)
+      << server.log();
+}
+
+}  // namespace
+}  // namespace pivot::dds

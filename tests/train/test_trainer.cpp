@@ -1,0 +1,145 @@
+// Training a tiny model on the generated dataset learns the rule well above chance, the scale split
+// holds out what it says, the exported file reloaded in the engine reproduces torch's probabilities
+// (on the held-out inputs and on 1,000 prepared samples) and the metrics computed from the engine's
+// probabilities are the trainer's. Also: the PR/ROC plots are written, bad options are refused.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "parity_util.hpp"
+#include "pivot/sim/png.hpp"
+#include "pivot/train/trainer.hpp"
+
+namespace pivot::train {
+namespace {
+
+using testing::engine_probabilities;
+using testing::fp32_paths;
+using testing::max_abs_difference;
+using testing::prepared_inputs;
+
+// Small enough to train in seconds on two cores (about 2.6 MFLOP per sample).
+inference::ModelConfig tiny_config() {
+  inference::ModelConfig c;
+  c.sa1 = {32, 0.08f, 16, {16, 16, 32}};
+  c.sa2 = {8, 0.20f, 16, {32, 32, 64}};
+  c.sa3_mlp = {64, 64, 128};
+  c.head = {64, 32};
+  return c;
+}
+
+std::string scratch(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::path(PIVOT_TEST_SCRATCH_DIR) / "train";
+  std::filesystem::create_directories(dir);
+  return (dir / name).string();
+}
+
+TEST(Trainer, LearnsTheGeneratedRuleAndTheEngineReproducesTheExport) {
+  SyntheticOptions data;
+  data.seed = 4;
+  data.scenes = 300;
+  data.params_per_scene = 10;
+  data.label_noise = 0.05f;  // the best possible accuracy on this data is 0.95
+  const std::vector<Sample> samples = make_synthetic_samples(data);
+  TrainOptions o;
+  o.epochs = 8;
+  o.batch = 32;
+  o.lr = 2e-3;
+  o.seed = 5;
+  o.threads = 1;
+  o.plots_dir = scratch("plots");
+  o.keep_test_inputs = true;
+  const TrainResult r = train_model(samples, tiny_config(), o, stderr);
+
+  // The split holds out exactly the samples with an axis scale outside [low, high].
+  std::size_t held_out = 0;
+  for (const Sample& s : samples) {
+    bool out = false;
+    for (float v : s.object_scale) out = out || v < o.split.low || v > o.split.high;
+    held_out += out;
+  }
+  EXPECT_EQ(r.n_test, held_out);
+  EXPECT_EQ(r.n_train + r.n_test, samples.size());
+  EXPECT_GT(r.n_test, samples.size() / 20);
+
+  // Learning: the loss falls, and held-out accuracy beats the majority class by a wide margin.
+  // (The rule allows 0.95; this budget of 8 epochs on 2,700 samples reaches about 0.8.)
+  ASSERT_EQ(r.epochs.size(), 8u);
+  EXPECT_LT(r.epochs.back().train.loss, r.epochs.front().train.loss - 0.05);
+  long positives = 0;
+  for (int y : r.test_labels) positives += y;
+  const double majority = std::max(positives, static_cast<long>(r.test_labels.size()) - positives) /
+                          static_cast<double>(r.test_labels.size());
+  const BinaryMetrics& final_test = r.epochs.back().test;
+  EXPECT_GT(final_test.accuracy, 0.72);
+  EXPECT_GT(final_test.accuracy, majority + 0.12);
+  EXPECT_LE(final_test.accuracy, 0.95 + 3 * std::sqrt(0.05 * 0.95 / r.n_test));
+
+  // Export, write, reload in the engine: same probabilities, so the same metrics.
+  ASSERT_TRUE(inference::save_weights(r.weights, scratch("tiny.pvw")).is_ok());
+  inference::WeightFile w;
+  ASSERT_TRUE(inference::load_weights(scratch("tiny.pvw"), &w).is_ok());
+  for (inference::Isa isa : fp32_paths()) {
+    const std::vector<float> p = engine_probabilities(w, isa, r.test_inputs, r.test_inputs.size());
+    EXPECT_LT(max_abs_difference(p, r.test_probabilities), 1e-5f) << inference::isa_name(isa);
+    const BinaryMetrics m = compute_metrics(p, r.test_labels);
+    EXPECT_EQ(m.tp, final_test.tp) << inference::isa_name(isa);
+    EXPECT_EQ(m.fp, final_test.fp);
+    EXPECT_EQ(m.tn, final_test.tn);
+    EXPECT_EQ(m.fn, final_test.fn);
+    EXPECT_NEAR(m.loss, final_test.loss, 1e-5);
+  }
+
+  // Parity of the trained model on 1,000 further prepared samples (another seed's scenes).
+  PointNet net(w.config);
+  const std::vector<NetInput> more = prepared_inputs(w.config, 1000, 77);
+  torch::NoGradGuard no_grad;
+  std::vector<float> want;
+  for (std::size_t first = 0; first < more.size(); first += 100) {
+    const torch::Tensor logit = folded_forward(w, make_batch(more, first, 100, w.config));
+    const torch::Tensor p = torch::sigmoid(logit).contiguous();
+    want.insert(want.end(), p.data_ptr<float>(), p.data_ptr<float>() + 100);
+  }
+  for (inference::Isa isa : fp32_paths()) {
+    EXPECT_LT(max_abs_difference(engine_probabilities(w, isa, more, more.size()), want), 1e-5f)
+        << inference::isa_name(isa);
+  }
+
+  // The curves were drawn.
+  for (const char* name : {"pr.png", "roc.png"}) {
+    sim::RgbaImage img;
+    EXPECT_TRUE(sim::read_png((std::filesystem::path(o.plots_dir) / name).string(), img).is_ok());
+    EXPECT_EQ(img.width, 512);
+  }
+}
+
+TEST(Trainer, RefusesBadOptionsAndSplits) {
+  SyntheticOptions data;
+  data.scenes = 10;
+  const std::vector<Sample> samples = make_synthetic_samples(data);
+  TrainOptions o;
+  o.batch = 1;
+  try {
+    (void)train_model(samples, tiny_config(), o, nullptr);
+    FAIL() << "batch 1 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "batch must be at least 2 (batch norm needs two)");
+  }
+  o = TrainOptions{};
+  o.split.low = 0.0f, o.split.high = 10.0f;  // nothing held out
+  try {
+    (void)train_model(samples, tiny_config(), o, nullptr);
+    FAIL() << "empty test split accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("leaves 100 training and 0 test samples"),
+              std::string::npos)
+        << e.what();
+  }
+  inference::ModelConfig bad = tiny_config();
+  bad.sa2.centroids = 64;  // more than the 32 SA1 centroids
+  o = TrainOptions{};
+  EXPECT_THROW((void)train_model(samples, bad, o, nullptr), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace pivot::train

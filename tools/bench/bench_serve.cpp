@@ -1,0 +1,212 @@
+// The precondition server's cost over the in-process engine: latency p50/p99 and throughput for
+// requests of 1…1024 parameters from 1…8 concurrent clients (one scene shared by all, so the
+// server may batch them), against the same model's in-process Engine (1 thread). The server runs
+// as its own `pivot-dds serve` process over loopback UDP. Small model config (the tests'), so that
+// transport cost is visible next to compute. See docs/benchmarks.md.
+//
+//   bench_serve [--batches 1,16,256,1024] [--clients 1,2,4,8] [--seconds 1] [--workers 2]
+//               [--max-delay-ms 0.5] [--domain 97]
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "pivot/dds/client.hpp"
+#include "pivot/dds/scene_io.hpp"
+#include "pivot/inference/engine.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace pivot;
+
+std::vector<int> parse_ints(const std::string& s) {
+  std::vector<int> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');) out.push_back(std::stoi(item));
+  return out;
+}
+
+double pct(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1) + 0.5)];
+}
+
+inference::ModelConfig bench_config() {
+  inference::ModelConfig c;
+  c.version = "bench-serve";
+  c.sa1 = {32, 0.08f, 16, {16, 16, 32}};
+  c.sa2 = {8, 0.20f, 16, {32, 32, 64}};
+  c.sa3_mlp = {64, 64, 128};
+  c.head = {64, 32};
+  return c;
+}
+
+struct Cell {
+  std::vector<double> latency_ms;
+  double wall_s = 0;
+  long params = 0;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<int> batches = {1, 16, 256, 1024}, clients = {1, 2, 4, 8};
+  double seconds = 1.0, max_delay_ms = 0.5;
+  int workers = 2, domain = 97;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i], v = argv[i + 1];
+    if (a == "--batches")
+      batches = parse_ints(v);
+    else if (a == "--clients")
+      clients = parse_ints(v);
+    else if (a == "--seconds")
+      seconds = std::stod(v);
+    else if (a == "--workers")
+      workers = std::stoi(v);
+    else if (a == "--max-delay-ms")
+      max_delay_ms = std::stod(v);
+    else if (a == "--domain")
+      domain = std::stoi(v);
+    else
+      return std::fprintf(stderr, "bench_serve: unknown option %s\n", a.c_str()), 2;
+  }
+  const auto config = bench_config();
+  const std::string model_path = (std::filesystem::temp_directory_path() /
+                                  ("bench_serve_" + std::to_string(getpid()) + ".pvw"))
+                                     .string();
+  if (auto st = inference::save_weights(inference::random_weights(config, 1), model_path);
+      !st.is_ok())
+    return std::fprintf(stderr, "bench_serve: %s\n", st.message().c_str()), 1;
+  std::shared_ptr<const inference::Model> model;
+  if (!inference::Model::load(model_path, &model).is_ok()) return 1;
+  std::printf(
+      "model: small config (%.2f MFLOP/sample), engine ISA %s; server: %d workers, max "
+      "batch 1024, max delay %.2f ms, loopback UDP, domain %d\n",
+      model->flops_per_sample() / 1e6, inference::isa_name(inference::best_isa()), workers,
+      max_delay_ms, domain);
+
+  // In-process: set_scene + score per call, as a server request costs the engine.
+  const int max_b = *std::max_element(batches.begin(), batches.end());
+  inference::EngineOptions eo;
+  eo.max_batch = max_b;
+  std::unique_ptr<inference::Engine> engine;
+  if (!inference::Engine::create(model, eo, &engine).is_ok()) return 1;
+  std::vector<float> prob(static_cast<std::size_t>(max_b));
+  // Measured right before each batch's server cells, so both see the same machine load.
+  auto local_p50 = [&](int batch) {
+    const dds::SceneQuery q = dds::random_scene(config, batch, 5);
+    std::vector<double> lat;
+    const auto t0 = Clock::now();
+    while (lat.size() < 5 || std::chrono::duration<double>(Clock::now() - t0).count() < seconds) {
+      const auto t = Clock::now();
+      if (!engine->set_scene(q.object_xyz.data(), 256, q.env_xyz.data(), 256).is_ok() ||
+          !engine->score(q.params.data(), batch, prob.data()).is_ok())
+        std::abort();
+      lat.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+    }
+    std::printf("%6d %7s | %9.3f %9.3f | %9.0f %11.0f |\n", batch, "local", pct(lat, 0.5),
+                pct(lat, 0.99), 1e3 / pct(lat, 0.5), batch / (pct(lat, 0.5) / 1e3));
+    return pct(lat, 0.5);
+  };
+  std::fflush(stdout);
+
+  // The server process.
+  const pid_t pid = fork();
+  if (pid == 0) {
+    // The server's own lines (ready, metrics) would cut through the table.
+    const int devnull = open("/dev/null", O_WRONLY);
+    dup2(devnull, STDOUT_FILENO);
+    dup2(devnull, STDERR_FILENO);
+    const std::string d = std::to_string(domain), w = std::to_string(workers),
+                      md = std::to_string(max_delay_ms);
+    execl(PIVOT_DDS_BINARY, PIVOT_DDS_BINARY, "serve", model_path.c_str(), "--domain", d.c_str(),
+          "--transport", "loopback", "--workers", w.c_str(), "--max-batch", "1024",
+          "--max-delay-ms", md.c_str(), "--max-request-params", "4096",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::printf("%6s %7s | %9s %9s | %9s %11s | %s\n", "batch", "clients", "p50 ms", "p99 ms",
+              "req/s", "params/s", "p50 over local (in-process engine, 1 thread)");
+  const int max_c = *std::max_element(clients.begin(), clients.end());
+  std::vector<std::unique_ptr<dds::Client>> cs;
+  for (int c = 0; c < max_c; ++c) {
+    dds::ClientOptions co;
+    co.transport.domain = domain;
+    co.transport.kind = dds::TransportKind::kLoopback;
+    std::unique_ptr<dds::Client> client;
+    if (!dds::Client::create(co, &client).is_ok()) return 1;
+    if (auto st = client->wait_for_server(30); !st.is_ok())
+      return std::fprintf(stderr, "bench_serve: %s\n", st.message().c_str()), 1;
+    cs.push_back(std::move(client));
+  }
+  int failures = 0;
+  for (std::size_t b = 0; b < batches.size(); ++b) {
+    const double local = local_p50(batches[b]);
+    const dds::SceneQuery q = dds::random_scene(config, batches[b], 5);
+    dds::ScoreRequestView v;
+    v.object_xyz = q.object_xyz;
+    v.env_xyz = q.env_xyz;
+    v.params = q.params;
+    for (int n_clients : clients) {
+      std::vector<Cell> cells(static_cast<std::size_t>(n_clients));
+      std::vector<std::thread> threads;
+      std::atomic<int> failed{0};
+      const auto t0 = Clock::now();
+      for (int c = 0; c < n_clients; ++c) {
+        threads.emplace_back([&, c] {
+          Cell& cell = cells[static_cast<std::size_t>(c)];
+          dds::ScoreReply reply;
+          for (int warm = 0; warm < 2; ++warm)
+            (void)cs[static_cast<std::size_t>(c)]->score(v, 30, &reply);
+          const auto start = Clock::now();
+          while (cell.latency_ms.size() < 5 ||
+                 std::chrono::duration<double>(Clock::now() - start).count() < seconds) {
+            const auto t = Clock::now();
+            if (!cs[static_cast<std::size_t>(c)]->score(v, 30, &reply).is_ok() ||
+                reply.status != dds::ReplyStatus::kOk) {
+              ++failed;
+              break;
+            }
+            cell.latency_ms.push_back(
+                std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+            cell.params += batches[b];
+          }
+          cell.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+        });
+      }
+      for (auto& t : threads) t.join();
+      (void)t0;
+      std::vector<double> all;
+      double reqs_per_s = 0, params_per_s = 0;
+      for (const Cell& cell : cells) {
+        all.insert(all.end(), cell.latency_ms.begin(), cell.latency_ms.end());
+        reqs_per_s += static_cast<double>(cell.latency_ms.size()) / cell.wall_s;
+        params_per_s += static_cast<double>(cell.params) / cell.wall_s;
+      }
+      failures += failed.load();
+      std::printf("%6d %7d | %9.3f %9.3f | %9.0f %11.0f | %+.3f ms\n", batches[b], n_clients,
+                  pct(all, 0.5), pct(all, 0.99), reqs_per_s, params_per_s, pct(all, 0.5) - local);
+      std::fflush(stdout);
+    }
+  }
+  cs.clear();
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  std::filesystem::remove(model_path);
+  if (failures) std::fprintf(stderr, "bench_serve: %d failed requests\n", failures);
+  return failures ? 1 : 0;
+}

@@ -1,0 +1,149 @@
+// `pivot train DATASET... --out MODEL.pvw`: trains the precondition model on MCAP shards (files or
+// directories of *.mcap) and exports the weight file; `pivot train --make-dataset DIR` writes the
+// generated dataset with a learnable rule (docs/training.md).
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "commands.hpp"
+#include "pivot/train/dataset.hpp"
+#include "pivot/train/synthetic.hpp"
+#include "pivot/train/trainer.hpp"
+
+namespace pivot::tools {
+
+namespace {
+
+struct TrainArgs {
+  std::vector<std::string> datasets;
+  std::string out;
+  std::string config;  // JSON text or a file holding it; empty: the contract's defaults
+  std::string plots_dir;
+  std::string make_dataset;
+  train::TrainOptions options;
+  train::SyntheticOptions synthetic;
+  int shards = 4;
+};
+
+void check(const logs::Status& s, const std::string& what) {
+  if (!s.is_ok()) throw CommandError(what + ": " + s.message());
+}
+
+// Files as given; directories expand to their *.mcap files in name order.
+std::vector<std::string> shard_paths(const std::vector<std::string>& args) {
+  std::vector<std::string> out;
+  for (const std::string& a : args) {
+    if (!std::filesystem::is_directory(a)) {
+      out.push_back(a);
+      continue;
+    }
+    std::vector<std::string> in_dir;
+    for (const auto& e : std::filesystem::directory_iterator(a)) {
+      if (e.is_regular_file() && e.path().extension() == ".mcap")
+        in_dir.push_back(e.path().string());
+    }
+    if (in_dir.empty()) throw CommandError("dataset directory " + a + " has no .mcap shards");
+    std::sort(in_dir.begin(), in_dir.end());
+    out.insert(out.end(), in_dir.begin(), in_dir.end());
+  }
+  return out;
+}
+
+inference::ModelConfig read_config(const std::string& arg) {
+  inference::ModelConfig config;
+  if (arg.empty()) return config;
+  std::string text = arg;
+  if (arg.find('{') == std::string::npos) {
+    std::ifstream f(arg);
+    if (!f) throw CommandError("cannot open config file " + arg);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    text = ss.str();
+  }
+  check(inference::config_from_json(text, &config), "--config");
+  return config;
+}
+
+void make_dataset(const TrainArgs& a) {
+  std::vector<std::string> paths;
+  check(train::write_synthetic_dataset(a.make_dataset, a.synthetic, a.shards, paths),
+        "--make-dataset " + a.make_dataset);
+  std::printf("wrote %d scenes x %d parameters in %zu shards under %s\n", a.synthetic.scenes,
+              a.synthetic.params_per_scene, paths.size(), a.make_dataset.c_str());
+}
+
+void run(TrainArgs& a) {
+  if (!a.make_dataset.empty()) return make_dataset(a);
+  if (a.datasets.empty()) throw CommandError("no dataset shards given (or use --make-dataset DIR)");
+  if (a.out.empty()) throw CommandError("--out MODEL.pvw is required for training");
+  const inference::ModelConfig config = read_config(a.config);
+  std::vector<train::Sample> samples;
+  check(train::read_dataset(shard_paths(a.datasets), samples), "reading the dataset");
+  std::printf("read %zu samples\n", samples.size());
+  a.options.plots_dir = a.plots_dir;
+  a.options.version = "pivot train seed " + std::to_string(a.options.seed);
+  train::TrainResult r;
+  try {
+    r = train::train_model(samples, config, a.options, stderr);
+  } catch (const std::invalid_argument& e) {
+    throw CommandError(e.what());
+  } catch (const std::runtime_error& e) {
+    throw CommandError(e.what());
+  }
+  check(inference::save_weights(r.weights, a.out), "writing the model");
+  const train::BinaryMetrics& m = r.epochs.back().test;
+  std::printf(
+      "%zu training, %zu test samples; final test accuracy %.4f precision %.4f recall %.4f "
+      "loss %.4f\n",
+      r.n_train, r.n_test, m.accuracy, m.precision, m.recall, m.loss);
+  std::printf("wrote %s%s%s\n", a.out.c_str(), a.plots_dir.empty() ? "" : " and plots in ",
+              a.plots_dir.c_str());
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  auto args = std::make_shared<TrainArgs>();
+  CLI::App* c = app.add_subcommand(
+      "train", "Train the precondition model on MCAP dataset shards and export a .pvw weight file");
+  c->add_option("datasets", args->datasets, "Dataset shards (.mcap files or directories of them)");
+  c->add_option("--out", args->out, "Weight file to write (MODEL.pvw)");
+  c->add_option("--epochs", args->options.epochs, "Training epochs")->capture_default_str();
+  c->add_option("--batch", args->options.batch, "Samples per step")->capture_default_str();
+  c->add_option("--lr", args->options.lr, "Adam learning rate")->capture_default_str();
+  c->add_option("--seed", args->options.seed, "Seed of initialisation, shuffling, subsampling")
+      ->capture_default_str();
+  c->add_option("--config", args->config,
+                "Model config: JSON text or a JSON file (docs/inference.md); default widths if "
+                "not given");
+  c->add_option("--plots-dir", args->plots_dir, "Directory for pr.png and roc.png");
+  c->add_option("--threads", args->options.threads, "Torch threads (0: torch's default)")
+      ->capture_default_str();
+  c->add_option("--test-scale-low", args->options.split.low,
+                "Objects with any axis scale below this are held out")
+      ->capture_default_str();
+  c->add_option("--test-scale-high", args->options.split.high,
+                "Objects with any axis scale above this are held out")
+      ->capture_default_str();
+  c->add_option("--make-dataset", args->make_dataset,
+                "Instead of training, write the generated dataset into this directory");
+  c->add_option("--scenes", args->synthetic.scenes, "Generated dataset: scenes")
+      ->capture_default_str();
+  c->add_option("--params-per-scene", args->synthetic.params_per_scene,
+                "Generated dataset: parameters per scene")
+      ->capture_default_str();
+  c->add_option("--label-noise", args->synthetic.label_noise,
+                "Generated dataset: probability a label is flipped")
+      ->capture_default_str();
+  c->add_option("--shards", args->shards, "Generated dataset: shard count")->capture_default_str();
+  c->callback([args] {
+    args->synthetic.seed = args->options.seed;
+    run(*args);
+  });
+}
+
+}  // namespace pivot::tools

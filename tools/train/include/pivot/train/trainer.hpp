@@ -1,0 +1,64 @@
+// The training loop of the precondition model (docs/training.md): held-out split by object scale,
+// random point subsampling per epoch, BCE-with-logits loss (plus, with the dynamics head, a
+// squared-error loss on the reached delta of positive samples), Adam, metrics per epoch with a
+// progress line, PR and ROC plots, and export of the batch-norm-folded weights.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "pivot/inference/weights.hpp"
+#include "pivot/train/dataset.hpp"
+#include "pivot/train/metrics.hpp"
+#include "pivot/train/prepare.hpp"
+
+namespace pivot::train {
+
+struct TrainOptions {
+  int epochs = 20;
+  int batch = 32;                 // samples per step (>= 2: batch norm needs two)
+  double lr = 1e-3;               // Adam learning rate
+  std::uint64_t seed = 1;         // model initialisation, shuffling, subsampling and dropout
+  ScaleSplit split;               // which samples are held out
+  std::string plots_dir;          // PR and ROC PNGs of the final test predictions (empty: none)
+  int threads = 0;                // torch intra-op threads (0: torch's default)
+  double dynamics_weight = 1.0;   // weight of the reached-delta loss (dynamics head only)
+  bool keep_test_inputs = false;  // return the prepared test inputs (for tests)
+  std::string version = "pivot train";  // written into the weight file's config
+};
+
+struct EpochReport {
+  int epoch = 0;
+  BinaryMetrics train;  // from the training-mode forward passes of the epoch
+  BinaryMetrics test;   // eval mode, on the fixed test subsample
+  double seconds = 0;
+};
+
+struct TrainResult {
+  std::vector<EpochReport> epochs;
+  inference::WeightFile weights;  // the exported model (batch norm folded)
+  std::size_t n_train = 0, n_test = 0;
+  // Eval-mode probabilities of the final model on the test inputs (each test sample subsampled
+  // once with a fixed seed), with their labels; the inputs themselves when keep_test_inputs.
+  std::vector<float> test_probabilities;
+  std::vector<int> test_labels;
+  std::vector<NetInput> test_inputs;
+};
+
+// Trains on `samples` (each already passed check_sample) and exports the weights. `config` must
+// pass the weight file's config checks. Progress goes to `progress` (null: quiet): a line
+// rewritten in place with rate and ETA when it is a terminal, one line per epoch otherwise.
+// Throws std::invalid_argument for bad options or config, or when the split leaves no training or
+// no test samples (the message says how many of each there were).
+[[nodiscard]] TrainResult train_model(const std::vector<Sample>& samples,
+                                      const inference::ModelConfig& config,
+                                      const TrainOptions& options, std::FILE* progress);
+
+// Writes `dir`/pr.png and `dir`/roc.png from probabilities and labels (the directory is created).
+[[nodiscard]] logs::Status write_curve_plots(const std::string& dir,
+                                             const std::vector<float>& probabilities,
+                                             const std::vector<int>& labels);
+
+}  // namespace pivot::train

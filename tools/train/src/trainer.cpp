@@ -1,0 +1,193 @@
+#include "pivot/train/trainer.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+
+#include "pivot/train/torch_model.hpp"
+
+namespace pivot::train {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+std::string format_duration(double seconds) {
+  const long s = std::lround(std::max(0.0, seconds));
+  char buf[32];
+  if (s >= 3600)
+    std::snprintf(buf, sizeof buf, "%ldh%02ldm", s / 3600, s / 60 % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%ldm%02lds", s / 60, s % 60);
+  return buf;
+}
+
+void check_options(const TrainOptions& o, const inference::ModelConfig& config) {
+  if (o.epochs < 1) throw std::invalid_argument("epochs must be at least 1");
+  if (o.batch < 2) throw std::invalid_argument("batch must be at least 2 (batch norm needs two)");
+  if (!(o.lr > 0)) throw std::invalid_argument("learning rate must be positive");
+  if (!(o.split.low < o.split.high))
+    throw std::invalid_argument("test split: low scale must be below high scale");
+  const logs::Status s = inference::validate_weights(inference::random_weights(config, 0));
+  if (!s.is_ok()) throw std::invalid_argument("model " + s.message());
+  if (config.param_dim != 12)
+    throw std::invalid_argument("the dataset's parameters have 12 floats; config param_dim is " +
+                                std::to_string(config.param_dim));
+}
+
+// Eval-mode probabilities of `net` on prepared inputs, in batches of up to 256.
+std::vector<float> predict(PointNet& net, const std::vector<NetInput>& inputs,
+                           const inference::ModelConfig& config) {
+  torch::NoGradGuard no_grad;
+  net->eval();
+  std::vector<float> out;
+  out.reserve(inputs.size());
+  for (std::size_t first = 0; first < inputs.size(); first += 256) {
+    const std::size_t count = std::min<std::size_t>(256, inputs.size() - first);
+    const torch::Tensor p =
+        torch::sigmoid(net->forward(make_batch(inputs, first, count, config)).logit);
+    out.insert(out.end(), p.data_ptr<float>(), p.data_ptr<float>() + count);
+  }
+  return out;
+}
+
+struct Progress {
+  std::FILE* out = nullptr;
+  bool tty = false;
+  Clock::time_point start = Clock::now();
+  std::size_t done = 0, total = 0;
+
+  void step(int epoch, int epochs, std::size_t batch, std::size_t batches, double loss) {
+    if (out == nullptr || !tty) return;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    const double rate = elapsed > 0 ? done / elapsed : 0.0;
+    const double eta = rate > 0 ? (total - done) / rate : 0.0;
+    std::fprintf(out, "\repoch %d/%d  batch %zu/%zu  loss %.4f  %.0f samples/s  ETA %s   ", epoch,
+                 epochs, batch, batches, loss, rate, format_duration(eta).c_str());
+    std::fflush(out);
+  }
+  void epoch_done(const EpochReport& r, int epochs) {
+    if (out == nullptr) return;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    const double rate = elapsed > 0 ? done / elapsed : 0.0;
+    const double eta = rate > 0 ? (total - done) / rate : 0.0;
+    std::fprintf(out,
+                 "%sepoch %d/%d  train loss %.4f acc %.3f prec %.3f rec %.3f | test loss %.4f acc "
+                 "%.3f prec %.3f rec %.3f | %.0f samples/s  ETA %s\n",
+                 tty ? "\r" : "", r.epoch, epochs, r.train.loss, r.train.accuracy,
+                 r.train.precision, r.train.recall, r.test.loss, r.test.accuracy, r.test.precision,
+                 r.test.recall, rate, format_duration(eta).c_str());
+    std::fflush(out);
+  }
+};
+
+}  // namespace
+
+logs::Status write_curve_plots(const std::string& dir, const std::vector<float>& probabilities,
+                               const std::vector<int>& labels) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return logs::Status::error("cannot create " + dir + ": " + ec.message());
+  const std::filesystem::path d(dir);
+  PIVOT_RETURN_IF_ERROR(plot_curve(pr_curve(probabilities, labels), (d / "pr.png").string()));
+  return plot_curve(roc_curve(probabilities, labels), (d / "roc.png").string());
+}
+
+TrainResult train_model(const std::vector<Sample>& samples, const inference::ModelConfig& config,
+                        const TrainOptions& o, std::FILE* progress_out) {
+  check_options(o, config);
+  std::vector<std::size_t> train_ids, test_ids;
+  for (std::size_t i = 0; i < samples.size(); ++i)
+    (o.split.is_test(samples[i]) ? test_ids : train_ids).push_back(i);
+  if (train_ids.size() < 2 || test_ids.empty()) {
+    throw std::invalid_argument(
+        "the scale split leaves " + std::to_string(train_ids.size()) + " training and " +
+        std::to_string(test_ids.size()) + " test samples (need at least 2 and 1; scales outside [" +
+        std::to_string(o.split.low) + ", " + std::to_string(o.split.high) + "] are held out)");
+  }
+  set_up_torch_runtime();
+  if (o.threads > 0) torch::set_num_threads(o.threads);
+  torch::manual_seed(o.seed);
+  std::mt19937_64 rng(o.seed);
+
+  // The test inputs are subsampled once, so every epoch is scored on the same points.
+  TrainResult result;
+  result.n_train = train_ids.size();
+  result.n_test = test_ids.size();
+  std::vector<NetInput> test_inputs(test_ids.size());
+  {
+    std::mt19937_64 test_rng(o.seed ^ 0x7e57u);
+    for (std::size_t i = 0; i < test_ids.size(); ++i) {
+      prepare_input(samples[test_ids[i]], config, test_rng, test_inputs[i]);
+      result.test_labels.push_back(samples[test_ids[i]].label);
+    }
+  }
+
+  PointNet net(config);
+  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(o.lr));
+  const std::size_t batch = static_cast<std::size_t>(o.batch);
+  // Whole batches only, but at least one (a last batch of one sample would break batch norm).
+  const std::size_t batches = std::max<std::size_t>(1, train_ids.size() / batch);
+  Progress progress{progress_out, progress_out != nullptr && isatty(fileno(progress_out)) != 0};
+  progress.total = static_cast<std::size_t>(o.epochs) * batches * batch;
+  std::vector<NetInput> inputs(batch);
+  for (int epoch = 1; epoch <= o.epochs; ++epoch) {
+    const Clock::time_point t0 = Clock::now();
+    std::shuffle(train_ids.begin(), train_ids.end(), rng);
+    net->train();
+    std::vector<float> train_p;
+    std::vector<int> train_labels;
+    double loss_sum = 0;
+    for (std::size_t k = 0; k < batches; ++k) {
+      const std::size_t count = std::min(batch, train_ids.size() - k * batch);
+      for (std::size_t i = 0; i < count; ++i) {
+        const Sample& s = samples[train_ids[k * batch + i]];
+        prepare_input(s, config, rng, inputs[i]);
+        train_labels.push_back(s.label);
+      }
+      const BatchTensors b = make_batch(inputs, 0, count, config);
+      const NetOutput out = net->forward(b);
+      torch::Tensor loss = torch::binary_cross_entropy_with_logits(out.logit, b.labels);
+      loss_sum += loss.item<double>() * static_cast<double>(count);
+      if (config.dynamics_head) {
+        // Reached-delta regression on positive samples that carry one.
+        const torch::Tensor w = b.has_reached * b.labels;
+        const torch::Tensor se = (out.reached_delta - b.reached_delta).pow(2).sum(1);
+        loss = loss + o.dynamics_weight * (se * w).sum() / w.sum().clamp_min(1.0);
+      }
+      adam.zero_grad();
+      loss.backward();
+      adam.step();
+      const torch::Tensor p = torch::sigmoid(out.logit.detach());
+      train_p.insert(train_p.end(), p.data_ptr<float>(), p.data_ptr<float>() + count);
+      progress.done += count;
+      progress.step(epoch, o.epochs, k + 1, batches,
+                    loss_sum / static_cast<double>(train_p.size()));
+    }
+    EpochReport r;
+    r.epoch = epoch;
+    r.train = compute_metrics(train_p, train_labels);
+    r.train.loss = loss_sum / static_cast<double>(train_p.size());
+    result.test_probabilities = predict(net, test_inputs, config);
+    r.test = compute_metrics(result.test_probabilities, result.test_labels);
+    r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    result.epochs.push_back(r);
+    progress.epoch_done(r, o.epochs);
+  }
+  net->eval();
+  result.weights = export_weights(net, o.version);
+  if (!o.plots_dir.empty()) {
+    const logs::Status s =
+        write_curve_plots(o.plots_dir, result.test_probabilities, result.test_labels);
+    if (!s.is_ok()) throw std::runtime_error(s.message());
+  }
+  if (o.keep_test_inputs) result.test_inputs = std::move(test_inputs);
+  return result;
+}
+
+}  // namespace pivot::train
