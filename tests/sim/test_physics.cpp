@@ -258,6 +258,83 @@ TEST(Physics, SameInputGivesBitIdenticalTrajectories) {
   EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * sizeof(double)));
 }
 
+// --- mesh bodies and the arm ---------------------------------------------------------------------
+
+TEST(Physics, MeshBodyHasTheClosedFormMassPropertiesOfItsShape) {
+  // A box mesh whose vertices sit off the object origin: the centre of mass moves with them.
+  const Eigen::Vector3d size(0.10, 0.06, 0.04), offset(0.01, -0.02, 0.005);
+  TriangleMesh mesh = make_box_mesh(size);
+  for (auto& v : mesh.vertices) v += offset.cast<float>();
+  PhysicsModel m;
+  int body;
+  const Eigen::Isometry3d X_WO =
+      at(0.3, 0.1, 0.2) * Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized());
+  ASSERT_TRUE(m.add_mesh("mesh_box", mesh, 0.4, X_WO, &body).is_ok());
+  const Eigen::Vector3d q = size.cwiseProduct(size);
+  const Eigen::Vector3d I = Eigen::Vector3d(q.y() + q.z(), q.x() + q.z(), q.x() + q.y()) * 0.4 / 12;
+  const RigidBody& b = m.bodies()[body];
+  EXPECT_LT((b.inertia_B - Eigen::Matrix3d(I.asDiagonal())).cwiseAbs().maxCoeff(), 1e-8);
+  EXPECT_LT((b.X_WB_initial.translation() - X_WO * offset).norm(), 1e-6);
+  // It rests on the floor like the box it is.
+  World w = ground_world(PhysicsOptions{});
+  ASSERT_TRUE(w.model.add_mesh("mesh_box", mesh, 0.4, at(0, 0, 0.02 - offset.z()), &w.box).is_ok());
+  PhysicsData d(w.model);
+  for (int i = 0; i < 200; ++i) ASSERT_TRUE(step(w.model, d).is_ok());
+  EXPECT_EQ(d.contacts.size(), 4u);
+  EXPECT_NEAR(d.X_WO(w.model, w.box).translation().z(), 0.02 - offset.z(), 1e-4);
+}
+
+TEST(Physics, ArmFollowsTheFingertipAndItsTorquesAreJacobianTransposeTimesTheWrench) {
+  Scene scene;
+  scene.shelf.variant = ShelfVariant::kBackWall;
+  scene.robot.urdf = "panda.urdf";
+  scene.robot.q = {0, -0.785, 0, -2.356, 0, 1.571, 0.785};
+  const Eigen::Isometry3d X_WS = scene.shelf.X_WS();
+  SceneObject o;
+  o.name = "sugar_box";
+  o.dimensions = {0.0927, 0.1763, 0.0451};
+  o.mass = 0.514;
+  o.X_WO = X_WS * Eigen::Translation3d(0.0, 0.10, o.dimensions.z() / 2);
+  scene.objects.push_back(o);
+  FingertipSpec tip;
+  Eigen::Isometry3d X_WF =
+      X_WS * Eigen::Translation3d(0.0, 0.10 - 0.0882 - tip.radius - 1e-3, 0.02);
+  X_WF.linear() =
+      X_WS.linear() * Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  PhysicsOptions options;
+  options.inertia = true;
+  PhysicsModel m;
+  ASSERT_TRUE(build_physics_model(scene, options, &tip, X_WF, m).is_ok());
+  ASSERT_NE(m.arm(), nullptr);
+  PhysicsData d(m);
+  ASSERT_TRUE(set_command(m, d, HfvcCommand::velocity(X_WS.linear() * Eigen::Vector3d(0, 0.02, 0)))
+                  .is_ok());
+  for (int i = 0; i < 60; ++i) ASSERT_TRUE(step(m, d).is_ok());
+  EXPECT_EQ(d.diagnostics.ik_failures, 0u);
+  EXPECT_GT(d.applied_wrench_W.head<3>().norm(), 0.5);  // it is pushing the box
+  // The tip is where the fingertip is.
+  RobotData rd(*m.arm());
+  rd.X_WBase = m.arm_base();
+  forward_kinematics(*m.arm(), rd, d.q);
+  EXPECT_LT((rd.X_WTip.translation() - d.X_WB[m.fingertip()].translation()).norm(), 2e-4);
+  // τ = Jᵀw with J by central differences of the forward kinematics (virtual work).
+  const int nq = m.arm()->nq;
+  Eigen::VectorXd tau_fd(nq);
+  for (int k = 0; k < nq; ++k) {
+    const double e = 1e-6;
+    Eigen::VectorXd qp = d.q, qm = d.q;
+    qp[k] += e, qm[k] -= e;
+    forward_kinematics(*m.arm(), rd, qp);
+    const Eigen::Isometry3d Xp = rd.X_WTip;
+    forward_kinematics(*m.arm(), rd, qm);
+    const Eigen::Isometry3d Xm = rd.X_WTip;
+    const Eigen::Vector3d v = (Xp.translation() - Xm.translation()) / (2 * e);
+    const Eigen::Vector3d w = rotation_log(Xp.linear() * Xm.linear().transpose()) / (2 * e);
+    tau_fd[k] = v.dot(d.applied_wrench_W.head<3>()) + w.dot(d.applied_wrench_W.tail<3>());
+  }
+  EXPECT_LT((tau_fd - d.tau).cwiseAbs().maxCoeff(), 1e-5 * (1 + d.tau.cwiseAbs().maxCoeff()));
+}
+
 TEST(Physics, BadInputGetsAClearErrorAndLeavesTheStateAlone) {
   World w = ground_world(PhysicsOptions{});
   EXPECT_EQ(w.model.add_box("flat", {0.1, 0.0, 0.05}, 0.5, at(0, 0, 0.1)).message(),
