@@ -64,6 +64,8 @@ ConvexHull make_box_hull(const Vector3d& size) {
         h.vertices, {index(0, 0, 1), index(0, 1, 1), index(0, 1, 0), index(0, 0, 0)}));
   }
   finish_hull(h);
+  h.is_box = true;
+  h.half_extents = size / 2;
   return h;
 }
 
@@ -180,6 +182,16 @@ void project(const std::vector<Vector3d>& v, const Vector3d& n, double& lo, doub
   }
 }
 
+// The same for a hull whose axes are R's columns and whose origin is at t (in the frame of n):
+// boxes in closed form (centre ± Σ|n·axis| half-extent), others by their vertices.
+void project(const ConvexHull& h, const std::vector<Vector3d>& v, const Eigen::Matrix3d& R,
+             const Vector3d& t, const Vector3d& n, double& lo, double& hi) {
+  if (!h.is_box) return project(v, n, lo, hi);
+  const Vector3d local = R.transpose() * n;
+  const double c = n.dot(t), r = local.cwiseAbs().dot(h.half_extents);
+  lo = c - r, hi = c + r;
+}
+
 // Keeps the part of `poly` with s·x <= d (Sutherland-Hodgman against one plane).
 void clip(std::vector<Vector3d>& poly, std::vector<Vector3d>& next, const Vector3d& s, double d) {
   next.clear();
@@ -294,15 +306,20 @@ int hull_hull(const ConvexHull& A, const Eigen::Isometry3d& X_WA, const ConvexHu
   const Eigen::Isometry3d X_AB = X_WA.inverse() * X_WB;
   const Eigen::Matrix3d R_AB = X_AB.linear();
   auto& vb = scratch.vb;
-  vb.resize(B.vertices.size());
-  for (std::size_t i = 0; i < vb.size(); ++i) vb[i] = X_AB * B.vertices[i];
+  const auto transform_b = [&] {
+    vb.resize(B.vertices.size());
+    for (std::size_t i = 0; i < vb.size(); ++i) vb[i] = X_AB * B.vertices[i];
+  };
+  if (!B.is_box) transform_b();  // boxes are projected in closed form until the clipping
   const Vector3d cA = A.centre, cB = X_AB * B.centre;
+  const Eigen::Matrix3d I3 = Eigen::Matrix3d::Identity();
+  const Vector3d t_AB = X_AB.translation();
 
   // Face axes of A, then of B.
   double best_a = -1e300, best_b = -1e300, lo, hi;
   int face_a = -1, face_b = -1;
   for (std::size_t f = 0; f < A.faces.size(); ++f) {
-    project(vb, A.faces[f].normal, lo, hi);
+    project(B, vb, R_AB, t_AB, A.faces[f].normal, lo, hi);
     const double s = lo - A.faces[f].offset;
     if (s >= margin) return 0;
     if (s > best_a) best_a = s, face_a = static_cast<int>(f);
@@ -310,7 +327,7 @@ int hull_hull(const ConvexHull& A, const Eigen::Isometry3d& X_WA, const ConvexHu
   for (std::size_t f = 0; f < B.faces.size(); ++f) {
     const Vector3d m = R_AB * B.faces[f].normal;
     const double d = B.faces[f].offset + m.dot(X_AB.translation());
-    project(A.vertices, m, lo, hi);
+    project(A, A.vertices, I3, Vector3d::Zero(), m, lo, hi);
     const double s = lo - d;
     if (s >= margin) return 0;
     if (s > best_b) best_b = s, face_b = static_cast<int>(f);
@@ -327,8 +344,8 @@ int hull_hull(const ConvexHull& A, const Eigen::Isometry3d& X_WA, const ConvexHu
       ax /= len;
       if (ax.dot(cB - cA) < 0) ax = -ax;
       double alo, ahi, blo, bhi;
-      project(A.vertices, ax, alo, ahi);
-      project(vb, ax, blo, bhi);
+      project(A, A.vertices, I3, Vector3d::Zero(), ax, alo, ahi);
+      project(B, vb, R_AB, t_AB, ax, blo, bhi);
       const double s = blo - ahi;
       if (s >= margin) return 0;
       if (s > best_e) best_e = s, axis_e = ax, ea = static_cast<int>(i), eb = static_cast<int>(j);
@@ -336,6 +353,7 @@ int hull_hull(const ConvexHull& A, const Eigen::Isometry3d& X_WA, const ConvexHu
   }
   const double best_face = std::max(best_a, best_b);
   const std::size_t first = out.size();
+  if (B.is_box) transform_b();
 
   if (ea >= 0 && best_e > best_face + 1e-4) {
     // Edge contact: the supporting edges of A (max along the axis) and of B (min along it).

@@ -26,13 +26,16 @@ struct Surface {
     const double a = dd.dot(c);
     return a < 0 ? -a * a / (2.0 * dd.dot(W * dd)) : 0.0;
   }
-  // f', f'' by the chain rule through a = dᵀc and b = dᵀWd.
-  void derivatives(double t, double& f1, double& f2) const {
-    const Eigen::Vector3d d0 = d(t), d1(0.0, -mu * std::sin(t), mu * std::cos(t)),
-                          d2(0.0, -mu * std::cos(t), -mu * std::sin(t));
-    const double a = d0.dot(c), a1 = d1.dot(c), a2 = d2.dot(c);
+  // f', f'' by the chain rule through a = dᵀc and b = dᵀWd, at the direction (cos θ, sin θ) = (co,
+  // si); a and b are returned too.
+  void derivatives(double co, double si, double& f1, double& f2, double& a, double& b) const {
+    const Eigen::Vector3d d0(1.0, mu * co, mu * si), d1(0.0, -mu * si, mu * co),
+        d2(0.0, -mu * co, -mu * si);
+    a = d0.dot(c);
+    const double a1 = d1.dot(c), a2 = d2.dot(c);
     const Eigen::Vector3d Wd0 = W * d0;
-    const double b = d0.dot(Wd0), b1 = 2.0 * d1.dot(Wd0), b2 = 2.0 * (d2.dot(Wd0) + d1.dot(W * d1));
+    b = d0.dot(Wd0);
+    const double b1 = 2.0 * d1.dot(Wd0), b2 = 2.0 * (d2.dot(Wd0) + d1.dot(W * d1));
     f1 = -a * a1 / b + 0.5 * a * a * b1 / (b * b);
     f2 = -(a1 * a1 + a * a2) / b + 2.0 * a * a1 * b1 / (b * b) + 0.5 * a * a * b2 / (b * b) -
          a * a * b1 * b1 / (b * b * b);
@@ -73,43 +76,54 @@ Eigen::Vector3d solve_contact_block(const Eigen::Matrix3d& W, const Eigen::Matri
   // Zero is optimal when c lies in the dual cone: the contact separates.
   if (c.x() >= mu * std::sqrt(c.y() * c.y() + c.z() * c.z())) return Eigen::Vector3d::Zero();
   if (mu <= 0) return {std::max(0.0, -c.x() / W(0, 0)), 0.0, 0.0};
-  // On the cone's surface: Newton on the friction angle from the free solution's direction
-  // (or against the tangential velocity), falling back to a bracketed golden search.
+  // On the cone's surface: Newton on the friction angle from the last friction direction, the free
+  // solution's, or against the tangential velocity, falling back to a bracketed golden search.
   const Surface s{W, c, mu};
-  const double t_free = std::atan2(free.z(), free.y());
-  const double t_slip = std::atan2(-c.z(), -c.y());  // where dᵀc is most negative
-  const auto newton = [&](double t, double& out) {
+  // The angle is carried as the unit vector (co, si) and turned by each step with
+  // a renormalised series rotation (no trigonometry in the loop). On success `out` is λ.
+  Eigen::Vector3d out = Eigen::Vector3d::Zero();
+  const auto newton = [&](double co, double si) {
     for (int i = 0; i < 20; ++i) {
-      double f1, f2;
-      s.derivatives(t, f1, f2);
-      if (!(f2 > 0) || s.f(t) >= 0) return false;
-      const double step = std::clamp(f1 / f2, -0.5, 0.5);
-      t -= step;
-      if (std::abs(step) < 1e-13) {
-        out = t;
+      double f1, f2, a, b;
+      s.derivatives(co, si, f1, f2, a, b);
+      if (!(f2 > 0) || a >= 0) return false;
+      if (std::abs(f1 / f2) < 1e-13) {
+        out = Eigen::Vector3d(1.0, mu * co, mu * si) * (-a / b);
         return true;
       }
+      const double dt = -std::clamp(f1 / f2, -0.5, 0.5);
+      const double cd = 1.0 - dt * dt / 2 + dt * dt * dt * dt / 24, sd = dt - dt * dt * dt / 6;
+      const double co1 = co * cd - si * sd, si1 = si * cd + co * sd,
+                   n = std::sqrt(co1 * co1 + si1 * si1);
+      co = co1 / n, si = si1 / n;
     }
     return false;
   };
-  double t = 0;
+  const auto unit = [](double y, double z, double& co, double& si) {
+    const double n = std::sqrt(y * y + z * z);
+    if (!(n > 1e-300)) return false;
+    co = y / n, si = z / n;
+    return true;
+  };
   const bool was_sliding =
       previous.x() > 0 && std::sqrt(previous.y() * previous.y() + previous.z() * previous.z()) >=
                               mu * previous.x() * (1 - 1e-9);
-  if (!(was_sliding && newton(std::atan2(previous.z(), previous.y()), t)) &&
-      !(tangential > 1e-300 && newton(t_free, t)) && !newton(t_slip, t)) {
-    // Bracket the best of a few samples and the slip direction, then a golden search.
-    constexpr int kSamples = 16;
-    double best_t = t_slip, best_f = s.f(t_slip);
-    for (int k = 0; k < kSamples; ++k) {
-      const double tk = 2.0 * std::numbers::pi * k / kSamples;
-      const double fk = s.f(tk);
-      if (fk < best_f) best_f = fk, best_t = tk;
-    }
-    const double h = 2.0 * std::numbers::pi / kSamples;
-    t = golden_minimum(s, best_t - h, best_t + h);
+  double co, si;
+  if ((was_sliding && unit(previous.y(), previous.z(), co, si) && newton(co, si)) ||
+      (unit(free.y(), free.z(), co, si) && newton(co, si)) ||
+      (unit(-c.y(), -c.z(), co, si) && newton(co, si)))
+    return out;
+  // Bracket the best of a few samples and the slip direction, then a golden search.
+  constexpr int kSamples = 16;
+  const double t_slip = std::atan2(-c.z(), -c.y());  // where dᵀc is most negative
+  double best_t = t_slip, best_f = s.f(t_slip);
+  for (int k = 0; k < kSamples; ++k) {
+    const double tk = 2.0 * std::numbers::pi * k / kSamples;
+    const double fk = s.f(tk);
+    if (fk < best_f) best_f = fk, best_t = tk;
   }
-  return s.lambda(t);
+  const double h = 2.0 * std::numbers::pi / kSamples;
+  return s.lambda(golden_minimum(s, best_t - h, best_t + h));
 }
 
 void tangent_basis(const Eigen::Vector3d& n, Eigen::Vector3d& t1, Eigen::Vector3d& t2) {

@@ -26,7 +26,10 @@ struct ConvexHull {
   std::vector<std::pair<int, int>> edges;            // vertex index pairs, each edge once
   std::vector<Eigen::Vector3d> edge_directions;      // unit, one per parallel class
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();  // mean of the vertices
-  double bounding_radius = 0.0;                      // of the vertices about the origin
+  // Boxes from make_box_hull: the separating-axis test projects them in closed form.
+  bool is_box = false;
+  Eigen::Vector3d half_extents = Eigen::Vector3d::Zero();
+  double bounding_radius = 0.0;  // of the vertices about the origin
 };
 
 // A box of full side lengths `size` centred at the origin.
