@@ -25,6 +25,7 @@ find_package(embree 3 REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(PNG REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET GLOBAL osmesa)
+pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET GLOBAL ipopt)
 
 # Our own targets build warning-free; third-party headers come in as SYSTEM includes.
 function(pivot_target_defaults target)

@@ -7,7 +7,12 @@ add_library(pivot_core
   src/foxglove_convert.cpp
   src/tsdf.cpp
   src/point_cloud_io.cpp
+  src/skill_parameters.cpp
+  src/ipopt_qp.cpp
+  src/hfvc_generic.cpp
+  src/hfvc_shelf.cpp
+  src/hfvc_execution.cpp
 )
 target_include_directories(pivot_core PUBLIC include PRIVATE src)
-target_link_libraries(pivot_core PUBLIC pivot_logs Eigen3::Eigen PRIVATE pivot_schemas)
+target_link_libraries(pivot_core PUBLIC pivot_logs Eigen3::Eigen PRIVATE pivot_schemas PkgConfig::IPOPT)
 pivot_target_defaults(pivot_core)

@@ -19,6 +19,8 @@ add_library(pivot_sim
   src/physics_solver.cpp
   src/physics_step.cpp
   src/physics_log.cpp
+  src/skill_robot.cpp
+  src/skill_log.cpp
 )
 target_include_directories(pivot_sim PUBLIC include)
 target_link_libraries(pivot_sim

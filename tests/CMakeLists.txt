@@ -36,6 +36,11 @@ pivot_test(test_tsdf SOURCES core/test_tsdf.cpp LIBS pivot_core LABELS core)
 pivot_test(test_point_cloud_io SOURCES core/test_point_cloud_io.cpp LIBS pivot_core pivot_sim LABELS core)
 pivot_test(test_perception_workspace SOURCES core/test_perception_workspace.cpp LIBS pivot_core pivot_sim LABELS core)
 
+# The HFVC skill.
+pivot_test(test_skill_parameters SOURCES core/test_skill_parameters.cpp LIBS pivot_core pivot_sim LABELS core)
+pivot_test(test_hfvc SOURCES core/test_hfvc.cpp LIBS pivot_core LABELS core)
+pivot_test(test_hfvc_shelf SOURCES core/test_hfvc_shelf.cpp LIBS pivot_core LABELS core)
+
 # The simulator.
 pivot_test(test_scene SOURCES sim/test_scene.cpp LIBS pivot_sim nlohmann_json::nlohmann_json LABELS sim)
 pivot_test(test_robot SOURCES sim/test_robot.cpp LIBS pivot_sim urdfdom::urdfdom_model LABELS sim)
@@ -46,9 +51,10 @@ pivot_test(test_capture SOURCES sim/test_capture.cpp LIBS pivot_sim pivot_schema
 pivot_test(test_physics SOURCES sim/test_physics.cpp LIBS pivot_sim LABELS sim)
 pivot_test(test_contact SOURCES sim/test_contact.cpp LIBS pivot_sim LABELS sim)
 pivot_test(test_physics_log SOURCES sim/test_physics_log.cpp LIBS pivot_sim pivot_proto LABELS sim)
+pivot_test(test_skill_robot SOURCES sim/test_skill_robot.cpp LIBS pivot_sim pivot_schemas pivot_proto LABELS sim)
 
 # Logs written by the tests above are read back by the MCAP project's own TypeScript reader.
-set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_capture test_physics_log PROPERTIES FIXTURES_SETUP test_logs)
+set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_capture test_physics_log test_skill_robot PROPERTIES FIXTURES_SETUP test_logs)
 add_test(NAME node_independent_reader
   COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/node/read_logs.mjs ${PIVOT_TEST_LOG_DIR})
 set_tests_properties(node_independent_reader PROPERTIES FIXTURES_REQUIRED test_logs LABELS logs)

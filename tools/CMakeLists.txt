@@ -7,6 +7,7 @@ add_executable(pivot
   pivot/cmd_sim.cpp
   pivot/cmd_push.cpp
   pivot/cmd_perceive.cpp
+  pivot/cmd_skill.cpp
 )
 target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim pivot_core CLI11::CLI11)
 pivot_target_defaults(pivot)

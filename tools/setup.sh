@@ -13,6 +13,7 @@ packages=(
   libeigen3-dev libembree-dev liburdfdom-dev libosmesa6-dev libpng-dev
   libtorch-dev libopenblas0-pthread
   libfastrtps-dev libfastcdr-dev fastddsgen  # inference/dds: the precondition server
+  coinor-libipopt-dev  # core: the HFVC synthesis QPs
 )
 test_packages=(
   libgtest-dev libgmock-dev nodejs npm

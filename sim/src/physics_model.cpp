@@ -52,15 +52,6 @@ void hull_mass_properties(const ConvexHull& h, double& volume, Eigen::Vector3d& 
 
 }  // namespace
 
-HfvcCommand HfvcCommand::velocity(const Eigen::Vector3d& v_W) {
-  HfvcCommand c;
-  c.n_velocity = 6;
-  c.T.setIdentity();
-  c.eta.setZero();
-  c.eta.head<3>() = v_W;
-  return c;
-}
-
 PhysicsModel::PhysicsModel(PhysicsOptions options) : options_(std::move(options)) {}
 
 Status PhysicsModel::add_static_box(const std::string& name, const Eigen::Isometry3d& X_WG,

@@ -1,9 +1,10 @@
 // `pivot demo`: the main job, the most complete pipeline that exists. Today: sample a shelf scene
 // from the published ranges, capture it with the three-camera rig (Embree depth with noise, fused
 // cloud), perceive it (shelf planes, object primitive and pose, contact candidates), draw debug
-// images (OSMesa) with the estimate, push the object into the shelf with the fingertip in the
-// contact engine (execution law, arm following by IK), log everything, and print the estimate
-// beside the truth, the push's outcome and the log's summary.
+// images (OSMesa) with the estimate, generate the HFVC skill parameters from the estimate, execute
+// the best-looking one in the contact engine (Ipopt synthesis every control step, the execution
+// law driving the fingertip, the arm following by IK), log everything, and print the estimate
+// beside the truth, the skill's outcome and the log's summary.
 #include <CLI/CLI.hpp>
 #include <filesystem>
 
@@ -30,7 +31,7 @@ void add_demo_command(CLI::App& app) {
     const std::string dir =
         a->png_dir.empty() ? std::filesystem::path(a->out).parent_path().string() : a->png_dir;
     write_scene_log(scene, a->out, dir.empty() ? "." : dir, /*with_perception=*/true,
-                    /*push_seconds=*/1.5);
+                    /*push_seconds=*/0, /*with_skill=*/true);
     print_log_summary(a->out);
   });
 }

@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "commands.hpp"
+#include "skill_run.hpp"
 #include "foxglove/PoseInFrame.pb.h"
 #include "pivot/RunInfo.pb.h"
 #include "pivot/logs/mcap_reader.hpp"
@@ -82,7 +83,7 @@ sim::MarkerList estimate_markers(const PerceptionResult& r) {
 }  // namespace
 
 void write_scene_log(const sim::Scene& scene, const std::string& out, const std::string& png_dir,
-                     bool with_perception, double push_seconds) {
+                     bool with_perception, double push_seconds, bool with_skill) {
   sim::SceneCapture cap;
   check(sim::capture_scene(scene, {}, cap), "capturing the scene");
   print_scene(scene, cap);
@@ -106,7 +107,20 @@ void write_scene_log(const sim::Scene& scene, const std::string& out, const std:
   if (perceived) check(log_perception(rec, estimate, cap.fused.positions, 0), "logging perception");
   // The push is logged from t = 1 s on, after the captured scene.
   if (push_seconds > 0) push_object(scene, rec, 1'000'000'000, 0.02, push_seconds, png_dir);
+  // The skill, like the push, from t = 1 s on.
+  SkillOutcome skill;
+  if (with_skill && perceived) {
+    SkillRunOptions options;
+    options.perceived = &estimate;
+    options.png_dir = png_dir;
+    try {
+      skill = run_skill(scene, options, &rec, 1'000'000'000);
+    } catch (const CommandError& e) {
+      std::printf("%s (no skill executed)\n", e.what());
+    }
+  }
   check(rec.close(), "log");
+  if (skill.index >= 0) print_skill_outcome(skill);
   if (!png_dir.empty()) {
     std::filesystem::create_directories(png_dir);
     for (std::size_t i = 0; i < debug.size(); ++i) {

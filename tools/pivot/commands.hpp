@@ -33,8 +33,11 @@ void add_train_command(CLI::App& app);  // cmd_train.cpp
 // Captures `scene`, optionally perceives it (printing the estimate beside the truth), optionally
 // pushes its object in the contact engine (push_seconds > 0), logs it all to `out` and writes its
 // debug images into `png_dir` (if not empty).
+// With `with_skill` (and perception), it then executes the best-looking HFVC skill parameter and
+// logs the execution from t = 1 s.
 void write_scene_log(const pivot::sim::Scene& scene, const std::string& out,
-                     const std::string& png_dir, bool with_perception, double push_seconds = 0);
+                     const std::string& png_dir, bool with_perception, double push_seconds = 0,
+                     bool with_skill = false);
 
 // `pivot sim push` (cmd_push.cpp), and the push itself: the fingertip pushes the scene's first
 // object into the shelf at `speed` m/s for `duration` s; every control step is logged from t0_ns,
@@ -42,6 +45,8 @@ void write_scene_log(const pivot::sim::Scene& scene, const std::string& out,
 void add_push_command(CLI::App& sim);
 void push_object(const pivot::sim::Scene& scene, pivot::logs::Recorder& rec, std::uint64_t t0_ns,
                  double speed, double duration, const std::string& png_dir = "");
+
+void add_skill_command(CLI::App& app);  // cmd_skill.cpp; skill_run.hpp has its pieces
 
 // Prints what `pivot log info` prints.
 void print_log_summary(const std::string& path);

@@ -18,14 +18,15 @@
 #include <string>
 #include <vector>
 
+#include "pivot/hfvc.hpp"
 #include "pivot/sim/contact.hpp"
 #include "pivot/sim/robot.hpp"
 #include "pivot/sim/scene.hpp"
 
 namespace pivot::sim {
 
-using Vector6d = Eigen::Matrix<double, 6, 1>;
-using Matrix6d = Eigen::Matrix<double, 6, 6>;
+using pivot::Matrix6d;
+using pivot::Vector6d;
 
 // What a geometry is made of; it sets the default friction of the pairs it is part of.
 enum class Material : std::uint8_t { kShelfWall, kShelfBottom, kObject, kFinger };
@@ -80,18 +81,8 @@ struct FingertipSpec {
   DriveGains gains;
 };
 
-// A hybrid force-velocity command: the rows of T are an orthonormal basis of the fingertip's
-// twist space ([linear; angular] in W); the first n_velocity rows are velocity-controlled with
-// magnitudes eta (m/s, rad/s), the others force-controlled with magnitudes eta (N, N·m). So the
-// desired twist is v_e = T_vᵀ η_v and the desired wrench f_e = T_fᵀ η_f.
-struct HfvcCommand {
-  int n_velocity = 6;
-  Matrix6d T = Matrix6d::Identity();
-  Vector6d eta = Vector6d::Zero();
-
-  // Pure velocity control of the fingertip's translation (rotation held), m/s.
-  [[nodiscard]] static HfvcCommand velocity(const Eigen::Vector3d& v_W);
-};
+// The hand's command (core's type): see pivot/hfvc.hpp.
+using HfvcCommand = pivot::HfvcCommand;
 
 // One geometry: a shape fixed to a body (body >= 0) or to the world (body == -1).
 struct Geometry {

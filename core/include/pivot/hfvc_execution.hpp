@@ -1,0 +1,154 @@
+// Closed-loop execution of one HFVC skill parameter (paper appendix B.3): approach the contact
+// point, detect the contact from the measured wrench, then synthesise a hybrid command every
+// control step from the fed-back object pose until neither the position nor the rotation error
+// to the subgoal has improved for 0.1 s. The robot is abstract (SkillRobot): the simulator
+// implements it (sim/skill_robot.hpp), a real arm's driver can too.
+//
+// Frames and units: world W, object frame O of the perceived primitive; metres, radians,
+// seconds, newtons.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pivot/hfvc.hpp"
+#include "pivot/hfvc_shelf.hpp"
+#include "pivot/logs/status.hpp"
+#include "pivot/perception.hpp"
+#include "pivot/skill_parameters.hpp"
+
+namespace pivot {
+
+// What the executor sees each control step.
+struct HandObservation {
+  double time = 0.0;                                       // s
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();  // object pose estimate (frame O)
+  Eigen::Vector3d p_WH = Eigen::Vector3d::Zero();          // the hand's fingertip centre
+  Vector6d wrench_W = Vector6d::Zero();                    // measured contact wrench on the hand
+};
+
+// The robot the executor commands. Implementations report bad states through Status.
+class SkillRobot {
+ public:
+  SkillRobot() = default;
+  virtual ~SkillRobot() = default;
+  SkillRobot(const SkillRobot&) = delete;
+  SkillRobot& operator=(const SkillRobot&) = delete;
+
+  [[nodiscard]] virtual double control_period() const = 0;  // s
+  [[nodiscard]] virtual double hand_radius() const = 0;     // m: fingertip centre to its surface
+  // m: 0 for a point contact, else the half side of the square patch the fingertip presses
+  // flat on a surface (HfvcTask::hand_patch_half_size).
+  [[nodiscard]] virtual double hand_patch_half_size() const = 0;
+  // Moves the hand, out of contact, to the fingertip centre p_WH, its contact face pointing
+  // along the unit approach direction and, for a patch, one of its edges level (horizontal when
+  // the approach is). Errors: unreachable.
+  [[nodiscard]] virtual logs::Status place_hand(const Eigen::Vector3d& p_WH,
+                                                const Eigen::Vector3d& approach_W) = 0;
+  // Holds `command` until the next one.
+  [[nodiscard]] virtual logs::Status command(const HfvcCommand& command) = 0;
+  // Advances one control period.
+  [[nodiscard]] virtual logs::Status step() = 0;
+  [[nodiscard]] virtual logs::Status observe(HandObservation& out) = 0;
+};
+
+struct ExecutionOptions {
+  HfvcOptions hfvc;
+  ContactModeOptions modes;
+  double standoff = 0.015;              // m: the approach starts this far off the surface
+  double clearance = 0.002;             // m: the fingertip's room required at the approach start
+  double approach_speed = 0.05;         // m/s
+  double approach_overshoot = 0.03;     // m past the expected contact before "no contact"
+  double contact_force = 0.05;          // N: measured force that means contact (a 20 g object
+                                        // slides at 0.1 N)
+  double stall_time = 0.1;              // s without improvement ends the skill (B.3)
+  double termination_grace = 0.3;       // s after contact before the rule applies: the hand's drive
+                                        // needs this long to build up the force that moves things
+  double position_improvement = 5e-4;   // m: smaller changes are not improvements
+  double rotation_improvement = 0.005;  // rad
+  double time_limit = 6.0;              // s of HFVC execution
+  int max_synthesis_failures = 50;      // consecutive failed steps (0.5 s) end the skill
+  double position_tolerance = 0.015;    // m: the planner's (appendix C)
+  double rotation_tolerance = 0.17453292519943295;  // rad (10°)
+};
+
+enum class ExecutionEnd {
+  kStalled,  // the termination rule fired (the normal end)
+  kTimeLimit,
+  kRejected,         // the parameter cannot be executed (no room for the hand, unreachable)
+  kNoContact,        // the approach never touched the object
+  kSynthesisFailed,  // too many consecutive failed synthesis steps
+};
+[[nodiscard]] const char* execution_end_name(ExecutionEnd end);
+
+struct ExecutionResult {
+  ExecutionEnd end = ExecutionEnd::kRejected;
+  std::string reason;                   // why it ended, for people
+  bool precondition_satisfied = false;  // reached the subgoal within tolerance, in its stable pose
+  Eigen::Isometry3d X_WO_start = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_WO_reached = Eigen::Isometry3d::Identity();
+  double position_error = 0.0;  // m, reached vs subgoal
+  double rotation_error = 0.0;  // rad, over the primitive's symmetries
+  double add = 0.0;             // m: mean distance of the primitive's support points
+  bool same_stable_pose = false;
+  double duration = 0.0;                     // s, approach and HFVC
+  double approach_duration = 0.0;            // s
+  int control_steps = 0;                     // HFVC steps
+  int synthesis_failures = 0;                // steps whose synthesis failed (pure velocity instead)
+  int force_controlled_steps = 0;            // steps with one force direction
+  std::vector<EnvironmentContact> contacts;  // with their modes
+  Eigen::Vector3d p_OH = Eigen::Vector3d::Zero();  // where the hand touched, in O
+};
+
+// One step as the observer sees it: during the approach `report` is empty (approach true).
+struct ExecutionStep {
+  bool approach = false;
+  const HandObservation* observation = nullptr;
+  const HfvcCommand* command = nullptr;
+  const HfvcStepReport* report = nullptr;
+  const logs::Status* synthesis = nullptr;
+};
+using ExecutionObserver = std::function<void(const ExecutionStep&)>;
+
+// The task: the perceived object at X_WO (object.X_WO), the environment planes, the parameter.
+struct ExecutionTask {
+  ObjectPrimitive object;
+  std::vector<EnvironmentPlane> planes;
+  HfvcParameter parameter;
+  double mass = 0.3;  // kg, the object's (an estimate is enough)
+};
+
+// Runs one execution. Returns an error only for bad input or a robot failure (a non-finite
+// observation, a robot error); every way a skill can fail is an ExecutionResult with a reason.
+// The loop is bounded by options.time_limit (never hangs).
+[[nodiscard]] logs::Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot,
+                                        const ExecutionOptions& options,
+                                        HfvcSynthesizer& synthesizer, ExecutionResult& result,
+                                        const ExecutionObserver& observer = {});
+
+// Why the hand cannot start the approach of `parameter` (empty when it can): the fingertip (a
+// sphere of hand_radius, or a square patch of half side hand_patch_half_size and thickness
+// 2·hand_radius, held with an edge level) at the approach start must be clear of every plane it
+// hangs over by options.clearance. Catches contacts on a face against the floor or a wall, and low
+// contacts.
+[[nodiscard]] std::string approach_obstruction(const ObjectPrimitive& object,
+                                               std::span<const EnvironmentPlane> planes,
+                                               const HfvcParameter& parameter, double hand_radius,
+                                               double hand_patch_half_size,
+                                               const ExecutionOptions& options);
+
+// The error measures of the result, also for tests: symmetry-aware rotation error (cuboids: the
+// box's four proper symmetries; cylinders: the angle between axes), ADD over support points, and
+// whether both poses rest on the same face (cuboids) or stand/lie alike (cylinders).
+struct PoseComparison {
+  double position_error = 0.0, rotation_error = 0.0, add = 0.0;
+  bool same_stable_pose = false;
+};
+[[nodiscard]] PoseComparison compare_object_poses(const ObjectPrimitive& object,
+                                                  const Eigen::Isometry3d& X_WA,
+                                                  const Eigen::Isometry3d& X_WB);
+
+}  // namespace pivot

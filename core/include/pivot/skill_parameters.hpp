@@ -1,0 +1,126 @@
+// HFVC skill parameters (paper appendix B.1): object subgoal poses, robot contact points on the
+// perceived primitive, and their cross product.
+//
+// Frames and units: world W (z up), the object frame O of ObjectPrimitive (centre, principal axes),
+// the shelf frame S of the environment (x along the opening, y from the open front to the back,
+// z up). Metres, radians.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pivot/logs/status.hpp"
+#include "pivot/perception.hpp"
+
+namespace pivot {
+
+// The principal directions of the environment's bounding box, from its planes: z_W the floor's
+// normal, x_W along the side walls' normals (or in the back wall's plane), y_W = z × x pointing
+// from the open front towards the back. p_W_floor: a point of the floor plane.
+struct EnvironmentAxes {
+  Eigen::Vector3d x_W = Eigen::Vector3d::UnitX();
+  Eigen::Vector3d y_W = Eigen::Vector3d::UnitY();
+  Eigen::Vector3d z_W = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d p_W_floor = Eigen::Vector3d::Zero();
+};
+
+// Errors: no floor plane, non-finite or non-unit normals.
+[[nodiscard]] logs::Status environment_axes(std::span<const EnvironmentPlane> planes,
+                                            EnvironmentAxes& out);
+
+enum class SubgoalKind {
+  kTranslate,  // same stable pose: a translation along ±x_S or ±y_S, then a planar rotation
+  kRotate90,   // a neighbouring stable pose: 90° about a horizontal principal axis
+};
+
+// One object subgoal. For kTranslate, translation_W is the delta (its length is the object's
+// extent along that direction) and planar_rotation the extra rotation about z_W through the
+// subgoal's centre (−30°, 0 or +30°). For kRotate90, axis_W is the rotation axis (unit, horizontal)
+// and angle ±π/2; the object tips over its bottom edge (rim point) on the side the top moves to,
+// and, where a wall is in the way, ends flush against that wall; it rests on the floor.
+// slot: the subgoal's index in the full, unfiltered list (0..15), stable across scenes so that
+// logs and statistics can name it.
+struct Subgoal {
+  SubgoalKind kind = SubgoalKind::kTranslate;
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d translation_W = Eigen::Vector3d::Zero();
+  double planar_rotation = 0.0;
+  Eigen::Vector3d axis_W = Eigen::Vector3d::Zero();
+  double angle = 0.0;
+  bool against_wall = false;  // kRotate90 that was moved to end flush against a wall
+  int slot = -1;
+};
+
+// A robot contact point on the primitive's surface, in O, with the surface's outward normal there.
+// face: cuboids 0..5 = +x, −x, +y, −y, +z, −z of O; cylinders 0 = side, 1 = top cap (+z of O),
+// 2 = bottom cap.
+struct RobotContactPoint {
+  Eigen::Vector3d p_OC = Eigen::Vector3d::Zero();
+  Eigen::Vector3d n_O = Eigen::Vector3d::UnitX();
+  int face = 0;
+};
+
+// Descriptive type of a parameter, for analysis only (statistics per type, log names), as the
+// appendix defines them (D.2): where the contact faces (front: towards the opening, −y_S; top;
+// side: anything else), and the motion: push (a translation with the contact normal within 45°
+// of it), slide (a translation with the normal more orthogonal), pivot (a planar rotation, same
+// stable pose), topple (a neighbouring stable pose).
+enum class ContactSide { kFront, kTop, kSide };
+enum class MotionType { kSlide, kPush, kPivot, kTopple };
+
+struct HfvcParameter {
+  Subgoal subgoal;
+  RobotContactPoint contact;
+  int subgoal_index = -1;  // into the generated (filtered) subgoal list
+  int contact_index = -1;  // into the generated contact list
+  ContactSide side = ContactSide::kFront;
+  MotionType motion = MotionType::kPush;
+};
+
+struct ParameterOptions {
+  double planar_rotation = 0.5235987755982988;  // ±30°
+  double intersection_tolerance = 0.001;        // m: deeper penetration of a plane intersects
+};
+
+// Signed distance (m) by which the primitive at X_WO penetrates the environment: the largest
+// depth of any of its surface extremes below a plane, counted only inside that plane's supported
+// patch (extended by the primitive's size); 0 or negative when free. Also positive when the
+// object's centre is not above the floor's patch (it would leave the shelf).
+[[nodiscard]] double environment_penetration(const ObjectPrimitive& primitive,
+                                             const Eigen::Isometry3d& X_WO,
+                                             std::span<const EnvironmentPlane> planes);
+
+// The object's up-pointing stable-pose label at X_WO: for cuboids the signed O axis closest to z_W
+// (0..5 as the faces above, the face that points up), for cylinders 0 standing (axis within 45° of
+// vertical) and 1 lying.
+[[nodiscard]] int stable_pose(const ObjectPrimitive& primitive, const Eigen::Isometry3d& X_WO,
+                              const Eigen::Vector3d& z_W = Eigen::Vector3d::UnitZ());
+
+// The subgoals of B.1 for the primitive at primitive.X_WO: 4 translations × 3 planar rotations and
+// the neighbouring stable poses (cuboids 4; standing cylinders 4 about the axes aligned with the
+// shelf walls; lying cylinders 2, the ones that stand it up), minus those whose penetration exceeds
+// options.intersection_tolerance. Errors: a non-finite pose or dimensions, dimensions not positive,
+// those of environment_axes.
+[[nodiscard]] logs::Status generate_subgoals(const ObjectPrimitive& primitive,
+                                             std::span<const EnvironmentPlane> planes,
+                                             const ParameterOptions& options,
+                                             std::vector<Subgoal>& out);
+
+// Robot contact points from an even grid on the primitive's surface: cuboids 24 (a 2 × 2 grid on
+// each face, at ±1/4 of the face's sides), cylinders 46 (32 on the side: 8 around × 4 heights;
+// 7 on each cap: the centre and 6 around at half the radius). Errors: bad dimensions.
+[[nodiscard]] logs::Status generate_contact_points(const ObjectPrimitive& primitive,
+                                                   std::vector<RobotContactPoint>& out);
+
+// Every (subgoal, contact point) pair with its descriptive type.
+[[nodiscard]] logs::Status generate_parameters(const ObjectPrimitive& primitive,
+                                               std::span<const EnvironmentPlane> planes,
+                                               const ParameterOptions& options,
+                                               std::vector<HfvcParameter>& out);
+
+// "front-push", "top-pivot", ...: the type as a short name.
+[[nodiscard]] std::string parameter_type_name(const HfvcParameter& parameter);
+
+}  // namespace pivot

@@ -1,0 +1,283 @@
+// Closed-loop HFVC execution (hfvc_execution.hpp).
+#include "pivot/hfvc_execution.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+namespace pivot {
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::Vector3d;
+using logs::Status;
+
+const char* plane_role_name(PlaneRole role) {
+  switch (role) {
+    case PlaneRole::kFloor:
+      return "floor";
+    case PlaneRole::kLeftWall:
+      return "left wall";
+    case PlaneRole::kRightWall:
+      return "right wall";
+    case PlaneRole::kBackWall:
+      return "back wall";
+    case PlaneRole::kMiddleWall:
+      return "middle wall";
+  }
+  return "plane";
+}
+
+std::string mm(double metres) {
+  return std::to_string(static_cast<int>(std::lround(metres * 1e3)));
+}
+
+bool finite_observation(const HandObservation& o) {
+  return std::isfinite(o.time) && o.X_WO.matrix().allFinite() && o.p_WH.allFinite() &&
+         o.wrench_W.allFinite();
+}
+
+Status observe(SkillRobot& robot, HandObservation& o) {
+  PIVOT_RETURN_IF_ERROR(robot.observe(o));
+  if (!finite_observation(o)) return Status::error("HFVC execution: non-finite observation");
+  return Status::ok();
+}
+
+void finish(const ExecutionTask& task, const Eigen::Isometry3d& X_WO, double time,
+            const ExecutionOptions& options, ExecutionResult& result) {
+  const PoseComparison c = compare_object_poses(task.object, X_WO, task.parameter.subgoal.X_WO);
+  result.X_WO_reached = X_WO;
+  result.position_error = c.position_error;
+  result.rotation_error = c.rotation_error;
+  result.add = c.add;
+  result.same_stable_pose = c.same_stable_pose;
+  result.duration = time;
+  result.precondition_satisfied = c.position_error <= options.position_tolerance &&
+                                  c.rotation_error <= options.rotation_tolerance &&
+                                  c.same_stable_pose;
+}
+
+// The approach: straight along the contact's inward normal until the hand feels the object.
+Status approach(const ExecutionTask& task, SkillRobot& robot, const ExecutionOptions& options,
+                ExecutionResult& result, HandObservation& o, const ExecutionObserver& observer,
+                bool& touched) {
+  touched = false;
+  const Eigen::Isometry3d& X_WO = task.object.X_WO;
+  const Vector3d n_W = X_WO.linear() * task.parameter.contact.n_O;
+  const Vector3d p_WC = X_WO * task.parameter.contact.p_OC;
+  const HfvcCommand command = HfvcCommand::velocity(-options.approach_speed * n_W);
+  PIVOT_RETURN_IF_ERROR(robot.command(command));
+  const double travel = options.standoff + options.approach_overshoot;
+  const double t0 = o.time;
+  while (o.time - t0 < travel / options.approach_speed) {
+    PIVOT_RETURN_IF_ERROR(robot.step());
+    PIVOT_RETURN_IF_ERROR(observe(robot, o));
+    if (observer) {
+      ExecutionStep step;
+      step.approach = true;
+      step.observation = &o;
+      step.command = &command;
+      observer(step);
+    }
+    if (o.wrench_W.head<3>().norm() > options.contact_force) {
+      touched = true;
+      break;
+    }
+  }
+  result.approach_duration = o.time - t0;
+  if (!touched) {
+    result.end = ExecutionEnd::kNoContact;
+    result.reason = "no contact: the hand passed the expected contact by " +
+                    mm(options.approach_overshoot) + " mm without feeling the object";
+    return Status::ok();
+  }
+  // The contact point: the fingertip's surface towards the object, moving with the object.
+  const Vector3d p_W_touch = o.p_WH - robot.hand_radius() * n_W;
+  result.p_OH = o.X_WO.inverse() * p_W_touch;
+  (void)p_WC;
+  return Status::ok();
+}
+
+}  // namespace
+
+std::string approach_obstruction(const ObjectPrimitive& object,
+                                 std::span<const EnvironmentPlane> planes,
+                                 const HfvcParameter& parameter, double r, double patch,
+                                 const ExecutionOptions& options) {
+  const Vector3d d = -(object.X_WO.linear() * parameter.contact.n_O);  // approach direction
+  const Vector3d p_start = object.X_WO * parameter.contact.p_OC - d * (r + options.standoff);
+  for (const EnvironmentPlane& plane : planes) {
+    const Vector3d q = p_start - plane.centre_W;
+    if (std::abs(q.dot(plane.axis_u_W)) > plane.half_size.x() + r + patch ||
+        std::abs(q.dot(plane.axis_v_W)) > plane.half_size.y() + r + patch)
+      continue;
+    // The fingertip's extent towards the plane: its thickness along the approach, the patch's
+    // half side across it (the robot holds one patch edge level, SkillRobot::place_hand).
+    const double c = std::abs(plane.normal_W.dot(d));
+    const double needed = r * c + patch * std::sqrt(std::max(0.0, 1 - c * c)) + options.clearance;
+    const double distance = plane.normal_W.dot(p_start) - plane.offset;
+    if (distance < needed)
+      return std::string("no room for the fingertip: the approach starts ") + mm(distance) +
+             " mm from the " + plane_role_name(plane.role) + " (needs " + mm(needed) + " mm)";
+  }
+  return {};
+}
+
+const char* execution_end_name(ExecutionEnd end) {
+  switch (end) {
+    case ExecutionEnd::kStalled:
+      return "stalled";
+    case ExecutionEnd::kTimeLimit:
+      return "time limit";
+    case ExecutionEnd::kRejected:
+      return "rejected";
+    case ExecutionEnd::kNoContact:
+      return "no contact";
+    case ExecutionEnd::kSynthesisFailed:
+      return "synthesis failed";
+  }
+  return "?";
+}
+
+PoseComparison compare_object_poses(const ObjectPrimitive& object, const Eigen::Isometry3d& X_WA,
+                                    const Eigen::Isometry3d& X_WB) {
+  PoseComparison c;
+  c.position_error = (X_WA.translation() - X_WB.translation()).norm();
+  const Matrix3d R_AB = X_WA.linear().transpose() * X_WB.linear();
+  if (object.type == PrimitiveType::kCuboid) {
+    // The box's proper symmetries: identity and the half turns about its axes.
+    double best = M_PI;
+    for (const Vector3d& s :
+         {Vector3d(1, 1, 1), Vector3d(1, -1, -1), Vector3d(-1, 1, -1), Vector3d(-1, -1, 1)}) {
+      const Eigen::AngleAxisd aa(R_AB * s.asDiagonal().toDenseMatrix());
+      best = std::min(best, std::abs(aa.angle()));
+    }
+    c.rotation_error = best;
+  } else {
+    const double cosine =
+        std::clamp(std::abs(X_WA.linear().col(2).dot(X_WB.linear().col(2))), 0.0, 1.0);
+    c.rotation_error = std::acos(cosine);
+  }
+  const std::vector<Vector3d> points = primitive_support_points(object);
+  for (const Vector3d& p : points) c.add += (X_WA * p - X_WB * p).norm();
+  c.add /= static_cast<double>(points.size());
+  // Stable pose: the axis that points up (either way) for a cuboid; standing or lying else.
+  const int a = stable_pose(object, X_WA), b = stable_pose(object, X_WB);
+  c.same_stable_pose = object.type == PrimitiveType::kCuboid ? a / 2 == b / 2 : a == b;
+  return c;
+}
+
+Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const ExecutionOptions& options,
+                    HfvcSynthesizer& synthesizer, ExecutionResult& result,
+                    const ExecutionObserver& observer) {
+  result = ExecutionResult{};
+  const HfvcParameter& parameter = task.parameter;
+  if (!task.object.X_WO.matrix().allFinite() || !parameter.subgoal.X_WO.matrix().allFinite() ||
+      !parameter.contact.p_OC.allFinite() || !parameter.contact.n_O.allFinite())
+    return Status::error("HFVC execution: non-finite object pose, subgoal or contact point");
+  if (task.planes.empty()) return Status::error("HFVC execution: no environment planes");
+  HandObservation o;
+  PIVOT_RETURN_IF_ERROR(observe(robot, o));
+  const double t_start = o.time;
+  result.X_WO_start = o.X_WO;
+  result.X_WO_reached = o.X_WO;
+
+  // Where the approach starts; a face against the floor or a wall leaves no room there.
+  const Eigen::Isometry3d& X_WO = task.object.X_WO;
+  const Vector3d n_W = X_WO.linear() * parameter.contact.n_O;
+  const double r = robot.hand_radius();
+  const Vector3d p_start = X_WO * parameter.contact.p_OC + n_W * (r + options.standoff);
+  result.reason = approach_obstruction(task.object, task.planes, parameter, r,
+                                       robot.hand_patch_half_size(), options);
+  if (!result.reason.empty()) {
+    result.end = ExecutionEnd::kRejected;
+    finish(task, o.X_WO, 0.0, options, result);
+    return Status::ok();
+  }
+  if (const Status placed = robot.place_hand(p_start, -n_W); !placed.is_ok()) {
+    result.end = ExecutionEnd::kRejected;
+    result.reason = "the hand cannot reach the approach start: " + placed.message();
+    finish(task, o.X_WO, 0.0, options, result);
+    return Status::ok();
+  }
+  PIVOT_RETURN_IF_ERROR(observe(robot, o));
+
+  bool touched = false;
+  PIVOT_RETURN_IF_ERROR(approach(task, robot, options, result, o, observer, touched));
+  if (!touched) {
+    finish(task, o.X_WO, o.time - t_start, options, result);
+    return Status::ok();
+  }
+
+  // The contact mode, fixed for the skill, from the pose at contact and the subgoal.
+  PIVOT_RETURN_IF_ERROR(find_environment_contacts(task.object, o.X_WO, parameter.subgoal.X_WO,
+                                                  task.planes, options.modes, result.contacts));
+  HfvcTask hfvc_task;
+  hfvc_task.object = task.object;
+  hfvc_task.mass = task.mass;
+  hfvc_task.contacts = result.contacts;
+  hfvc_task.p_OH = result.p_OH;
+  hfvc_task.n_OH = -parameter.contact.n_O;
+  hfvc_task.X_WG = parameter.subgoal.X_WO;
+  hfvc_task.hand_patch_half_size = robot.hand_patch_half_size();
+  PIVOT_RETURN_IF_ERROR(synthesizer.set_task(hfvc_task));
+
+  // The loop: synthesise, command, step, until the errors stop improving.
+  const double t_hfvc = o.time;
+  double best_position = std::numeric_limits<double>::infinity(), best_rotation = best_position;
+  double last_improvement = o.time;
+  int failures_in_a_row = 0;
+  HfvcCommand command;
+  HfvcStepReport report;
+  result.end = ExecutionEnd::kTimeLimit;
+  while (o.time - t_hfvc < options.time_limit) {
+    const Status synthesis = synthesizer.synthesize(o.X_WO, command, report);
+    if (!synthesis.is_ok()) {
+      ++result.synthesis_failures;
+      if (++failures_in_a_row > options.max_synthesis_failures) {
+        result.end = ExecutionEnd::kSynthesisFailed;
+        result.reason = "synthesis failed " + std::to_string(failures_in_a_row) +
+                        " steps in a row: " + synthesis.message();
+        break;
+      }
+    } else {
+      failures_in_a_row = 0;
+    }
+    result.force_controlled_steps += report.n_force;
+    if (observer) {
+      ExecutionStep step;
+      step.observation = &o;
+      step.command = &command;
+      step.report = &report;
+      step.synthesis = &synthesis;
+      observer(step);
+    }
+    // The termination rule (B.3): neither error has improved (by more than the noise floor)
+    // on its value at the last improvement for stall_time.
+    if (report.position_error < best_position - options.position_improvement) {
+      best_position = report.position_error;
+      last_improvement = o.time;
+    }
+    if (report.rotation_error < best_rotation - options.rotation_improvement) {
+      best_rotation = report.rotation_error;
+      last_improvement = o.time;
+    }
+    if (o.time - t_hfvc < options.termination_grace) last_improvement = o.time;
+    if (o.time - last_improvement > options.stall_time + 1e-9) {
+      result.end = ExecutionEnd::kStalled;
+      result.reason = "neither error improved for " + std::to_string(options.stall_time) + " s";
+      break;
+    }
+    PIVOT_RETURN_IF_ERROR(robot.command(command));
+    PIVOT_RETURN_IF_ERROR(robot.step());
+    PIVOT_RETURN_IF_ERROR(observe(robot, o));
+    ++result.control_steps;
+  }
+  if (result.end == ExecutionEnd::kTimeLimit)
+    result.reason = "time limit of " + std::to_string(options.time_limit) + " s";
+  finish(task, o.X_WO, o.time - t_start, options, result);
+  return Status::ok();
+}
+
+}  // namespace pivot

@@ -1,0 +1,463 @@
+// The shelf front end of HFVC synthesis (hfvc_shelf.hpp).
+#include "pivot/hfvc_shelf.hpp"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "ipopt_qp.hpp"
+
+namespace pivot {
+namespace {
+
+using Eigen::Matrix3d;
+using Eigen::MatrixXd;
+using Eigen::Vector3d;
+using Eigen::VectorXd;
+using logs::Status;
+
+constexpr double kSlackWeight = 1e7;        // per (N or N·m)² of balance residual
+constexpr double kBalanceTolerance = 1e-3;  // N or N·m
+
+Matrix3d skew(const Vector3d& p) {
+  Matrix3d S;
+  S << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+  return S;
+}
+
+bool finite_pose(const Eigen::Isometry3d& X) { return X.matrix().allFinite(); }
+
+}  // namespace
+
+std::vector<Vector3d> primitive_support_points(const ObjectPrimitive& object) {
+  std::vector<Vector3d> points;
+  const Vector3d h = 0.5 * object.dimensions;
+  if (object.type == PrimitiveType::kCuboid) {
+    for (int i = 0; i < 8; ++i)
+      points.emplace_back((i & 1 ? 1 : -1) * h.x(), (i & 2 ? 1 : -1) * h.y(),
+                          (i & 4 ? 1 : -1) * h.z());
+  } else {
+    for (int rim = 0; rim < 2; ++rim)
+      for (int k = 0; k < 8; ++k) {
+        const double a = k * M_PI / 4.0;
+        points.emplace_back(h.x() * std::cos(a), h.x() * std::sin(a), rim ? h.z() : -h.z());
+      }
+  }
+  return points;
+}
+
+namespace {
+
+bool inside_patch(const EnvironmentPlane& plane, const Vector3d& p_W, double margin) {
+  const Vector3d d = p_W - plane.centre_W;
+  return std::abs(d.dot(plane.axis_u_W)) <= plane.half_size.x() + margin &&
+         std::abs(d.dot(plane.axis_v_W)) <= plane.half_size.y() + margin;
+}
+
+// Rotation vector of R (axis × angle).
+Vector3d rotation_log(const Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.axis() * aa.angle();
+}
+
+// Orthonormal basis of the complement of unit vector u (columns), by a Householder QR.
+MatrixXd complement_basis(const VectorXd& u) {
+  Eigen::HouseholderQR<MatrixXd> qr(u);
+  const MatrixXd Q = qr.householderQ() * MatrixXd::Identity(u.size(), u.size());
+  return Q.rightCols(u.size() - 1);
+}
+
+// The inertia of the primitive about its centre, in O, at uniform density.
+Matrix3d primitive_inertia(const ObjectPrimitive& object, double mass) {
+  const Vector3d d = object.dimensions;
+  if (object.type == PrimitiveType::kCuboid) {
+    return (mass / 12.0) * Vector3d(d.y() * d.y() + d.z() * d.z(), d.x() * d.x() + d.z() * d.z(),
+                                    d.x() * d.x() + d.y() * d.y())
+                               .asDiagonal();
+  }
+  const double r = 0.5 * d.x(), h = d.z();
+  const double lateral = mass * (3 * r * r + h * h) / 12.0;
+  return Vector3d(lateral, lateral, 0.5 * mass * r * r).asDiagonal();
+}
+
+}  // namespace
+
+Vector3d contact_position(const EnvironmentContact& c, const Eigen::Isometry3d& X_WO) {
+  if (c.mode != ContactMode::kSliding) return c.p_W;
+  const Vector3d p = X_WO * c.p_O;
+  return p - c.n_W * c.n_W.dot(p - c.p_W);
+}
+
+const char* contact_mode_name(ContactMode mode) {
+  switch (mode) {
+    case ContactMode::kSticking:
+      return "sticking";
+    case ContactMode::kSliding:
+      return "sliding";
+    case ContactMode::kSeparating:
+      return "separating";
+  }
+  return "?";
+}
+
+Status find_environment_contacts(const ObjectPrimitive& object, const Eigen::Isometry3d& X_WO,
+                                 const Eigen::Isometry3d& X_WG,
+                                 std::span<const EnvironmentPlane> planes,
+                                 const ContactModeOptions& options,
+                                 std::vector<EnvironmentContact>& out) {
+  out.clear();
+  if (!finite_pose(X_WO) || !finite_pose(X_WG))
+    return Status::error("environment contacts: non-finite object or subgoal pose");
+  if (planes.empty()) return Status::error("environment contacts: no environment planes");
+  const double margin = object.dimensions.maxCoeff();
+  for (const Vector3d& p_O : primitive_support_points(object)) {
+    const Vector3d p_W = X_WO * p_O, p_WG = X_WG * p_O;
+    for (std::size_t i = 0; i < planes.size(); ++i) {
+      const EnvironmentPlane& plane = planes[i];
+      const double d = plane.normal_W.dot(p_W) - plane.offset;
+      if (std::abs(d) > options.contact_distance || !inside_patch(plane, p_W, margin)) continue;
+      EnvironmentContact c;
+      c.p_W = p_W - d * plane.normal_W;
+      c.p_O = p_O;
+      c.n_W = plane.normal_W;
+      c.mu = plane.role == PlaneRole::kFloor ? options.floor_friction : options.wall_friction;
+      c.plane = static_cast<int>(i);
+      // The mode: where the same material point is at the subgoal.
+      const double d_goal = plane.normal_W.dot(p_WG) - plane.offset;
+      Vector3d t = p_WG - p_W;
+      t -= plane.normal_W * plane.normal_W.dot(t);
+      if (d_goal > options.separation_distance) {
+        c.mode = ContactMode::kSeparating;
+      } else if (t.norm() > options.sliding_distance) {
+        c.mode = ContactMode::kSliding;
+        c.slide_W = t.normalized();
+      } else {
+        c.mode = ContactMode::kSticking;
+      }
+      out.push_back(c);
+    }
+  }
+  return Status::ok();
+}
+
+HfvcSynthesizer::HfvcSynthesizer(HfvcOptions options)
+    : options_(options),
+      velocity_qp_(std::make_unique<internal::IpoptQp>()),
+      force_qp_(std::make_unique<internal::IpoptQp>()) {}
+HfvcSynthesizer::~HfvcSynthesizer() = default;
+HfvcSynthesizer::HfvcSynthesizer(HfvcSynthesizer&&) noexcept = default;
+HfvcSynthesizer& HfvcSynthesizer::operator=(HfvcSynthesizer&&) noexcept = default;
+
+Status HfvcSynthesizer::set_task(const HfvcTask& task) {
+  has_task_ = false;
+  if (!(task.mass > 0) || !std::isfinite(task.mass))
+    return Status::error("HFVC task: object mass must be positive, got " +
+                         std::to_string(task.mass));
+  if (!task.object.dimensions.allFinite() || !(task.object.dimensions.minCoeff() > 0))
+    return Status::error("HFVC task: object dimensions must be positive and finite");
+  if (!task.p_OH.allFinite() || !task.n_OH.allFinite())
+    return Status::error("HFVC task: the hand contact point and normal must be finite");
+  if (std::abs(task.n_OH.norm() - 1.0) > 1e-6)
+    return Status::error("HFVC task: the hand contact normal n_OH must be a unit vector");
+  if (!finite_pose(task.X_WG)) return Status::error("HFVC task: non-finite subgoal pose");
+  if (!(task.hand_patch_half_size >= 0) || !std::isfinite(task.hand_patch_half_size))
+    return Status::error("HFVC task: hand_patch_half_size must be non-negative");
+  for (const EnvironmentContact& c : task.contacts)
+    if (!c.p_W.allFinite() || !c.p_O.allFinite() || !c.n_W.allFinite() || !c.slide_W.allFinite() ||
+        !(c.mu >= 0) || !std::isfinite(c.mu) || std::abs(c.n_W.norm() - 1.0) > 1e-6)
+      return Status::error(
+          "HFVC task: an environment contact is not finite (or its normal is not a unit vector)");
+  mass_ = task.mass;
+  inertia_O_ = primitive_inertia(task.object, task.mass);
+  length_ = 0.5 * task.object.dimensions.norm();
+  contacts_ = task.contacts;
+  p_OH_ = task.p_OH;
+  n_OH_ = task.n_OH;
+  X_WG_ = task.X_WG;
+  patch_ = task.hand_patch_half_size;
+  has_task_ = true;
+  return Status::ok();
+}
+
+// Step 1: min ‖v_o − v_des‖²_W + ε‖v_h‖² s.t. the mode's velocity constraints, x = [v_o; v_h].
+Status HfvcSynthesizer::velocity_step(const Eigen::Isometry3d& X_WO, HfvcStepReport& report) {
+  const Vector3d p_WO = X_WO.translation();
+  // The desired object twist: straight to the subgoal in unit time.
+  report.V_WO_desired.head<3>() = X_WG_.translation() - p_WO;
+  report.V_WO_desired.tail<3>() = rotation_log(X_WG_.linear() * X_WO.linear().transpose());
+  report.position_error = report.V_WO_desired.head<3>().norm();
+  report.rotation_error = report.V_WO_desired.tail<3>().norm();
+
+  // Constraint rows: sticking contacts 3, sliding 1 (normal), the hand's sticking point 3.
+  MatrixXd A(3 * contacts_.size() + 6, 12);
+  int rows = 0;
+  for (const EnvironmentContact& c : contacts_) {
+    if (c.mode == ContactMode::kSeparating) continue;
+    Eigen::Matrix<double, 3, 6> J;
+    J << Matrix3d::Identity(), -skew(contact_position(c, X_WO) - p_WO);
+    if (c.mode == ContactMode::kSticking) {
+      A.block(rows, 0, 3, 12) << J, Eigen::Matrix<double, 3, 6>::Zero();
+      rows += 3;
+    } else {
+      A.block(rows, 0, 1, 12) << c.n_W.transpose() * J, Eigen::Matrix<double, 1, 6>::Zero();
+      rows += 1;
+    }
+  }
+  const Vector3d r_h = X_WO.linear() * p_OH_;
+  A.block(rows, 0, 3, 12) << Matrix3d::Identity(), -skew(r_h), -Matrix3d::Identity(),
+      Matrix3d::Zero();
+  rows += 3;
+  if (patch_ > 0) {
+    // A sticking patch also turns the hand with the object.
+    A.block(rows, 0, 3, 12) << Matrix3d::Zero(), Matrix3d::Identity(), Matrix3d::Zero(),
+        -Matrix3d::Identity();
+    rows += 3;
+  }
+  // Independent rows only (redundant contacts would leave Ipopt too few degrees of freedom).
+  Eigen::JacobiSVD<MatrixXd> svd(A.topRows(rows), Eigen::ComputeFullV);
+  svd.setThreshold(1e-10);
+  const int rank = static_cast<int>(svd.rank());
+  const MatrixXd V = svd.matrixV();
+
+  VectorXd w(12);
+  const double L2 = length_ * length_;
+  w << 1, 1, 1, L2, L2, L2, VectorXd::Constant(6, options_.hand_regularisation);
+  VectorXd x;
+  if (options_.velocity_step_by_ipopt) {
+    internal::QpProblem qp;
+    qp.resize(12, rank);
+    qp.H.diagonal() = 2 * w;
+    qp.g.head<6>() = -2 * w.head<6>().cwiseProduct(report.V_WO_desired);
+    qp.C = V.leftCols(rank).transpose();
+    qp.C = qp.C.unaryExpr([](double v) { return std::abs(v) < 1e-14 ? 0.0 : v; });
+    qp.c_lower.setZero();
+    qp.c_upper.setZero();
+    internal::QpResult result;
+    velocity_qp_->solve(qp, result);
+    report.iterations += result.iterations;
+    if (!result.converged)
+      return Status::error("HFVC velocity step: Ipopt did not converge: " + result.status);
+    x = result.x;
+  } else {
+    // x = Z z over the constraints' null space Z; the reduced Hessian is positive definite.
+    const MatrixXd Z = V.rightCols(12 - rank);
+    VectorXd g = VectorXd::Zero(12);
+    g.head<6>() = -w.head<6>().cwiseProduct(report.V_WO_desired);
+    const MatrixXd H = Z.transpose() * w.asDiagonal() * Z;
+    x = Z * H.ldlt().solve(-Z.transpose() * g);
+  }
+  report.V_WO = x.head<6>();
+  report.V_WH = x.tail<6>();
+
+  // Scale to the speed limits, ramping down near the subgoal.
+  const double ramp = std::min(1.0, std::max(report.position_error / options_.slow_distance,
+                                             report.rotation_error / options_.slow_angle));
+  double s = std::numeric_limits<double>::infinity();
+  const double v_lin = report.V_WH.head<3>().norm(), v_ang = report.V_WH.tail<3>().norm();
+  if (v_lin > 1e-12) s = std::min(s, options_.max_hand_speed / v_lin);
+  if (v_ang > 1e-12) s = std::min(s, options_.max_hand_angular_speed / v_ang);
+  report.scale = std::isfinite(s) ? s * ramp : 0.0;
+  report.V_WO *= report.scale;
+  report.V_WH *= report.scale;
+  return Status::ok();
+}
+
+// Step 3: min Σ‖λ_i − f_des n_i‖² + ‖λ_h‖² + w‖α‖² under friction pyramids, the object's
+// quasi-dynamic balance with acceleration Σ α_k d_k, and the hand's normal-force floor.
+Status HfvcSynthesizer::force_step(const Eigen::Isometry3d& X_WO, HfvcStepReport& report) {
+  const Vector3d p_WO = X_WO.translation();
+  const Matrix3d R = X_WO.linear();
+  const int P = options_.pyramid_sides;
+  std::vector<const EnvironmentContact*> active;
+  for (const EnvironmentContact& c : contacts_)
+    if (c.mode != ContactMode::kSeparating) active.push_back(&c);
+  const int k = static_cast<int>(active.size());
+
+  // Acceleration generators: a cone around the object's twist, in the metric that weighs
+  // rotation by the object's size.
+  std::vector<Vector6d> generators;
+  Vector6d scale;
+  scale << 1, 1, 1, length_, length_, length_;
+  const Vector6d y = report.V_WO.cwiseProduct(scale);
+  if (y.norm() > 1e-9) {
+    const Vector6d u = y.normalized();
+    const MatrixXd B = complement_basis(u);
+    generators.push_back(u.cwiseQuotient(scale));
+    const double t = std::tan(options_.acceleration_cone);
+    for (int j = 0; j < 5; ++j)
+      for (double sign : {1.0, -1.0})
+        generators.push_back((u + sign * t * B.col(j)).normalized().cwiseQuotient(scale));
+  }
+  const int G = static_cast<int>(generators.size());
+  // The hand's contact points: the point itself, or the patch's four corners.
+  const Vector3d r_h = R * p_OH_, n_h = R * n_OH_;
+  std::vector<Vector3d> hand_points{r_h};
+  if (patch_ > 0) {
+    const Eigen::Matrix<double, 3, 2> T = complement_basis(n_h);
+    hand_points.clear();
+    for (double a : {-patch_, patch_})
+      for (double b : {-patch_, patch_}) hand_points.push_back(r_h + a * T.col(0) + b * T.col(1));
+  }
+  const int np = static_cast<int>(hand_points.size());
+  // Variables: forces, acceleration weights, and six slacks on the balance (elastic mode), so
+  // that Ipopt answers quickly also when no force balances the object; a slack left above
+  // kBalanceTolerance is reported as an infeasible step.
+  const int n = 3 * (k + np) + G + 6;
+  int m = 6;
+  for (const EnvironmentContact* c : active) m += c->mode == ContactMode::kSticking ? P : 3;
+  m += np * P + 1;
+
+  internal::QpProblem qp;
+  qp.resize(n, m);
+  qp.H.diagonal().head(3 * (k + np)).setConstant(2.0);
+  qp.H.diagonal().segment(3 * (k + np), G).setConstant(2e-3);
+  qp.H.diagonal().tail(6).setConstant(2.0 * kSlackWeight);
+  qp.C.block(0, n - 6, 6, 6).setIdentity();
+  const int h = 3 * k;  // the hand's force columns
+  // Balance rows 0..5.
+  const Matrix3d I_W = R * inertia_O_ * R.transpose();
+  for (int i = 0; i < k; ++i) {
+    qp.C.block(0, 3 * i, 3, 3).setIdentity();
+    qp.C.block(3, 3 * i, 3, 3) = skew(contact_position(*active[i], X_WO) - p_WO);
+    qp.g.segment<3>(3 * i) = -2.0 * options_.desired_normal_force * active[i]->n_W;
+  }
+  for (int j = 0; j < np; ++j) {
+    qp.C.block(0, h + 3 * j, 3, 3).setIdentity();
+    qp.C.block(3, h + 3 * j, 3, 3) = skew(hand_points[j]);
+  }
+  const int a0 = h + 3 * np;  // the acceleration generators' columns
+  for (int j = 0; j < G; ++j) {
+    qp.C.block(0, a0 + j, 3, 1) = -mass_ * generators[j].head<3>();
+    qp.C.block(3, a0 + j, 3, 1) = -I_W * generators[j].tail<3>();
+  }
+  qp.c_lower.head<3>() = Vector3d(0, 0, mass_ * options_.gravity);
+  qp.c_upper.head<3>() = qp.c_lower.head<3>();
+  qp.c_lower.segment<3>(3).setZero();
+  qp.c_upper.segment<3>(3).setZero();
+
+  // Friction: a pyramid inscribed in each sticking cone; sliding forces oppose the slip.
+  int row = 6;
+  auto pyramid = [&](int col, const Vector3d& n_W, double mu) {
+    const Eigen::Matrix<double, 3, 2> T = complement_basis(n_W);
+    for (int j = 0; j < P; ++j) {
+      const double a = 2 * M_PI * j / P;
+      const Vector3d d = T.col(0) * std::cos(a) + T.col(1) * std::sin(a);
+      qp.C.block(row, col, 1, 3) = (d - mu * std::cos(M_PI / P) * n_W).transpose();
+      qp.c_upper(row++) = 0.0;
+    }
+  };
+  for (int i = 0; i < k; ++i) {
+    const EnvironmentContact& c = *active[i];
+    if (c.mode == ContactMode::kSticking) {
+      pyramid(3 * i, c.n_W, c.mu);
+      continue;
+    }
+    // The slip direction under the chosen twist, or the planned one when it barely moves.
+    Vector3d slip =
+        report.V_WO.head<3>() + report.V_WO.tail<3>().cross(contact_position(c, X_WO) - p_WO);
+    slip -= c.n_W * c.n_W.dot(slip);
+    const Vector3d s = slip.norm() > 1e-6 ? slip.normalized() : c.slide_W;
+    const Eigen::Matrix<double, 3, 2> T = complement_basis(c.n_W);
+    for (int j = 0; j < 2; ++j) {
+      qp.C.block(row, 3 * i, 1, 3) = (T.col(j) + c.mu * T.col(j).dot(s) * c.n_W).transpose();
+      qp.c_lower(row) = 0.0;
+      qp.c_upper(row++) = 0.0;
+    }
+    qp.C.block(row, 3 * i, 1, 3) = c.n_W.transpose();
+    qp.c_lower(row++) = 0.0;
+  }
+  for (int j = 0; j < np; ++j) {
+    pyramid(h + 3 * j, n_h, options_.hand_friction);
+    qp.C.block(row, h + 3 * j, 1, 3) = n_h.transpose();  // the total normal force's floor
+  }
+  qp.c_lower(row++) = options_.min_hand_normal_force;
+  qp.x_lower.segment(a0, G).setZero();
+  qp.x_upper.segment(a0, G).setConstant(options_.max_acceleration);
+  qp.C = qp.C.unaryExpr([](double v) { return std::abs(v) < 1e-14 ? 0.0 : v; });
+
+  internal::QpResult result;
+  force_qp_->solve(qp, result);
+  report.iterations += result.iterations;
+  report.solver_status = result.status;
+  if (result.x.size() == n) {
+    report.lambda = result.x.head(3 * (k + np));
+    report.kkt_stationarity = internal::qp_stationarity(qp, result);
+    report.max_violation = internal::qp_violation(qp, result.x);
+    // The hand's wrench about its contact point, along the force direction.
+    Vector6d w = Vector6d::Zero();
+    for (int j = 0; j < np; ++j) {
+      const Vector3d f = result.x.segment<3>(h + 3 * j);
+      w.head<3>() += f;
+      w.tail<3>() += (hand_points[j] - r_h).cross(f);
+    }
+    report.force_magnitude = report.force_direction.dot(w);
+  }
+  if (!result.converged) return Status::error("HFVC force QP: " + result.status);
+  const double residual = result.x.tail(6).cwiseAbs().maxCoeff();
+  if (residual > kBalanceTolerance) {
+    report.solver_status = "infeasible: no contact forces balance the object (residual " +
+                           std::to_string(residual) + ")";
+    return Status::error("HFVC force QP " + report.solver_status);
+  }
+  return Status::ok();
+}
+
+Status HfvcSynthesizer::synthesize(const Eigen::Isometry3d& X_WO, HfvcCommand& command,
+                                   HfvcStepReport& report) {
+  if (!has_task_) return Status::error("HFVC: synthesize() before set_task()");
+  if (!finite_pose(X_WO)) return Status::error("HFVC: non-finite object pose");
+  report = HfvcStepReport{};
+  if (Status v = velocity_step(X_WO, report); !v.is_ok()) {
+    command = HfvcCommand{};  // hold still
+    return v;
+  }
+
+  // Step 2: the force direction, closest to the contact normal and orthogonal to the velocity.
+  // It is a pure force (no torque): the normal with its component along the hand's linear
+  // velocity removed, which is then orthogonal to the whole twist whatever its rotation (and
+  // keeps metres and radians from being compared).
+  Vector6d n6 = Vector6d::Zero();
+  n6.head<3>() = X_WO.linear() * n_OH_;
+  const double speed = report.V_WH.head<3>().norm();
+  Vector6d t = n6;
+  if (speed > 1e-12) {
+    const Vector3d v = report.V_WH.head<3>() / speed;
+    t.head<3>() -= n6.head<3>().dot(v) * v;
+  }
+  const double sine = t.norm();
+  command = HfvcCommand{};
+  if (sine < options_.parallel_tolerance) {
+    // Pushing along the normal: velocity control in all six directions.
+    command.n_velocity = 6;
+    command.T.setIdentity();
+    command.eta = report.V_WH;
+    return Status::ok();
+  }
+  report.n_force = 1;
+  report.force_direction = t.normalized();
+  const MatrixXd B = complement_basis(report.force_direction);
+  command.n_velocity = 5;
+  command.T.topRows<5>() = B.transpose();
+  command.T.row(5) = report.force_direction.transpose();
+  command.eta.head<5>() = B.transpose() * report.V_WH;
+
+  // Step 3: the force magnitude. When no force balances the object the least-violating one is
+  // commanded (and the step reported failed); when Ipopt fails, pure velocity control.
+  const Status force = force_step(X_WO, report);
+  if (!force.is_ok() && report.solver_status.rfind("infeasible:", 0) == 0) {
+    command.eta(5) = report.force_magnitude;
+    return force;
+  }
+  if (!force.is_ok()) {
+    command.n_velocity = 6;
+    command.T.setIdentity();
+    command.eta = report.V_WH;
+    report.n_force = 0;
+    return force;
+  }
+  command.eta(5) = report.force_magnitude;
+  return Status::ok();
+}
+
+}  // namespace pivot

@@ -1,0 +1,196 @@
+// HFVC skill executions in the contact engine over sampled shelf scenes: executions per minute on
+// --threads threads, and the precondition success ratio and mean ADD (over executions whose
+// precondition held, as the appendix's Figure 8) per parameter type, beside the ways executions
+// ended. Each scene is perceived from its simulated cameras (or taken from its truth with
+// --truth); --per-scene parameters are drawn from its generated ones with a seeded RNG. The arm
+// follows by IK unless --no-arm. See docs/benchmarks.md.
+//
+//   bench_skill [--scenes N] [--per-scene K] [--first-seed S] [--threads T] [--truth] [--no-arm]
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <mutex>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "pivot/hfvc_execution.hpp"
+#include "pivot/perception.hpp"
+#include "pivot/sim/capture.hpp"
+#include "pivot/sim/skill_robot.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using namespace pivot;
+
+struct Options {
+  int scenes = 100, per_scene = 20, threads = 2;
+  std::uint64_t first_seed = 1;
+  bool truth = false, arm = true;
+};
+
+struct Outcome {
+  std::string type;
+  ExecutionEnd end = ExecutionEnd::kRejected;
+  bool satisfied = false;
+  double add = 0.0;
+  double sim_seconds = 0.0;
+  int steps = 0, failures = 0;
+};
+
+// One scene: its parameters, a seeded draw of them, one execution each.
+void run_scene(std::uint64_t seed, const Options& o, std::vector<Outcome>& out, int& skipped) {
+  sim::Scene scene;
+  if (!sim::sample_scene(seed, {}, scene).is_ok()) {
+    ++skipped;
+    return;
+  }
+  if (!o.arm) scene.robot.urdf.clear();
+  ObjectPrimitive object;
+  std::vector<EnvironmentPlane> planes;
+  if (o.truth) {
+    object = sim::true_primitive(scene.objects[0]);
+    planes = sim::shelf_planes(scene.shelf);
+  } else {
+    sim::SceneCapture cap;
+    PerceptionResult r;
+    if (!sim::capture_scene(scene, {}, cap).is_ok() ||
+        !perceive(cap.fused.positions, {}, r).is_ok()) {
+      ++skipped;
+      return;
+    }
+    object = r.object;
+    planes = r.planes;
+  }
+  std::vector<HfvcParameter> parameters;
+  if (!generate_parameters(object, planes, {}, parameters).is_ok() || parameters.empty()) {
+    ++skipped;
+    return;
+  }
+  std::mt19937_64 rng(seed);
+  std::vector<int> order(parameters.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::shuffle(order.begin(), order.end(), rng);
+  HfvcSynthesizer synthesizer;
+  const int n = std::min<int>(o.per_scene, static_cast<int>(order.size()));
+  for (int k = 0; k < n; ++k) {
+    std::unique_ptr<sim::SimSkillRobot> robot;
+    if (!sim::SimSkillRobot::create(scene, {}, robot).is_ok()) continue;
+    robot->set_observed_frame(object.X_WO);
+    ExecutionTask task{object, planes, parameters[order[k]], scene.objects[0].mass};
+    ExecutionResult result;
+    if (!execute_hfvc(task, *robot, {}, synthesizer, result).is_ok()) continue;
+    Outcome x;
+    x.type = parameter_type_name(task.parameter);
+    x.end = result.end;
+    x.satisfied = result.precondition_satisfied;
+    x.add = result.add;
+    x.sim_seconds = result.duration;
+    x.steps = result.control_steps;
+    x.failures = result.synthesis_failures;
+    out.push_back(x);
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const auto next = [&] { return i + 1 < argc ? argv[++i] : "0"; };
+    if (!std::strcmp(argv[i], "--scenes")) {
+      o.scenes = std::atoi(next());
+    } else if (!std::strcmp(argv[i], "--per-scene")) {
+      o.per_scene = std::atoi(next());
+    } else if (!std::strcmp(argv[i], "--first-seed")) {
+      o.first_seed = std::strtoull(next(), nullptr, 10);
+    } else if (!std::strcmp(argv[i], "--threads")) {
+      o.threads = std::max(1, std::atoi(next()));
+    } else if (!std::strcmp(argv[i], "--truth")) {
+      o.truth = true;
+    } else if (!std::strcmp(argv[i], "--no-arm")) {
+      o.arm = false;
+    } else {
+      std::fprintf(stderr,
+                   "usage: bench_skill [--scenes N] [--per-scene K] [--first-seed S] "
+                   "[--threads T] [--truth] [--no-arm]\n");
+      return 2;
+    }
+  }
+  // Scenes are handed out to the threads one at a time; results are merged in seed order.
+  std::vector<std::vector<Outcome>> per_scene(o.scenes);
+  std::atomic<int> next_scene{0}, done{0}, skipped{0};
+  std::mutex print;
+  const bool tty = isatty(2);
+  const auto t0 = Clock::now();
+  auto worker = [&] {
+    for (int s; (s = next_scene++) < o.scenes;) {
+      int skip = 0;
+      run_scene(o.first_seed + s, o, per_scene[s], skip);
+      skipped += skip;
+      const int d = ++done;
+      if (tty) {
+        const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+        std::lock_guard<std::mutex> lock(print);
+        std::fprintf(stderr, "\r%d/%d scenes  %.2f scenes/s  ETA %.0f s   ", d, o.scenes, d / t,
+                     (o.scenes - d) / (d / t));
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 0; t < o.threads; ++t) threads.emplace_back(worker);
+  for (auto& t : threads) t.join();
+  const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
+  if (tty) std::fprintf(stderr, "\n");
+
+  std::vector<Outcome> all;
+  for (const auto& v : per_scene) all.insert(all.end(), v.begin(), v.end());
+  struct Tally {
+    int n = 0, satisfied = 0;
+    double add = 0;
+  };
+  std::map<std::string, Tally> by_type;
+  std::map<std::string, int> by_end;
+  Tally total;
+  double sim_seconds = 0;
+  long steps = 0, failures = 0;
+  for (const Outcome& x : all) {
+    for (Tally* t : {&by_type[x.type], &total}) {
+      ++t->n;
+      if (x.satisfied) ++t->satisfied, t->add += x.add;
+    }
+    ++by_end[execution_end_name(x.end)];
+    sim_seconds += x.sim_seconds;
+    steps += x.steps;
+    failures += x.failures;
+  }
+  std::printf(
+      "%zu executions over %d scenes (%d skipped: no perception or no subgoal), %s, "
+      "arm %s, %d threads\n",
+      all.size(), o.scenes, skipped.load(), o.truth ? "true primitives" : "perceived",
+      o.arm ? "on" : "off", o.threads);
+  std::printf(
+      "wall %.1f s: %.0f executions/min; %.1f simulated s, %ld HFVC steps (%.0f steps/s), "
+      "%ld failed syntheses\n",
+      wall, 60.0 * all.size() / wall, sim_seconds, steps, steps / wall, failures);
+  std::printf("ends:");
+  for (const auto& [end, n] : by_end) std::printf("  %s %d", end.c_str(), n);
+  std::printf("\n%-14s %6s %9s %9s\n", "type", "n", "success", "ADD mm");
+  const auto row = [](const std::string& name, const Tally& t) {
+    std::printf("%-14s %6d %8.1f%% %9.1f\n", name.c_str(), t.n,
+                t.n ? 100.0 * t.satisfied / t.n : 0.0,
+                t.satisfied ? 1e3 * t.add / t.satisfied : 0.0);
+  };
+  for (const auto& [type, t] : by_type) row(type, t);
+  row("all", total);
+  return 0;
+}
