@@ -99,6 +99,16 @@ Status approach(const ExecutionTask& task, SkillRobot& robot, const ExecutionOpt
   return Status::ok();
 }
 
+// A point on the free side of a divider's opposite face is beyond this face, not in it.
+bool beyond_divider(const EnvironmentPlane& face, std::span<const EnvironmentPlane> planes,
+                    const Vector3d& p_W) {
+  for (const EnvironmentPlane& other : planes)
+    if (other.role == PlaneRole::kMiddleWall && other.normal_W.dot(face.normal_W) < -0.9 &&
+        other.normal_W.dot(p_W) - other.offset > 0)
+      return true;
+  return false;
+}
+
 }  // namespace
 
 std::string approach_obstruction(const ObjectPrimitive& object,
@@ -108,6 +118,7 @@ std::string approach_obstruction(const ObjectPrimitive& object,
   const Vector3d d = -(object.X_WO.linear() * parameter.contact.n_O);  // approach direction
   const Vector3d p_start = object.X_WO * parameter.contact.p_OC - d * (r + options.standoff);
   for (const EnvironmentPlane& plane : planes) {
+    if (plane.role == PlaneRole::kMiddleWall && beyond_divider(plane, planes, p_start)) continue;
     const Vector3d q = p_start - plane.centre_W;
     if (std::abs(q.dot(plane.axis_u_W)) > plane.half_size.x() + r + patch ||
         std::abs(q.dot(plane.axis_v_W)) > plane.half_size.y() + r + patch)

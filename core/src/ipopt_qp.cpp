@@ -6,12 +6,21 @@
 #include <IpTNLP.hpp>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <vector>
 
 namespace pivot::internal {
 namespace {
 
 constexpr double kInfinity = 1e19;  // Ipopt's default nlp_upper_bound_inf
+
+// Debian's MUMPS is the sequential build, whose stand-in MPI keeps global state: two solves at
+// once in one process fail ("MPI_PACK_SIZE should not be called"). Solves are serialised here, so
+// pivot is safe to call from several threads; run processes for parallel synthesis.
+std::mutex& ipopt_mutex() {
+  static std::mutex m;
+  return m;
+}
 
 double ipopt_bound(double value) {
   if (!std::isfinite(value)) return value > 0 ? 2 * kInfinity : -2 * kInfinity;
@@ -233,7 +242,13 @@ IpoptQp::IpoptQp(QpOptions options) : impl_(std::make_unique<Impl>()) {
   impl_->tnlp = new QpTnlp();
 }
 
-IpoptQp::~IpoptQp() = default;
+IpoptQp::~IpoptQp() {
+  // Deleting the application ends its MUMPS instance: also under the lock.
+  if (!impl_) return;
+  const std::lock_guard<std::mutex> lock(ipopt_mutex());
+  impl_->tnlp = nullptr;
+  impl_->app = nullptr;
+}
 IpoptQp::IpoptQp(IpoptQp&&) noexcept = default;
 IpoptQp& IpoptQp::operator=(IpoptQp&&) noexcept = default;
 
@@ -255,9 +270,12 @@ void IpoptQp::solve(const QpProblem& problem, QpResult& result) {
   t.c_cols = std::move(c_cols);
   t.warm = same && s.options.warm_start && t.have_solution;
   s.app->Options()->SetStringValue("warm_start_init_point", t.warm ? "yes" : "no");
-  const Ipopt::ApplicationReturnStatus status =
-      same ? s.app->ReOptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(&t))
-           : s.app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(&t));
+  Ipopt::ApplicationReturnStatus status;
+  {
+    const std::lock_guard<std::mutex> lock(ipopt_mutex());
+    status = same ? s.app->ReOptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(&t))
+                  : s.app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(&t));
+  }
   s.solved_once = true;
   s.last_n = n;
   s.last_m = m;

@@ -45,7 +45,8 @@ struct QpOptions {
   bool warm_start = true;
 };
 
-// Owns one IpoptApplication, initialised once. Not copyable; not for two threads at once.
+// Owns one IpoptApplication, initialised once. Not copyable; not for two threads at once (solves of
+// different instances are serialised process-wide: MUMPS' sequential build is not thread-safe).
 class IpoptQp {
  public:
   explicit IpoptQp(QpOptions options = {});

@@ -124,10 +124,31 @@ std::optional<double> plane_depth(const Shape& s, const EnvironmentPlane& plane)
   return depth;
 }
 
+// A divider is a slab between two opposite faces: the shape penetrates it by the overlap of its
+// extent along the face's normal with the slab (a point behind one face but beyond the other is on
+// the divider's far side, free). Nothing when the face has no opposite or the shape is not over it.
+std::optional<double> divider_depth(const Shape& s, const EnvironmentPlane& face,
+                                    std::span<const EnvironmentPlane> planes) {
+  const Eigen::Vector3d& n = face.normal_W;
+  for (const EnvironmentPlane& other : planes) {
+    if (other.role != PlaneRole::kMiddleWall || other.normal_W.dot(n) > -0.9) continue;
+    if (!plane_depth(s, face)) return std::nullopt;  // not over the patch
+    const double lo = n.dot(support_point(s, -n)), hi = n.dot(support_point(s, n));
+    const double slab_lo = -other.offset, slab_hi = face.offset;  // along n
+    return std::min(hi, slab_hi) - std::max(lo, slab_lo);
+  }
+  return std::nullopt;
+}
+
 double penetration(const Shape& s, std::span<const EnvironmentPlane> planes) {
   double worst = -kInf;
   double outside_floor = kInf;  // the centre must be over some floor patch
   for (const EnvironmentPlane& plane : planes) {
+    if (plane.role == PlaneRole::kMiddleWall) {
+      if (const std::optional<double> d = divider_depth(s, plane, planes))
+        worst = std::max(worst, *d);
+      continue;
+    }
     if (const std::optional<double> d = plane_depth(s, plane)) worst = std::max(worst, *d);
     if (plane.role == PlaneRole::kFloor)
       outside_floor = std::min(outside_floor, outside_patch(plane, s.p_WO));
@@ -238,7 +259,9 @@ bool push_back_from_walls(Shape& s, const Eigen::Vector3d& d,
     if (plane.role == PlaneRole::kFloor) continue;
     const double facing = -plane.normal_W.dot(d);  // how much moving along -d leaves the wall
     if (facing < 0.1) continue;
-    const std::optional<double> depth = plane_depth(s, plane);
+    const std::optional<double> depth = plane.role == PlaneRole::kMiddleWall
+                                            ? divider_depth(s, plane, planes)
+                                            : plane_depth(s, plane);
     if (depth && *depth > 0.0) shift = std::max(shift, *depth / facing);
   }
   if (shift <= 0.0) return false;

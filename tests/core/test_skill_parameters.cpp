@@ -510,6 +510,35 @@ TEST(SkillParameters, ParametersAndTypeNames) {
   EXPECT_EQ(name(13, 3), "front-topple");  // tipped against the back wall
 }
 
+TEST(SkillParameters, ADividerIsASlabNotAHalfSpace) {
+  // A middle wall 15 mm thick at x = 0: a box left of it is behind the divider's right face, which
+  // must not count as penetrating it; moves into the slab must.
+  const Eigen::Isometry3d X_WS = shelf_pose(0.0);
+  std::vector<EnvironmentPlane> planes = make_shelf(X_WS);
+  const Eigen::Vector3d X = Eigen::Vector3d::UnitX(), Y = Eigen::Vector3d::UnitY(),
+                        Z = Eigen::Vector3d::UnitZ();
+  planes.push_back(plane_S(PlaneRole::kMiddleWall, -X, {-0.0075, 0, kHalfHeight}, Y, Z, kHalfDepth,
+                           kHalfHeight, X_WS));
+  planes.push_back(plane_S(PlaneRole::kMiddleWall, X, {0.0075, 0, kHalfHeight}, Y, Z, kHalfDepth,
+                           kHalfHeight, X_WS));
+  const ObjectPrimitive box = make_box(-0.07, 0.0);  // 6 cm wide: its right face at x = −0.04
+  EXPECT_NEAR(environment_penetration(box, box.X_WO, planes), 0.0, 1e-12);  // resting on the floor
+  Eigen::Isometry3d X_WO = box.X_WO;
+  X_WO.translation().x() = 0.0;                                           // straddling it
+  EXPECT_NEAR(environment_penetration(box, X_WO, planes), 0.015, 1e-12);  // the whole slab
+  X_WO.translation().x() = -0.0375 + 0.01;                                // 1 cm into the divider
+  EXPECT_NEAR(environment_penetration(box, X_WO, planes), 0.01, 1e-12);
+  std::vector<Subgoal> subgoals;
+  ASSERT_TRUE(generate_subgoals(box, planes, ParameterOptions{}, subgoals).is_ok());
+  bool has_minus_x = false, has_plus_x = false;
+  for (const Subgoal& g : subgoals) {
+    has_minus_x |= g.slot == 4;
+    has_plus_x |= g.slot == 1;
+  }
+  EXPECT_TRUE(has_minus_x);  // away from the divider
+  EXPECT_FALSE(has_plus_x);  // 6 cm to the right runs into it
+}
+
 TEST(SkillParameters, StablePoseLabels) {
   ObjectPrimitive box = make_box(0, 0);
   EXPECT_EQ(stable_pose(box, box.X_WO), 4);  // +z up

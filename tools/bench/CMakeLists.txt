@@ -40,5 +40,5 @@ target_include_directories(bench_hfvc PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 pivot_target_defaults(bench_hfvc)
 
 add_executable(bench_skill bench_skill.cpp)  # HFVC skill executions per minute, success per type
-target_link_libraries(bench_skill PRIVATE pivot_sim pivot_core Threads::Threads)
+target_link_libraries(bench_skill PRIVATE pivot_sim pivot_core)
 pivot_target_defaults(bench_skill)

@@ -1,8 +1,12 @@
 // HFVC synthesis time per control step: the two published generic cases (FACTS.md) solved
 // repeatedly by one HfvcSolver (Ipopt warm-started through ReOptimizeTNLP), and cold (a fresh
-// solver per call). Median and p99 over --calls calls each, one core. See docs/benchmarks.md.
+// solver per call); and shelf problems through HfvcSynthesizer::synthesize at poses along the
+// motion (a box tipped over its back edge by a patch high on its front face; a box pushed on a
+// face turned 20° from the motion, which takes the hybrid path). Median and p99 over --calls
+// calls each, one core. See docs/benchmarks.md.
 //
 //   bench_hfvc [--calls N]
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -14,6 +18,7 @@
 
 #include "core/hfvc_cases.hpp"
 #include "pivot/hfvc.hpp"
+#include "pivot/hfvc_shelf.hpp"
 
 namespace {
 
@@ -47,6 +52,75 @@ void run(const char* name, const pivot::HfvcProblem& problem, int calls, bool re
               double(iterations) / calls, failures);
 }
 
+pivot::EnvironmentPlane floor_plane() {
+  pivot::EnvironmentPlane p;
+  p.normal_W = Eigen::Vector3d::UnitZ();
+  p.centre_W = Eigen::Vector3d(0, 0.1, 0);
+  p.half_size = Eigen::Vector2d(0.24, 0.1);
+  return p;
+}
+
+// A 5 × 5 × 10 cm, 0.3 kg box standing at y = 0.04, tipped about its back bottom edge
+// (tip = true), or a 6 × 5 × 5 cm box turned 20° about z pushed 5 cm along +y.
+pivot::HfvcTask shelf_task(bool tip, Eigen::Isometry3d& X_WO) {
+  using Eigen::Vector3d;
+  pivot::HfvcTask task;
+  task.object.type = pivot::PrimitiveType::kCuboid;
+  task.object.dimensions = tip ? Vector3d(0.05, 0.05, 0.10) : Vector3d(0.06, 0.05, 0.05);
+  X_WO = Eigen::Isometry3d::Identity();
+  X_WO.translation() = Vector3d(0, 0.04, task.object.dimensions.z() / 2);
+  if (!tip) X_WO.linear() = Eigen::AngleAxisd(0.35, Vector3d::UnitZ()).toRotationMatrix();
+  task.object.X_WO = X_WO;
+  task.mass = tip ? 0.3 : 0.2;
+  Eigen::Isometry3d X_WG = X_WO;
+  if (tip) {
+    const Vector3d edge(0, 0.065, 0);  // rotate 90° about x through the back bottom edge
+    X_WG = Eigen::Translation3d(edge) * Eigen::AngleAxisd(-M_PI / 2, Vector3d::UnitX()) *
+           Eigen::Translation3d(-edge) * X_WO;
+  } else {
+    X_WG.translation().y() += 0.05;
+  }
+  task.X_WG = X_WG;
+  const std::vector<pivot::EnvironmentPlane> planes{floor_plane()};
+  if (!pivot::find_environment_contacts(task.object, X_WO, X_WG, planes, {}, task.contacts).is_ok())
+    std::abort();
+  task.p_OH = tip ? Vector3d(0, -0.025, 0.025) : Vector3d(0.015, -0.025, -0.0125);
+  task.n_OH = Vector3d::UnitY();
+  task.hand_patch_half_size = 0.01;
+  return task;
+}
+
+void run_shelf(const char* name, bool tip, int calls) {
+  Eigen::Isometry3d X_WO;
+  const pivot::HfvcTask task = shelf_task(tip, X_WO);
+  pivot::HfvcSynthesizer synthesizer;
+  if (!synthesizer.set_task(task).is_ok()) std::abort();
+  pivot::HfvcCommand command;
+  pivot::HfvcStepReport report;
+  std::vector<double> us;
+  int failures = 0, force_steps = 0, iterations = 0;
+  for (int i = 0; i < calls; ++i) {
+    // Poses along the first part of the motion, so that every call differs.
+    const double s = 0.3 * (i % 100) / 100.0;
+    Eigen::Isometry3d X = X_WO;
+    X.translation() += s * (task.X_WG.translation() - X_WO.translation());
+    X.linear() = Eigen::Quaterniond(X_WO.linear())
+                     .slerp(s, Eigen::Quaterniond(task.X_WG.linear()))
+                     .toRotationMatrix();
+    const auto t0 = Clock::now();
+    const pivot::logs::Status status = synthesizer.synthesize(X, command, report);
+    us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
+    failures += status.is_ok() ? 0 : 1;
+    force_steps += report.n_force;
+    iterations += report.iterations;
+  }
+  std::printf(
+      "%-24s shelf median %8.1f us  p99 %8.1f us  force steps %d/%d  mean Ipopt "
+      "iterations %.1f  failures %d\n",
+      name, percentile(us, 0.5), percentile(us, 0.99), force_steps, calls,
+      double(iterations) / calls, failures);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -64,5 +138,7 @@ int main(int argc, char** argv) {
   run("case 2 tilt (3D)", tilt_about_edge(), calls, true);
   run("case 1 flip (2D)", flip_against_corner(), calls / 10, false);
   run("case 2 tilt (3D)", tilt_about_edge(), calls / 10, false);
+  run_shelf("tip over the back edge", true, calls);
+  run_shelf("push a turned box", false, calls);
   return 0;
 }

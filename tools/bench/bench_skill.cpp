@@ -1,25 +1,24 @@
 // HFVC skill executions in the contact engine over sampled shelf scenes: executions per minute on
 // --threads threads, and the precondition success ratio and mean ADD (over executions whose
 // precondition held, as the appendix's Figure 8) per parameter type, beside the ways executions
-// ended. Each scene is perceived from its simulated cameras (or taken from its truth with
+// ended, on --threads worker processes. Each scene is perceived from its simulated cameras (or
+// taken from its truth with
 // --truth); --per-scene parameters are drawn from its generated ones with a seeded RNG. The arm
 // follows by IK unless --no-arm. See docs/benchmarks.md.
 //
 //   bench_skill [--scenes N] [--per-scene K] [--first-seed S] [--threads T] [--truth] [--no-arm]
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <map>
-#include <mutex>
 #include <random>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "pivot/hfvc_execution.hpp"
@@ -126,29 +125,69 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  // Scenes are handed out to the threads one at a time; results are merged in seed order.
-  std::vector<std::vector<Outcome>> per_scene(o.scenes);
-  std::atomic<int> next_scene{0}, done{0}, skipped{0};
-  std::mutex print;
+  // One process per --threads (Ipopt's MUMPS is not thread-safe): worker k runs scenes k, k + T,
+  // …, and sends one line per execution, and "scene" after each scene, through a pipe.
   const bool tty = isatty(2);
   const auto t0 = Clock::now();
-  auto worker = [&] {
-    for (int s; (s = next_scene++) < o.scenes;) {
-      int skip = 0;
-      run_scene(o.first_seed + s, o, per_scene[s], skip);
-      skipped += skip;
-      const int d = ++done;
-      if (tty) {
-        const double t = std::chrono::duration<double>(Clock::now() - t0).count();
-        std::lock_guard<std::mutex> lock(print);
-        std::fprintf(stderr, "\r%d/%d scenes  %.2f scenes/s  ETA %.0f s   ", d, o.scenes, d / t,
-                     (o.scenes - d) / (d / t));
+  std::vector<FILE*> pipes;
+  std::vector<pid_t> children;
+  for (int k = 0; k < o.threads; ++k) {
+    int fd[2];
+    if (pipe(fd) != 0) return 1;
+    const pid_t pid = fork();
+    if (pid == 0) {
+      close(fd[0]);
+      FILE* w = fdopen(fd[1], "w");
+      for (int s = k; s < o.scenes; s += o.threads) {
+        std::vector<Outcome> out;
+        int skip = 0;
+        run_scene(o.first_seed + s, o, out, skip);
+        for (const Outcome& x : out)
+          std::fprintf(w, "x %d %s %d %d %.17g %.17g %d %d\n", s, x.type.c_str(),
+                       static_cast<int>(x.end), x.satisfied ? 1 : 0, x.add, x.sim_seconds, x.steps,
+                       x.failures);
+        std::fprintf(w, "scene %d %d\n", s, skip);
+        std::fflush(w);
+      }
+      std::fclose(w);
+      _exit(0);
+    }
+    close(fd[1]);
+    pipes.push_back(fdopen(fd[0], "r"));
+    children.push_back(pid);
+  }
+  std::vector<std::vector<Outcome>> per_scene(o.scenes);
+  int done = 0, skipped = 0;
+  // Read the workers in turn, a line at a time (each writes a scene's lines at once).
+  std::vector<bool> open_pipe(pipes.size(), true);
+  for (int live = static_cast<int>(pipes.size()); live > 0;) {
+    for (std::size_t k = 0; k < pipes.size(); ++k) {
+      if (!open_pipe[k]) continue;
+      char line[512];
+      if (!std::fgets(line, sizeof line, pipes[k])) {
+        open_pipe[k] = false;
+        --live;
+        continue;
+      }
+      char type[64];
+      int s, end, sat, steps, failures, skip;
+      double add, sim;
+      if (std::sscanf(line, "x %d %63s %d %d %lg %lg %d %d", &s, type, &end, &sat, &add, &sim,
+                      &steps, &failures) == 8) {
+        per_scene[s].push_back(
+            {type, static_cast<ExecutionEnd>(end), sat != 0, add, sim, steps, failures});
+      } else if (std::sscanf(line, "scene %d %d", &s, &skip) == 2) {
+        skipped += skip;
+        ++done;
+        if (tty) {
+          const double t = std::chrono::duration<double>(Clock::now() - t0).count();
+          std::fprintf(stderr, "\r%d/%d scenes  %.2f scenes/s  ETA %.0f s   ", done, o.scenes,
+                       done / t, (o.scenes - done) / (done / t));
+        }
       }
     }
-  };
-  std::vector<std::thread> threads;
-  for (int t = 0; t < o.threads; ++t) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
+  }
+  for (pid_t pid : children) waitpid(pid, nullptr, 0);
   const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
   if (tty) std::fprintf(stderr, "\n");
 
@@ -176,7 +215,7 @@ int main(int argc, char** argv) {
   std::printf(
       "%zu executions over %d scenes (%d skipped: no perception or no subgoal), %s, "
       "arm %s, %d threads\n",
-      all.size(), o.scenes, skipped.load(), o.truth ? "true primitives" : "perceived",
+      all.size(), o.scenes, skipped, o.truth ? "true primitives" : "perceived",
       o.arm ? "on" : "off", o.threads);
   std::printf(
       "wall %.1f s: %.0f executions/min; %.1f simulated s, %ld HFVC steps (%.0f steps/s), "

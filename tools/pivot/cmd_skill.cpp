@@ -88,8 +88,10 @@ void prepare_skill(const sim::Scene& scene, const SkillRunOptions& options, Skil
   out.index = options.parameter >= 0
                   ? options.parameter
                   : best_looking_parameter(out.parameters, out.object, out.planes);
-  if (options.parameter < 0 && out.index < 0)
+  if (options.parameter < 0 && out.index < 0) {
+    if (options.list_only) return;
     throw CommandError("skill: every parameter's approach is blocked by the environment");
+  }
   if (out.index < 0 || out.index >= static_cast<int>(out.parameters.size()))
     throw CommandError("skill: --param " + std::to_string(options.parameter) + " is not in 0.." +
                        std::to_string(out.parameters.size() - 1));
@@ -188,7 +190,9 @@ void add_skill_command(CLI::App& app) {
       throw CommandError("skill: --time-limit must be in (0, 60] s");
     if (a->list) {
       SkillOutcome o;
-      prepare_skill(scene, a->run, o);
+      SkillRunOptions list = a->run;
+      list.list_only = true;
+      prepare_skill(scene, list, o);
       for (std::size_t i = 0; i < o.parameters.size(); ++i) {
         const HfvcParameter& p = o.parameters[i];
         std::printf("%3zu %-13s subgoal slot %2d contact face %d at (%.3f %.3f %.3f)%s\n", i,

@@ -27,6 +27,7 @@ struct SkillRunOptions {
   double time_limit = 6.0;                            // s
   std::string png_dir;                                // the end state's debug image, if set
   const PerceptionResult* perceived = nullptr;  // use this estimate instead of perceiving again
+  bool list_only = false;  // prepare_skill: no error when no parameter's approach has room
 };
 struct SkillOutcome {
   ObjectPrimitive object;

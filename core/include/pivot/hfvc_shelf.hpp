@@ -126,7 +126,9 @@ struct HfvcTask {
 };
 
 // One skill's synthesis: set the task once, then call synthesize() every control step.
-// Moves; does not copy; not for two threads at once.
+// Moves; does not copy; not for two threads at once. Synthesizers in different threads are safe
+// but their Ipopt solves take turns (Debian's MUMPS is the sequential, non-thread-safe build): for
+// parallel executions use processes (tools/bench/bench_skill.cpp does).
 class HfvcSynthesizer {
  public:
   explicit HfvcSynthesizer(HfvcOptions options = {});
