@@ -60,6 +60,18 @@ else
 fi
 expect_error "has no readable point cloud on /nope" perceive "$dir/s3.mcap" --topic /nope --out "$dir/none.mcap"
 
+# The skill: bad requests are refused with the reason; a run writes a log whose result decodes.
+expect_error "--param 99999 is not in 0.." skill --seed 3 --truth --param 99999 --out "$dir/skill.mcap"
+expect_error "--time-limit must be in (0, 60]" skill --seed 3 --time-limit 0 --out "$dir/skill.mcap"
+expect_error "noise must be non-negative" skill --seed 3 --position-noise -1 --out "$dir/skill.mcap"
+if "$pivot" skill --seed 3 --truth --out "$dir/skill.mcap" | grep -q "precondition" &&
+   "$pivot" log cat "$dir/skill.mcap" --topic /skill/result | grep -q "precondition_satisfied\|parameter_type"; then
+  passes=$((passes + 1))
+else
+  echo "FAIL: pivot skill run and its logged result"
+  fails=$((fails + 1))
+fi
+
 # Deterministic: the same seed gives the same log, byte for byte.
 "$pivot" demo --seed 4 --out "$dir/again1/demo.mcap" >/dev/null && "$pivot" demo --seed 4 --out "$dir/again2/demo.mcap" >/dev/null
 if cmp -s "$dir/again1/demo.mcap" "$dir/again2/demo.mcap"; then
