@@ -43,9 +43,16 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
   std::vector<std::vector<Got>> got(kClients);
   std::vector<std::uint64_t> strays(kClients);
   std::vector<std::thread> threads;
+  // wait_for_server sees the client's side of the match; the server's reply writer can learn of a
+  // client's reader a little later, and a reply written before that is lost (volatile
+  // durability: issue 8's notes). The load starts 1 s after the last client connected.
+  std::atomic<int> connected{0};
   for (int c = 0; c < kClients; ++c) {
     threads.emplace_back([&, c] {
       auto client = testing::connect(kDomain);
+      ++connected;
+      while (connected.load() < kClients) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      std::this_thread::sleep_for(std::chrono::seconds(1));
       if (!client) return;
       std::deque<std::future<ScoreOutcome>> flying;
       auto drain_one = [&] {

@@ -258,7 +258,10 @@ logs::Status Client::create(const ClientOptions& o, std::unique_ptr<Client>* out
   if (!req_topic || !rep_topic || !pub || !sub)
     return logs::Status::error("could not create the DDS topics");
   s.writer = pub->create_datawriter(req_topic, internal::stream_writer_qos(1024), &s);
-  s.reader = sub->create_datareader(rep_topic, internal::stream_reader_qos(256), &s);
+  // Transient local, as the server's reply writer: see server.cpp.
+  auto reply_qos = internal::stream_reader_qos(256);
+  reply_qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  s.reader = sub->create_datareader(rep_topic, reply_qos, &s);
   auto metrics_qos = internal::stream_reader_qos(1);
   metrics_qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
   if (health_topic && metrics_topic) {

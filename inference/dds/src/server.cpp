@@ -464,7 +464,12 @@ logs::Status Server::create(std::shared_ptr<const inference::Model> model, const
   auto* sub = s.participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!req_topic || !rep_topic || !health_topic || !metrics_topic || !pub || !sub)
     return logs::Status::error("could not create the DDS topics");
-  s.reply_writer = pub->create_datawriter(rep_topic, internal::stream_writer_qos(256));
+  // Replies are kept for late-matching readers (transient local): a client's reader can match
+  // this writer a moment after the client already sees the server, and a reply written in that
+  // moment would otherwise be lost (the client filters out the other clients' replies).
+  auto reply_qos = internal::stream_writer_qos(256);
+  reply_qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  s.reply_writer = pub->create_datawriter(rep_topic, reply_qos);
   s.health_writer = pub->create_datawriter(health_topic, internal::latched_writer_qos());
   auto metrics_qos = internal::stream_writer_qos(1);
   metrics_qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
