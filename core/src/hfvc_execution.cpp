@@ -65,7 +65,6 @@ Status approach(const ExecutionTask& task, SkillRobot& robot, const ExecutionOpt
   touched = false;
   const Eigen::Isometry3d& X_WO = task.object.X_WO;
   const Vector3d n_W = X_WO.linear() * task.parameter.contact.n_O;
-  const Vector3d p_WC = X_WO * task.parameter.contact.p_OC;
   const HfvcCommand command = HfvcCommand::velocity(-options.approach_speed * n_W);
   PIVOT_RETURN_IF_ERROR(robot.command(command));
   const double travel = options.standoff + options.approach_overshoot;
@@ -95,7 +94,6 @@ Status approach(const ExecutionTask& task, SkillRobot& robot, const ExecutionOpt
   // The contact point: the fingertip's surface towards the object, moving with the object.
   const Vector3d p_W_touch = o.p_WH - robot.hand_radius() * n_W;
   result.p_OH = o.X_WO.inverse() * p_W_touch;
-  (void)p_WC;
   return Status::ok();
 }
 

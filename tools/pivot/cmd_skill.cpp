@@ -120,7 +120,6 @@ SkillOutcome run_skill(const sim::Scene& scene, const SkillRunOptions& options,
   check(sim::execute_and_log(task, out.index, *robot, execution, synthesizer, recorder, t0_ns,
                              out.result),
         "executing the skill");
-  out.end_time = robot->data().time;
   if (!options.png_dir.empty() && !scene.cameras.empty()) {
     std::filesystem::create_directories(options.png_dir);
     sim::RgbaImage image;

@@ -35,7 +35,6 @@ struct SkillOutcome {
   std::vector<HfvcParameter> parameters;
   int index = -1;
   ExecutionResult result;
-  double end_time = 0.0;
   std::string image;
 };
 void prepare_skill(const pivot::sim::Scene& scene, const SkillRunOptions& options,
