@@ -7,7 +7,6 @@
 #include <filesystem>
 
 #include "commands.hpp"
-#include "pivot/RunInfo.pb.h"
 #include "pivot/logs/recorder.hpp"
 #include "pivot/sim/physics.hpp"
 #include "pivot/sim/physics_log.hpp"
@@ -104,20 +103,9 @@ void add_push_command(CLI::App& sim) {
   push->add_option("--png-dir", a->png_dir, "also draw the end of the push here");
   push->callback([a] {
     sim::Scene s;
-    if (a->scene_file.empty())
-      check(sim::sample_scene(a->seed, {}, s), "sampling a scene");
-    else
-      check(sim::load_scene(a->scene_file, s), "scene");
-    if (const auto dir = std::filesystem::path(a->out).parent_path(); !dir.empty())
-      std::filesystem::create_directories(dir);
+    scene_from_file_or_seed(a->scene_file, a->seed, s);
     logs::Recorder rec;
-    check(rec.open(a->out), "log");
-    pivot::RunInfo info;
-    info.set_command("pivot sim push");
-    info.set_seed(s.seed);
-    info.set_version(PIVOT_VERSION);
-    info.mutable_start_time();
-    check(rec.write("/run/info", info, 0), "log");
+    open_run_log(rec, a->out, "pivot sim push", s.seed);
     push_object(s, rec, 0, a->speed, a->duration, a->png_dir);
     check(rec.close(), "log");
     std::printf("wrote %s\n", a->out.c_str());

@@ -5,7 +5,6 @@
 #include <filesystem>
 
 #include "commands.hpp"
-#include "skill_run.hpp"
 #include "foxglove/PoseInFrame.pb.h"
 #include "pivot/RunInfo.pb.h"
 #include "pivot/logs/mcap_reader.hpp"
@@ -14,6 +13,7 @@
 #include "pivot/sim/capture.hpp"
 #include "pivot/sim/render.hpp"
 #include "pivot/sim/scene_log.hpp"
+#include "skill_run.hpp"
 
 namespace pivot::tools {
 
@@ -82,6 +82,27 @@ sim::MarkerList estimate_markers(const PerceptionResult& r) {
 
 }  // namespace
 
+void scene_from_file_or_seed(const std::string& scene_file, std::uint64_t seed, sim::Scene& out) {
+  if (scene_file.empty())
+    check(sim::sample_scene(seed, {}, out), "sampling a scene");
+  else
+    check(sim::load_scene(scene_file, out), "scene");
+}
+
+void open_run_log(logs::Recorder& rec, const std::string& path, const std::string& command,
+                  std::uint64_t seed) {
+  if (const auto dir = std::filesystem::path(path).parent_path(); !dir.empty())
+    std::filesystem::create_directories(dir);
+  check(rec.open(path), "log");
+  // The run's identity first: what made this log, from which seed (log time, never wall clock).
+  pivot::RunInfo info;
+  info.set_command(command);
+  info.set_seed(seed);
+  info.set_version(PIVOT_VERSION);
+  info.mutable_start_time();
+  check(rec.write("/run/info", info, 0), "log");
+}
+
 void write_scene_log(const sim::Scene& scene, const std::string& out, const std::string& png_dir,
                      bool with_perception, double push_seconds, bool with_skill) {
   sim::SceneCapture cap;
@@ -92,17 +113,8 @@ void write_scene_log(const sim::Scene& scene, const std::string& out, const std:
   const sim::MarkerList extra = perceived ? estimate_markers(estimate) : sim::MarkerList();
   std::vector<sim::RgbaImage> debug;
   check(sim::render_debug_images(scene, cap, debug, &extra), "rendering debug images");
-  if (const auto dir = std::filesystem::path(out).parent_path(); !dir.empty())
-    std::filesystem::create_directories(dir);
   logs::Recorder rec;
-  check(rec.open(out), "log");
-  // The run's identity first: what made this log, from which seed (log time, never wall clock).
-  pivot::RunInfo info;
-  info.set_command(with_perception ? "pivot demo" : "pivot sim scene");
-  info.set_seed(scene.seed);
-  info.set_version(PIVOT_VERSION);
-  info.mutable_start_time();
-  check(rec.write("/run/info", info, 0), "log");
+  open_run_log(rec, out, with_perception ? "pivot demo" : "pivot sim scene", scene.seed);
   check(sim::log_scene(rec, scene, cap, debug, 0), "logging the scene");
   if (perceived) check(log_perception(rec, estimate, cap.fused.positions, 0), "logging perception");
   // The push is logged from t = 1 s on, after the captured scene.
@@ -215,10 +227,7 @@ void add_sim_commands(CLI::App& app) {
   scene->add_flag("--perceive", a->perceive, "also run perception and log its estimate");
   scene->callback([a] {
     sim::Scene s;
-    if (a->scene_file.empty())
-      check(sim::sample_scene(a->seed, {}, s), "sampling a scene");
-    else
-      check(sim::load_scene(a->scene_file, s), "scene");
+    scene_from_file_or_seed(a->scene_file, a->seed, s);
     if (a->no_noise) s.depth_noise = false;
     if (!a->save.empty()) check(sim::save_scene(s, a->save), "saving the scene");
     write_scene_log(s, a->out, a->png_dir, a->perceive);

@@ -8,7 +8,6 @@
 #include <filesystem>
 
 #include "commands.hpp"
-#include "pivot/RunInfo.pb.h"
 #include "pivot/hfvc_execution.hpp"
 #include "pivot/logs/recorder.hpp"
 #include "pivot/sim/capture.hpp"
@@ -179,10 +178,7 @@ void add_skill_command(CLI::App& app) {
   skill->add_option("--png-dir", a->png_dir, "also write a debug image of the end state here");
   skill->callback([a] {
     sim::Scene scene;
-    if (a->scene_file.empty())
-      check(sim::sample_scene(a->seed, {}, scene), "sampling a scene");
-    else
-      check(sim::load_scene(a->scene_file, scene), "scene");
+    scene_from_file_or_seed(a->scene_file, a->seed, scene);
     if (!(a->run.position_noise >= 0) || !(a->run.rotation_noise >= 0))
       throw CommandError("skill: noise must be non-negative");
     if (!(a->run.time_limit > 0 && a->run.time_limit <= 60))
@@ -201,16 +197,8 @@ void add_skill_command(CLI::App& app) {
       }
       return;
     }
-    if (const auto dir = std::filesystem::path(a->out).parent_path(); !dir.empty())
-      std::filesystem::create_directories(dir);
     logs::Recorder rec;
-    check(rec.open(a->out), "log");
-    pivot::RunInfo info;
-    info.set_command("pivot skill");
-    info.set_seed(scene.seed);
-    info.set_version(PIVOT_VERSION);
-    info.mutable_start_time();
-    check(rec.write("/run/info", info, 0), "log");
+    open_run_log(rec, a->out, "pivot skill", scene.seed);
     SkillRunOptions run = a->run;
     run.png_dir = a->png_dir;
     const SkillOutcome o = run_skill(scene, run, &rec, 0);

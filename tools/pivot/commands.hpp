@@ -48,6 +48,14 @@ void push_object(const pivot::sim::Scene& scene, pivot::logs::Recorder& rec, std
 
 void add_skill_command(CLI::App& app);  // cmd_skill.cpp; skill_run.hpp has its pieces
 
+// The scene a command runs on: the scene file when one is named, else one sampled from `seed`.
+void scene_from_file_or_seed(const std::string& scene_file, std::uint64_t seed,
+                             pivot::sim::Scene& out);
+// Opens `path` (creating its folder) and writes the run's identity (`command`, `seed`, version) on
+// /run/info at log time 0, as every log pivot writes starts.
+void open_run_log(pivot::logs::Recorder& rec, const std::string& path, const std::string& command,
+                  std::uint64_t seed);
+
 // Prints what `pivot log info` prints.
 void print_log_summary(const std::string& path);
 
