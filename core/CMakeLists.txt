@@ -8,6 +8,7 @@ add_library(pivot_core
   src/tsdf.cpp
   src/point_cloud_io.cpp
   src/skill_parameters.cpp
+  src/dense_ldlt.cpp
   src/ipopt_qp.cpp
   src/hfvc_generic.cpp
   src/hfvc_shelf.cpp
@@ -16,3 +17,14 @@ add_library(pivot_core
 target_include_directories(pivot_core PUBLIC include PRIVATE src)
 target_link_libraries(pivot_core PUBLIC pivot_logs Eigen3::Eigen PRIVATE pivot_schemas PkgConfig::IPOPT)
 pivot_target_defaults(pivot_core)
+
+# Ipopt's CPU clock, made cheap (pivot/ipopt_clock.hpp): an object library that pivot's programs
+# link, so that its definitions of Ipopt::CpuTime and Ipopt::SysTime are in the executable and
+# exported for libipopt to bind to. Opt-in for programs that embed pivot.
+add_library(pivot_ipopt_clock OBJECT src/ipopt_clock.cpp)
+target_include_directories(pivot_ipopt_clock PUBLIC include)
+target_link_libraries(pivot_ipopt_clock PRIVATE PkgConfig::IPOPT INTERFACE ${CMAKE_DL_LIBS})
+target_link_options(pivot_ipopt_clock INTERFACE
+  "LINKER:--export-dynamic-symbol=_ZN5Ipopt7CpuTimeEv"
+  "LINKER:--export-dynamic-symbol=_ZN5Ipopt7SysTimeEv")
+pivot_target_defaults(pivot_ipopt_clock)

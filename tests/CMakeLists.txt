@@ -38,8 +38,13 @@ pivot_test(test_perception_workspace SOURCES core/test_perception_workspace.cpp 
 
 # The HFVC skill.
 pivot_test(test_skill_parameters SOURCES core/test_skill_parameters.cpp LIBS pivot_core pivot_sim LABELS core)
-pivot_test(test_hfvc SOURCES core/test_hfvc.cpp LIBS pivot_core LABELS core)
-pivot_test(test_hfvc_shelf SOURCES core/test_hfvc_shelf.cpp LIBS pivot_core LABELS core)
+pivot_test(test_hfvc SOURCES core/test_hfvc.cpp LIBS pivot_core pivot_ipopt_clock LABELS core)
+pivot_test(test_hfvc_shelf SOURCES core/test_hfvc_shelf.cpp LIBS pivot_core pivot_ipopt_clock
+  LABELS core)
+# pivot's dense LDLᵀ, Ipopt through it against Ipopt through MUMPS, and the coarse Ipopt clock.
+pivot_test(test_ipopt SOURCES core/test_dense_ldlt.cpp core/test_ipopt_clock.cpp
+  LIBS pivot_core pivot_ipopt_clock PkgConfig::IPOPT LABELS core)
+target_include_directories(test_ipopt PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 
 # The simulator.
 pivot_test(test_scene SOURCES sim/test_scene.cpp LIBS pivot_sim nlohmann_json::nlohmann_json LABELS sim)
@@ -51,7 +56,8 @@ pivot_test(test_capture SOURCES sim/test_capture.cpp LIBS pivot_sim pivot_schema
 pivot_test(test_physics SOURCES sim/test_physics.cpp LIBS pivot_sim LABELS sim)
 pivot_test(test_contact SOURCES sim/test_contact.cpp LIBS pivot_sim LABELS sim)
 pivot_test(test_physics_log SOURCES sim/test_physics_log.cpp LIBS pivot_sim pivot_proto LABELS sim)
-pivot_test(test_skill_robot SOURCES sim/test_skill_robot.cpp LIBS pivot_sim pivot_schemas pivot_proto LABELS sim)
+pivot_test(test_skill_robot SOURCES sim/test_skill_robot.cpp LIBS pivot_sim pivot_schemas pivot_proto
+  pivot_ipopt_clock LABELS sim)
 
 # Logs written by the tests above are read back by the MCAP project's own TypeScript reader.
 set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_capture test_physics_log test_skill_robot PROPERTIES FIXTURES_SETUP test_logs)

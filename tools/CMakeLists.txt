@@ -9,7 +9,8 @@ add_executable(pivot
   pivot/cmd_perceive.cpp
   pivot/cmd_skill.cpp
 )
-target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim pivot_core CLI11::CLI11)
+target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim pivot_core pivot_ipopt_clock
+  CLI11::CLI11)
 pivot_target_defaults(pivot)
 target_compile_definitions(pivot PRIVATE PIVOT_VERSION="${PROJECT_VERSION}")
 set_target_properties(pivot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -167,7 +167,8 @@ int numerical_rank(const Eigen::MatrixXd& M, double tolerance) {
   return r;
 }
 
-HfvcSolver::HfvcSolver() : qp_(std::make_unique<internal::IpoptQp>()) {}
+HfvcSolver::HfvcSolver(IpoptLinearSolver linear_solver)
+    : qp_(std::make_unique<internal::IpoptQp>(internal::qp_options(linear_solver))) {}
 HfvcSolver::~HfvcSolver() = default;
 HfvcSolver::HfvcSolver(HfvcSolver&&) noexcept = default;
 HfvcSolver& HfvcSolver::operator=(HfvcSolver&&) noexcept = default;

@@ -143,8 +143,9 @@ Status find_environment_contacts(const ObjectPrimitive& object, const Eigen::Iso
 
 HfvcSynthesizer::HfvcSynthesizer(HfvcOptions options)
     : options_(options),
-      velocity_qp_(std::make_unique<internal::IpoptQp>()),
-      force_qp_(std::make_unique<internal::IpoptQp>()) {}
+      velocity_qp_(
+          std::make_unique<internal::IpoptQp>(internal::qp_options(options.linear_solver))),
+      force_qp_(std::make_unique<internal::IpoptQp>(internal::qp_options(options.linear_solver))) {}
 HfvcSynthesizer::~HfvcSynthesizer() = default;
 HfvcSynthesizer::HfvcSynthesizer(HfvcSynthesizer&&) noexcept = default;
 HfvcSynthesizer& HfvcSynthesizer::operator=(HfvcSynthesizer&&) noexcept = default;

@@ -1,13 +1,20 @@
 // The QP front of Ipopt (ipopt_qp.hpp).
 #include "ipopt_qp.hpp"
 
+#include <HSLLoader.h>
+
 #include <IpIpoptApplication.hpp>
 #include <IpSolveStatistics.hpp>
 #include <IpTNLP.hpp>
+#include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <mutex>
 #include <vector>
+
+#include "dense_ldlt.hpp"
 
 namespace pivot::internal {
 namespace {
@@ -15,11 +22,134 @@ namespace {
 constexpr double kInfinity = 1e19;  // Ipopt's default nlp_upper_bound_inf
 
 // Debian's MUMPS is the sequential build, whose stand-in MPI keeps global state: two solves at
-// once in one process fail ("MPI_PACK_SIZE should not be called"). Solves are serialised here, so
-// pivot is safe to call from several threads; run processes for parallel synthesis.
+// once in one process fail ("MPI_PACK_SIZE should not be called"). MUMPS solves are serialised
+// here; dense ones run in parallel.
 std::mutex& ipopt_mutex() {
   static std::mutex m;
   return m;
+}
+
+// pivot's dense LDLᵀ (dense_ldlt.hpp) behind Ipopt's MA27 interface. Ipopt calls MA27 through
+// function pointers that its HSL loader fills; LSL_setMA27 fills them with these. The arrays
+// are Ipopt's, sized from what the analysis asks for:
+//   IKEEP (3n): the static order (rows by ascending count of entries) and its inverse;
+//   A (nz + n² + n): the triplet values, then the factor, then the rows' scales;
+//   IW (3 + 3n): n, the factor's offset in A, spare, the pivot order, the blocks, scratch.
+// Ipopt frees them. The factorization is dense: problems past kDenseMaxRows are refused.
+constexpr ipfint kDenseMaxRows = 2000;
+
+std::atomic<long> g_dense_factorizations{0};
+
+ipfint dense_real_space(ipfint n, ipfint nz) { return nz + n * n + n; }
+ipfint dense_int_space(ipfint n) { return 3 + 3 * n; }
+
+LdltView dense_view(ipfint n, ipfint offset, double* a, ipfint* iw) {
+  LdltView v;
+  v.n = n;
+  v.a = a + offset;
+  v.row_scale = v.a + static_cast<std::size_t>(n) * n;
+  v.perm = iw + 3;
+  v.block = iw + 3 + n;
+  v.scratch = iw + 3 + 2 * n;
+  return v;
+}
+
+extern "C" void dense_ma27id(ipfint* icntl, double* cntl) {
+  std::fill(icntl, icntl + 30, 0);
+  std::fill(cntl, cntl + 5, 0.0);
+}
+
+// Analysis: checks the pattern, orders rows by their count of entries (slack rows first, so
+// their elimination fills nothing), and says how much space the factorization needs.
+extern "C" void dense_ma27ad(ipfint* n, ipfint* nz, const ipfint* irn, const ipfint* icn, ipfint*,
+                             ipfint*, ipfint* ikeep, ipfint* iw1, ipfint* nsteps, ipfint*, ipfint*,
+                             double*, ipfint* info, double* ops) {
+  std::fill(info, info + 20, 0);
+  *ops = 0.0;
+  if (*n < 1 || *n > kDenseMaxRows) {
+    info[0] = -1;  // MA27: N out of range
+    info[1] = *n;
+    return;
+  }
+  if (*nz < 0) {
+    info[0] = -2;  // MA27: NZ out of range
+    info[1] = *nz;
+    return;
+  }
+  ipfint* count = iw1;
+  std::fill(count, count + *n, 0);
+  for (ipfint k = 0; k < *nz; ++k) {
+    if (irn[k] < 1 || irn[k] > *n || icn[k] < 1 || icn[k] > *n) {
+      info[0] = 1;  // MA27: an index out of range
+      info[1] = k + 1;
+      return;
+    }
+    ++count[irn[k] - 1];
+    if (irn[k] != icn[k]) ++count[icn[k] - 1];
+  }
+  ipfint* order = ikeep;
+  ipfint* inverse = ikeep + *n;
+  for (ipfint i = 0; i < *n; ++i) order[i] = i;
+  std::sort(order, order + *n, [count](ipfint a, ipfint b) {
+    return count[a] != count[b] ? count[a] < count[b] : a < b;
+  });
+  for (ipfint i = 0; i < *n; ++i) inverse[order[i]] = i;
+  *nsteps = *n;
+  info[4] = dense_real_space(*n, *nz);
+  info[5] = dense_int_space(*n);
+}
+
+// Factorization: the triplets (entries (i, j) and (j, i) are one entry, duplicates add up) into
+// the dense matrix in the analysis' order, then LDLᵀ. Reports too little space (−3, −4), a
+// singular matrix (3, with the rank) and the number of negative eigenvalues (INFO(15)).
+extern "C" void dense_ma27bd(ipfint* n, ipfint* nz, const ipfint* irn, const ipfint* icn, double* a,
+                             ipfint* la, ipfint* iw, ipfint* liw, ipfint* ikeep, ipfint*,
+                             ipfint* maxfrt, ipfint*, ipfint*, double*, ipfint* info) {
+  std::fill(info, info + 20, 0);
+  if (*liw < dense_int_space(*n)) {
+    info[0] = -3;
+    info[1] = dense_int_space(*n);
+    return;
+  }
+  if (*la < dense_real_space(*n, *nz)) {
+    info[0] = -4;
+    info[1] = dense_real_space(*n, *nz);
+    return;
+  }
+  const ipfint* order = ikeep;
+  const ipfint* inverse = ikeep + *n;
+  iw[0] = *n;
+  iw[1] = *nz;
+  iw[2] = 0;
+  const LdltView v = dense_view(*n, *nz, a, iw);
+  std::fill(v.a, v.a + static_cast<std::size_t>(*n) * *n, 0.0);
+  for (ipfint k = 0; k < *nz; ++k) {
+    const std::size_t i = inverse[irn[k] - 1], j = inverse[icn[k] - 1];
+    v.a[j * *n + i] += a[k];
+    if (i != j) v.a[i * *n + j] += a[k];
+  }
+  const LdltInertia inertia = ldlt_factor(v);
+  g_dense_factorizations.fetch_add(1, std::memory_order_relaxed);
+  for (ipfint k = 0; k < *n; ++k) v.perm[k] = order[v.perm[k]];
+  *maxfrt = *n;
+  info[14] = inertia.negative;
+  if (inertia.zero > 0) {
+    info[0] = 3;  // MA27: the matrix is singular
+    info[1] = *n - inertia.zero;
+  }
+}
+
+extern "C" void dense_ma27cd(ipfint* n, double* a, ipfint*, ipfint* iw, ipfint*, double* w, ipfint*,
+                             double* rhs, ipfint*, ipfint*, ipfint*, double*) {
+  ldlt_solve(dense_view(*n, iw[1], a, iw), rhs, w);
+}
+
+// Hands the dense solver to Ipopt once per process, unless an HSL library already provides MA27.
+void register_dense_solver() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    if (!LSL_isMA27available()) LSL_setMA27(dense_ma27ad, dense_ma27bd, dense_ma27cd, dense_ma27id);
+  });
 }
 
 double ipopt_bound(double value) {
@@ -181,6 +311,8 @@ std::string status_text(Ipopt::ApplicationReturnStatus status) {
 
 }  // namespace
 
+long dense_factorizations() { return g_dense_factorizations.load(std::memory_order_relaxed); }
+
 void QpProblem::resize(int n, int m) {
   constexpr double inf = std::numeric_limits<double>::infinity();
   H.setZero(n, n);
@@ -235,8 +367,18 @@ IpoptQp::IpoptQp(QpOptions options) : impl_(std::make_unique<Impl>()) {
   // system call) and took 1.6× longer on the published cases.
   opts->SetStringValue("mu_strategy", "adaptive");
   opts->SetStringValue("mu_oracle", "probing");
-  // Small systems: MUMPS' default 1000% extra workspace costs more to allocate than to use.
-  opts->SetIntegerValue("mumps_mem_percent", 5);
+  if (options.linear_solver == IpoptLinearSolver::kDense) {
+    // pivot's dense LDLᵀ through Ipopt's MA27 interface: none of MUMPS' per-call set-up; the
+    // workspace is exactly what the analysis asks for.
+    register_dense_solver();
+    opts->SetStringValue("linear_solver", "ma27");
+    opts->SetNumericValue("ma27_la_init_factor", 1.0);
+    opts->SetNumericValue("ma27_liw_init_factor", 1.0);
+  } else {
+    opts->SetStringValue("linear_solver", "mumps");
+    // Small systems: MUMPS' default 1000% extra workspace costs more to allocate than to use.
+    opts->SetIntegerValue("mumps_mem_percent", 5);
+  }
   opts->SetStringValue("nlp_scaling_method", "none");
   impl_->app->Initialize();
   impl_->tnlp = new QpTnlp();
@@ -245,7 +387,8 @@ IpoptQp::IpoptQp(QpOptions options) : impl_(std::make_unique<Impl>()) {
 IpoptQp::~IpoptQp() {
   // Deleting the application ends its MUMPS instance: also under the lock.
   if (!impl_) return;
-  const std::lock_guard<std::mutex> lock(ipopt_mutex());
+  std::unique_lock<std::mutex> lock(ipopt_mutex(), std::defer_lock);
+  if (impl_->options.linear_solver == IpoptLinearSolver::kMumps) lock.lock();
   impl_->tnlp = nullptr;
   impl_->app = nullptr;
 }
@@ -272,7 +415,10 @@ void IpoptQp::solve(const QpProblem& problem, QpResult& result) {
   s.app->Options()->SetStringValue("warm_start_init_point", t.warm ? "yes" : "no");
   Ipopt::ApplicationReturnStatus status;
   {
-    const std::lock_guard<std::mutex> lock(ipopt_mutex());
+    // MUMPS solves take the process-wide lock; dense ones need none (the dense solver keeps its
+    // state in Ipopt's arrays, and Ipopt's is per application).
+    std::unique_lock<std::mutex> lock(ipopt_mutex(), std::defer_lock);
+    if (s.options.linear_solver == IpoptLinearSolver::kMumps) lock.lock();
     status = same ? s.app->ReOptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(&t))
                   : s.app->OptimizeTNLP(Ipopt::SmartPtr<Ipopt::TNLP>(&t));
   }

@@ -9,6 +9,8 @@
 #include <memory>
 #include <string>
 
+#include "pivot/hfvc.hpp"
+
 namespace pivot::internal {
 
 // min ½ xᵀHx + gᵀx  s.t.  c_lower ≤ C x ≤ c_upper,  x_lower ≤ x ≤ x_upper.
@@ -43,10 +45,22 @@ struct QpOptions {
   double tolerance = 1e-9;  // Ipopt's tol
   int max_iterations = 200;
   bool warm_start = true;
+  // pivot's dense LDLᵀ (dense_ldlt.hpp, handed to Ipopt as its MA27) or MUMPS.
+  IpoptLinearSolver linear_solver = IpoptLinearSolver::kDense;
 };
 
-// Owns one IpoptApplication, initialised once. Not copyable; not for two threads at once (solves of
-// different instances are serialised process-wide: MUMPS' sequential build is not thread-safe).
+// How many factorizations Ipopt has had the dense solver do in this process (for tests).
+long dense_factorizations();
+
+inline QpOptions qp_options(IpoptLinearSolver linear_solver) {
+  QpOptions options;
+  options.linear_solver = linear_solver;
+  return options;
+}
+
+// Owns one IpoptApplication, initialised once. Not copyable; not for two threads at once. Solves
+// of different instances run in parallel with the dense solver, and are serialised process-wide
+// with MUMPS (its sequential build is not thread-safe).
 class IpoptQp {
  public:
   explicit IpoptQp(QpOptions options = {});

@@ -35,10 +35,10 @@ add_dependencies(bench_serve pivot_dds)
 pivot_target_defaults(bench_serve)
 
 add_executable(bench_hfvc bench_hfvc.cpp)  # HFVC synthesis per control step (Ipopt)
-target_link_libraries(bench_hfvc PRIVATE pivot_core)
+target_link_libraries(bench_hfvc PRIVATE pivot_core pivot_ipopt_clock)
 target_include_directories(bench_hfvc PRIVATE ${CMAKE_SOURCE_DIR}/tests)
 pivot_target_defaults(bench_hfvc)
 
 add_executable(bench_skill bench_skill.cpp)  # HFVC skill executions per minute, success per type
-target_link_libraries(bench_skill PRIVATE pivot_sim pivot_core)
+target_link_libraries(bench_skill PRIVATE pivot_sim pivot_core pivot_ipopt_clock)
 pivot_target_defaults(bench_skill)

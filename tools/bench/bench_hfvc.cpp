@@ -3,7 +3,9 @@
 // solver per call); and shelf problems through HfvcSynthesizer::synthesize at poses along the
 // motion (a box tipped over its back edge by a patch high on its front face; a box pushed on a
 // face turned 20° from the motion, which takes the hybrid path). Median and p99 over --calls
-// calls each, one core. See docs/benchmarks.md.
+// calls each, one core, for each set-up side by side: Ipopt's linear solver (pivot's dense LDLᵀ
+// or MUMPS) and its CPU clock (pivot's coarse one or Ipopt's own getrusage reads). See
+// docs/benchmarks.md.
 //
 //   bench_hfvc [--calls N]
 #include <Eigen/Geometry>
@@ -19,20 +21,35 @@
 #include "core/hfvc_cases.hpp"
 #include "pivot/hfvc.hpp"
 #include "pivot/hfvc_shelf.hpp"
+#include "pivot/ipopt_clock.hpp"
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+struct Setup {
+  const char* name;
+  pivot::IpoptLinearSolver linear_solver;
+  pivot::IpoptClock clock;
+};
+constexpr Setup kSetups[] = {
+    {"dense, coarse clock", pivot::IpoptLinearSolver::kDense, pivot::IpoptClock::kCoarse},
+    {"dense, Ipopt clock", pivot::IpoptLinearSolver::kDense, pivot::IpoptClock::kPrecise},
+    {"MUMPS, coarse clock", pivot::IpoptLinearSolver::kMumps, pivot::IpoptClock::kCoarse},
+    {"MUMPS, Ipopt clock", pivot::IpoptLinearSolver::kMumps, pivot::IpoptClock::kPrecise},
+};
 
 double percentile(std::vector<double> v, double p) {
   std::sort(v.begin(), v.end());
   return v[static_cast<std::size_t>(std::floor(p * (v.size() - 1) + 0.5))];
 }
 
-void run(const char* name, const pivot::HfvcProblem& problem, int calls, bool reuse) {
+void run(const char* name, const Setup& setup, const pivot::HfvcProblem& problem, int calls,
+         bool reuse) {
+  pivot::set_ipopt_clock(setup.clock);
   std::vector<double> us;
   us.reserve(calls);
-  pivot::HfvcSolver solver;
+  pivot::HfvcSolver solver(setup.linear_solver);
   pivot::HfvcSolution solution;
   int failures = 0, iterations = 0;
   for (int i = 0; i < calls; ++i) {
@@ -41,15 +58,17 @@ void run(const char* name, const pivot::HfvcProblem& problem, int calls, bool re
     if (reuse) {
       status = solver.solve(problem, solution);
     } else {
-      status = pivot::solve_hfvc(problem, solution);
+      pivot::HfvcSolver fresh(setup.linear_solver);
+      status = fresh.solve(problem, solution);
     }
     us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - t0).count());
     failures += status.is_ok() ? 0 : 1;
     iterations += solution.iterations;
   }
-  std::printf("%-24s %-5s median %8.1f us  p99 %8.1f us  mean Ipopt iterations %.1f  failures %d\n",
-              name, reuse ? "warm" : "cold", percentile(us, 0.5), percentile(us, 0.99),
-              double(iterations) / calls, failures);
+  std::printf(
+      "%-24s %-5s %-20s median %8.1f us  p99 %8.1f us  mean Ipopt iterations %.1f  failures %d\n",
+      name, reuse ? "warm" : "cold", setup.name, percentile(us, 0.5), percentile(us, 0.99),
+      double(iterations) / calls, failures);
 }
 
 pivot::EnvironmentPlane floor_plane() {
@@ -90,10 +109,13 @@ pivot::HfvcTask shelf_task(bool tip, Eigen::Isometry3d& X_WO) {
   return task;
 }
 
-void run_shelf(const char* name, bool tip, int calls) {
+void run_shelf(const char* name, const Setup& setup, bool tip, int calls) {
+  pivot::set_ipopt_clock(setup.clock);
   Eigen::Isometry3d X_WO;
   const pivot::HfvcTask task = shelf_task(tip, X_WO);
-  pivot::HfvcSynthesizer synthesizer;
+  pivot::HfvcOptions options;
+  options.linear_solver = setup.linear_solver;
+  pivot::HfvcSynthesizer synthesizer(options);
   if (!synthesizer.set_task(task).is_ok()) std::abort();
   pivot::HfvcCommand command;
   pivot::HfvcStepReport report;
@@ -115,9 +137,9 @@ void run_shelf(const char* name, bool tip, int calls) {
     iterations += report.iterations;
   }
   std::printf(
-      "%-24s shelf median %8.1f us  p99 %8.1f us  force steps %d/%d  mean Ipopt "
+      "%-24s shelf %-20s median %8.1f us  p99 %8.1f us  force steps %d/%d  mean Ipopt "
       "iterations %.1f  failures %d\n",
-      name, percentile(us, 0.5), percentile(us, 0.99), force_steps, calls,
+      name, setup.name, percentile(us, 0.5), percentile(us, 0.99), force_steps, calls,
       double(iterations) / calls, failures);
 }
 
@@ -134,11 +156,15 @@ int main(int argc, char** argv) {
     }
   }
   using namespace pivot::test_cases;
-  run("case 1 flip (2D)", flip_against_corner(), calls, true);
-  run("case 2 tilt (3D)", tilt_about_edge(), calls, true);
-  run("case 1 flip (2D)", flip_against_corner(), calls / 10, false);
-  run("case 2 tilt (3D)", tilt_about_edge(), calls / 10, false);
-  run_shelf("tip over the back edge", true, calls);
-  run_shelf("push a turned box", false, calls);
+  for (const Setup& setup : kSetups)
+    run("case 1 flip (2D)", setup, flip_against_corner(), calls, true);
+  for (const Setup& setup : kSetups) run("case 2 tilt (3D)", setup, tilt_about_edge(), calls, true);
+  for (const Setup& setup : kSetups)
+    run("case 1 flip (2D)", setup, flip_against_corner(), calls / 10, false);
+  for (const Setup& setup : kSetups)
+    run("case 2 tilt (3D)", setup, tilt_about_edge(), calls / 10, false);
+  for (const Setup& setup : kSetups) run_shelf("tip over the back edge", setup, true, calls);
+  for (const Setup& setup : kSetups) run_shelf("push a turned box", setup, false, calls);
+  pivot::set_ipopt_clock(pivot::IpoptClock::kCoarse);
   return 0;
 }

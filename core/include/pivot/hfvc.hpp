@@ -76,11 +76,17 @@ namespace internal {
 class IpoptQp;
 }
 
+// The linear solver inside Ipopt's interior-point steps: pivot's dense LDLᵀ with Bunch–Kaufman
+// pivoting (the default: these KKT systems have tens of rows, and MUMPS' set-up per call costs
+// more than the factorization), or Debian's MUMPS, kept as the reference.
+enum class IpoptLinearSolver { kDense, kMumps };
+
 // Solves generic problems, keeping one Ipopt instance (and its last solution, for warm starts)
-// between calls. Moves; does not copy; not for two threads at once.
+// between calls. Moves; does not copy; not for two threads at once (solvers in different threads
+// run in parallel with the dense linear solver, and take turns with MUMPS).
 class HfvcSolver {
  public:
-  HfvcSolver();
+  explicit HfvcSolver(IpoptLinearSolver linear_solver = IpoptLinearSolver::kDense);
   ~HfvcSolver();
   HfvcSolver(const HfvcSolver&) = delete;
   HfvcSolver& operator=(const HfvcSolver&) = delete;

@@ -88,6 +88,7 @@ struct HfvcOptions {
   double max_acceleration = 2.0;        // m/s² (rad/s² over the object's size) per generator
   double gravity = 9.81;                // m/s², along −z_W
   bool velocity_step_by_ipopt = false;
+  IpoptLinearSolver linear_solver = IpoptLinearSolver::kDense;
 };
 
 // What one synthesis step decided, for logs and tests.
@@ -126,9 +127,9 @@ struct HfvcTask {
 };
 
 // One skill's synthesis: set the task once, then call synthesize() every control step.
-// Moves; does not copy; not for two threads at once. Synthesizers in different threads are safe
-// but their Ipopt solves take turns (Debian's MUMPS is the sequential, non-thread-safe build): for
-// parallel executions use processes (tools/bench/bench_skill.cpp does).
+// Moves; does not copy; not for two threads at once. Synthesizers in different threads run in
+// parallel with the default dense linear solver; with MUMPS their Ipopt solves take turns
+// (Debian's MUMPS is the sequential, non-thread-safe build).
 class HfvcSynthesizer {
  public:
   explicit HfvcSynthesizer(HfvcOptions options = {});

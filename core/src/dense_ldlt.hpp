@@ -1,0 +1,36 @@
+// A dense symmetric indefinite factorization, Pᵀ A P = L D Lᵀ with Bunch–Kaufman pivoting (1 × 1
+// and 2 × 2 blocks in D), for the small KKT systems of Ipopt's interior-point steps on pivot's QPs
+// (tens to a few hundred rows). It reports the inertia Ipopt needs (how many eigenvalues are
+// negative) and flags numerically singular matrices. Columns that are zero below a pivot are
+// skipped in the update, so the sparse structure of a KKT matrix (diagonal slack rows, few
+// couplings) costs little. All storage is the caller's: the functions allocate nothing.
+#pragma once
+
+namespace pivot::internal {
+
+struct LdltInertia {
+  int positive = 0;
+  int negative = 0;
+  int zero = 0;  // pivots that lost every digit to cancellation: the matrix is singular
+};
+
+// Caller-owned storage for one n × n factorization.
+struct LdltView {
+  int n = 0;
+  double* a = nullptr;   // n × n column-major, the full symmetric matrix in; L and D out
+  int* perm = nullptr;   // n, out: row k of the factor is row perm[k] of A
+  int* block = nullptr;  // n: 1 for a 1 × 1 pivot, 2 / −2 for the first / second row of a 2 × 2
+  int* scratch = nullptr;       // n ints, used during the factorization only
+  double* row_scale = nullptr;  // n doubles, used during the factorization only
+};
+
+// Factors the matrix in `v.a` in place. A pivot is zero when its magnitude is at most 64 ε times
+// the largest entry of its row in A (the matrix is singular to working precision); its column is
+// then left out of the elimination, and the inertia counts it as zero.
+LdltInertia ldlt_factor(const LdltView& v);
+
+// Solves A x = b with the factor of `v` (ldlt_factor must have found no zero pivot);
+// `rhs` holds b in and x out; `work` is n doubles.
+void ldlt_solve(const LdltView& v, double* rhs, double* work);
+
+}  // namespace pivot::internal
