@@ -119,12 +119,29 @@ bool eliminate_2x2(const LdltView& v, int k, LdltInertia& inertia) {
 
 }  // namespace
 
+// Ruiz equilibration: S ← S / √(row maxima of S A S), a few sweeps; A is scaled in place.
+void equilibrate(const LdltView& v) {
+  constexpr int kSweeps = 3;
+  for (int i = 0; i < v.n; ++i) v.scale[i] = 1.0;
+  for (int sweep = 0; sweep < kSweeps; ++sweep) {
+    for (int i = 0; i < v.n; ++i) {
+      double largest = 0.0;
+      for (int j = 0; j < v.n; ++j) largest = std::max(largest, std::abs(at(v, j, i)));
+      v.row_scale[i] = largest > 0.0 ? 1.0 / std::sqrt(largest) : 1.0;
+    }
+    for (int j = 0; j < v.n; ++j)
+      for (int i = 0; i < v.n; ++i) at(v, i, j) *= v.row_scale[i] * v.row_scale[j];
+    for (int i = 0; i < v.n; ++i) v.scale[i] *= v.row_scale[i];
+  }
+}
+
 LdltInertia ldlt_factor(const LdltView& v) {
   LdltInertia inertia;
+  equilibrate(v);
   for (int i = 0; i < v.n; ++i) {
     v.perm[i] = i;
     double largest = 0.0;
-    for (int j = 0; j < v.n; ++j) largest = std::max(largest, std::abs(at(v, i, j)));
+    for (int j = 0; j < v.n; ++j) largest = std::max(largest, std::abs(at(v, j, i)));
     v.row_scale[i] = largest;
   }
   int k = 0;
@@ -145,7 +162,8 @@ LdltInertia ldlt_factor(const LdltView& v) {
 
 void ldlt_solve(const LdltView& v, double* rhs, double* work) {
   const int n = v.n;
-  for (int k = 0; k < n; ++k) work[k] = rhs[v.perm[k]];
+  // A x = b ⇔ (S A S)(S⁻¹ x) = S b.
+  for (int k = 0; k < n; ++k) work[k] = v.scale[v.perm[k]] * rhs[v.perm[k]];
   // L y = P b: L is unit lower triangular, with no entry inside a 2 × 2 block.
   for (int k = 0; k < n; ++k) {
     const int first = v.block[k] == 2 ? k + 2 : k + 1;
@@ -173,7 +191,7 @@ void ldlt_solve(const LdltView& v, double* rhs, double* work) {
     for (int i = first; i < n; ++i) sum += at(v, i, k) * work[i];
     work[k] -= sum;
   }
-  for (int k = 0; k < n; ++k) rhs[v.perm[k]] = work[k];
+  for (int k = 0; k < n; ++k) rhs[v.perm[k]] = v.scale[v.perm[k]] * work[k];
 }
 
 }  // namespace pivot::internal

@@ -10,6 +10,8 @@
 #include <atomic>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <mutex>
 #include <vector>
@@ -33,14 +35,14 @@ std::mutex& ipopt_mutex() {
 // function pointers that its HSL loader fills; LSL_setMA27 fills them with these. The arrays
 // are Ipopt's, sized from what the analysis asks for:
 //   IKEEP (3n): the static order (rows by ascending count of entries) and its inverse;
-//   A (nz + n² + n): the triplet values, then the factor, then the rows' scales;
+//   A (nz + n² + 2n): the triplet values, then the factor, scratch, the equilibration;
 //   IW (3 + 3n): n, the factor's offset in A, spare, the pivot order, the blocks, scratch.
 // Ipopt frees them. The factorization is dense: problems past kDenseMaxRows are refused.
 constexpr ipfint kDenseMaxRows = 2000;
 
 std::atomic<long> g_dense_factorizations{0};
 
-ipfint dense_real_space(ipfint n, ipfint nz) { return nz + n * n + n; }
+ipfint dense_real_space(ipfint n, ipfint nz) { return nz + n * n + 2 * n; }
 ipfint dense_int_space(ipfint n) { return 3 + 3 * n; }
 
 LdltView dense_view(ipfint n, ipfint offset, double* a, ipfint* iw) {
@@ -48,6 +50,7 @@ LdltView dense_view(ipfint n, ipfint offset, double* a, ipfint* iw) {
   v.n = n;
   v.a = a + offset;
   v.row_scale = v.a + static_cast<std::size_t>(n) * n;
+  v.scale = v.row_scale + n;
   v.perm = iw + 3;
   v.block = iw + 3 + n;
   v.scratch = iw + 3 + 2 * n;
@@ -130,7 +133,10 @@ extern "C" void dense_ma27bd(ipfint* n, ipfint* nz, const ipfint* irn, const ipf
   }
   const LdltInertia inertia = ldlt_factor(v);
   g_dense_factorizations.fetch_add(1, std::memory_order_relaxed);
+  // The pivot order and the equilibration, in Ipopt's numbering.
   for (ipfint k = 0; k < *n; ++k) v.perm[k] = order[v.perm[k]];
+  for (ipfint i = 0; i < *n; ++i) v.row_scale[order[i]] = v.scale[i];
+  std::copy(v.row_scale, v.row_scale + *n, v.scale);
   *maxfrt = *n;
   info[14] = inertia.negative;
   if (inertia.zero > 0) {
@@ -380,7 +386,16 @@ IpoptQp::IpoptQp(QpOptions options) : impl_(std::make_unique<Impl>()) {
     opts->SetIntegerValue("mumps_mem_percent", 5);
   }
   opts->SetStringValue("nlp_scaling_method", "none");
-  impl_->app->Initialize();
+  // Stop once two iterates in a row are within 10⁻⁶ (newtons, for the force QP): near tol, KKT
+  // matrices with barrier terms of 10¹⁸ leave the dual residual at rounding noise, and Ipopt
+  // would otherwise spend three more iterations in tiny line-search steps.
+  opts->SetIntegerValue("acceptable_iter", 2);
+  opts->SetNumericValue("acceptable_tol", 1e-6);
+  // No options file: an "ipopt.opt" in the working directory must not change pivot's solves.
+  if (impl_->app->Initialize("") != Ipopt::Solve_Succeeded) {
+    std::fprintf(stderr, "pivot: Ipopt rejected pivot's options\n");
+    std::abort();
+  }
   impl_->tnlp = new QpTnlp();
 }
 

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <filesystem>
+#include <fstream>
 #include <random>
 #include <thread>
 #include <vector>
@@ -27,14 +29,15 @@ struct Factor {
         block(n),
         scratch(n),
         row_scale(n),
+        scale(n),
         work(n) {}
   LdltView view() {
-    return {n, a.data(), perm.data(), block.data(), scratch.data(), row_scale.data()};
+    return {n, a.data(), perm.data(), block.data(), scratch.data(), row_scale.data(), scale.data()};
   }
   int n;
   std::vector<double> a;
   std::vector<int> perm, block, scratch;
-  std::vector<double> row_scale, work;
+  std::vector<double> row_scale, scale, work;
 };
 
 LdltInertia eigen_inertia(const MatrixXd& A) {
@@ -244,6 +247,23 @@ TEST(IpoptDenseSolver, InfeasibleProblemIsReported) {
   dense.solve(qp, r);
   EXPECT_FALSE(r.converged);
   EXPECT_EQ(r.status, "infeasible problem");
+}
+
+TEST(IpoptQp, AnOptionsFileInTheWorkingDirectoryIsIgnored) {
+  // Ipopt reads ./ipopt.opt by default; pivot's solves must not depend on where they run.
+  const std::filesystem::path dir = std::filesystem::path(PIVOT_TEST_SCRATCH_DIR) / "ipopt_opt";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "ipopt.opt") << "max_iter 0\nlinear_solver ma57\n";
+  const std::filesystem::path before = std::filesystem::current_path();
+  std::filesystem::current_path(dir);
+  std::mt19937 rng(10);
+  const auto qp = random_qp(6, 2, 4, rng);
+  pivot::internal::IpoptQp solver;
+  pivot::internal::QpResult r;
+  solver.solve(qp, r);
+  std::filesystem::current_path(before);
+  EXPECT_TRUE(r.converged) << r.status;
+  EXPECT_GT(r.iterations, 0);
 }
 
 TEST(IpoptDenseSolver, SolvesInParallelThreadsMatchSequentialOnes) {
