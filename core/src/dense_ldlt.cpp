@@ -117,10 +117,30 @@ bool eliminate_2x2(const LdltView& v, int k, LdltInertia& inertia) {
   return true;
 }
 
+// The rows where each column of L can be nonzero, for the solves.
+void record_extents(const LdltView& v) {
+  for (int k = 0; k < v.n; ++k) {
+    const int first = v.block[k] == 2 ? k + 2 : k + 1;
+    int lo = v.n, hi = first;
+    for (int i = first; i < v.n; ++i)
+      if (at(v, i, k) != 0.0) {
+        lo = i;
+        break;
+      }
+    for (int i = v.n - 1; i >= lo; --i)
+      if (at(v, i, k) != 0.0) {
+        hi = i + 1;
+        break;
+      }
+    v.extent[2 * k] = lo;
+    v.extent[2 * k + 1] = std::max(lo, hi);
+  }
+}
+
 }  // namespace
 
 // Ruiz equilibration: S ← S / √(row maxima of S A S), a few sweeps; A is scaled in place.
-void equilibrate(const LdltView& v) {
+void ldlt_equilibrate(const LdltView& v) {
   constexpr int kSweeps = 3;
   for (int i = 0; i < v.n; ++i) v.scale[i] = 1.0;
   for (int sweep = 0; sweep < kSweeps; ++sweep) {
@@ -137,7 +157,6 @@ void equilibrate(const LdltView& v) {
 
 LdltInertia ldlt_factor(const LdltView& v) {
   LdltInertia inertia;
-  equilibrate(v);
   for (int i = 0; i < v.n; ++i) {
     v.perm[i] = i;
     double largest = 0.0;
@@ -157,18 +176,19 @@ LdltInertia ldlt_factor(const LdltView& v) {
       k += 2;
     }
   }
+  record_extents(v);
   return inertia;
 }
 
 void ldlt_solve(const LdltView& v, double* rhs, double* work) {
   const int n = v.n;
   // A x = b ⇔ (S A S)(S⁻¹ x) = S b.
-  for (int k = 0; k < n; ++k) work[k] = v.scale[v.perm[k]] * rhs[v.perm[k]];
+  for (int k = 0; k < n; ++k)
+    work[k] = v.scale ? v.scale[v.perm[k]] * rhs[v.perm[k]] : rhs[v.perm[k]];
   // L y = P b: L is unit lower triangular, with no entry inside a 2 × 2 block.
   for (int k = 0; k < n; ++k) {
-    const int first = v.block[k] == 2 ? k + 2 : k + 1;
     if (work[k] != 0.0)
-      for (int i = first; i < n; ++i) work[i] -= at(v, i, k) * work[k];
+      for (int i = v.extent[2 * k]; i < v.extent[2 * k + 1]; ++i) work[i] -= at(v, i, k) * work[k];
   }
   // D z = y, block by block (a zero pivot gives 0).
   for (int k = 0; k < n;) {
@@ -186,12 +206,11 @@ void ldlt_solve(const LdltView& v, double* rhs, double* work) {
   }
   // Lᵀ x' = z, from the last row up.
   for (int k = n - 1; k >= 0; --k) {
-    const int first = v.block[k] == 2 ? k + 2 : k + 1;
     double sum = 0.0;
-    for (int i = first; i < n; ++i) sum += at(v, i, k) * work[i];
+    for (int i = v.extent[2 * k]; i < v.extent[2 * k + 1]; ++i) sum += at(v, i, k) * work[i];
     work[k] -= sum;
   }
-  for (int k = 0; k < n; ++k) rhs[v.perm[k]] = v.scale[v.perm[k]] * work[k];
+  for (int k = 0; k < n; ++k) rhs[v.perm[k]] = v.scale ? v.scale[v.perm[k]] * work[k] : work[k];
 }
 
 }  // namespace pivot::internal

@@ -22,15 +22,20 @@ struct LdltView {
   int* block = nullptr;  // n: 1 for a 1 × 1 pivot, 2 / −2 for the first / second row of a 2 × 2
   int* scratch = nullptr;       // n ints, used during the factorization only
   double* row_scale = nullptr;  // n doubles, used during the factorization only
-  double* scale = nullptr;      // n doubles, out: the equilibration S (kept for the solve)
+  int* extent = nullptr;        // 2n ints, out: column k of L is zero outside rows
+                                // [extent[2k], extent[2k + 1]) (the solves skip the rest)
+  double* scale = nullptr;      // n doubles or null: the symmetric scaling S the matrix in `a`
+                                // carries (a holds S A S; the solve then returns x of A x = b)
 };
 
-// Factors the matrix in `v.a` in place: first a symmetric equilibration S A S (a few sweeps that
-// bring every row's largest entry near 1: an interior point's KKT matrix mixes barrier terms of
-// 10⁻¹⁰ and 10¹⁰), then the pivoting on S A S. A pivot is zero when its magnitude is at most
-// 64 ε times the largest entry of its row in S A S (the matrix is singular to working
-// precision); its column is then left out of the elimination, and the inertia counts it as zero.
-// The inertia of S A S is that of A.
+// Scales the matrix in `v.a` to S A S in place (Ruiz: a few sweeps that bring every row's largest
+// entry near 1, since an interior point's KKT matrix mixes barrier terms of 10⁻¹⁰ and 10¹⁰) and
+// writes S to `v.scale`. Congruent: the inertia of S A S is that of A.
+void ldlt_equilibrate(const LdltView& v);
+
+// Factors the matrix in `v.a` in place. A pivot is zero when its magnitude is at most 64 ε times
+// the largest entry of its row (the matrix is singular to working precision); its column is then
+// left out of the elimination, and the inertia counts it as zero.
 LdltInertia ldlt_factor(const LdltView& v);
 
 // Solves A x = b with the factor of `v` (ldlt_factor must have found no zero pivot);

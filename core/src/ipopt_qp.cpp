@@ -36,14 +36,15 @@ std::mutex& ipopt_mutex() {
 // are Ipopt's, sized from what the analysis asks for:
 //   IKEEP (3n): the static order (rows by ascending count of entries) and its inverse;
 //   A (nz + n² + 2n): the triplet values, then the factor, scratch, the equilibration;
-//   IW (3 + 3n): n, the factor's offset in A, spare, the pivot order, the blocks, scratch.
+//   IW (3 + 5n): n, the factor's offset in A, spare, the pivot order, the blocks, scratch, the
+//   columns' extents.
 // Ipopt frees them. The factorization is dense: problems past kDenseMaxRows are refused.
 constexpr ipfint kDenseMaxRows = 2000;
 
 std::atomic<long> g_dense_factorizations{0};
 
 ipfint dense_real_space(ipfint n, ipfint nz) { return nz + n * n + 2 * n; }
-ipfint dense_int_space(ipfint n) { return 3 + 3 * n; }
+ipfint dense_int_space(ipfint n) { return 3 + 5 * n; }
 
 LdltView dense_view(ipfint n, ipfint offset, double* a, ipfint* iw) {
   LdltView v;
@@ -54,7 +55,28 @@ LdltView dense_view(ipfint n, ipfint offset, double* a, ipfint* iw) {
   v.perm = iw + 3;
   v.block = iw + 3 + n;
   v.scratch = iw + 3 + 2 * n;
+  v.extent = iw + 3 + 3 * n;
   return v;
+}
+
+// Ruiz equilibration from the triplets (O(nz) a sweep, not O(n²)): `scale` gets S, in the
+// analysis' order; `largest` is n doubles of scratch.
+void equilibrate_triplets(ipfint n, ipfint nz, const ipfint* irn, const ipfint* icn,
+                          const double* values, const ipfint* inverse, double* largest,
+                          double* scale) {
+  constexpr int kSweeps = 3;
+  std::fill(scale, scale + n, 1.0);
+  for (int sweep = 0; sweep < kSweeps; ++sweep) {
+    std::fill(largest, largest + n, 0.0);
+    for (ipfint k = 0; k < nz; ++k) {
+      const ipfint i = inverse[irn[k] - 1], j = inverse[icn[k] - 1];
+      const double a = std::abs(values[k]) * scale[i] * scale[j];
+      largest[i] = std::max(largest[i], a);
+      largest[j] = std::max(largest[j], a);
+    }
+    for (ipfint i = 0; i < n; ++i)
+      if (largest[i] > 0.0) scale[i] /= std::sqrt(largest[i]);
+  }
 }
 
 extern "C" void dense_ma27id(ipfint* icntl, double* cntl) {
@@ -125,11 +147,15 @@ extern "C" void dense_ma27bd(ipfint* n, ipfint* nz, const ipfint* irn, const ipf
   iw[1] = *nz;
   iw[2] = 0;
   const LdltView v = dense_view(*n, *nz, a, iw);
+  // S A S, dense, in the analysis' order (duplicates add up before scaling: the scale of an
+  // entry depends only on its row and column).
+  equilibrate_triplets(*n, *nz, irn, icn, a, inverse, v.row_scale, v.scale);
   std::fill(v.a, v.a + static_cast<std::size_t>(*n) * *n, 0.0);
   for (ipfint k = 0; k < *nz; ++k) {
     const std::size_t i = inverse[irn[k] - 1], j = inverse[icn[k] - 1];
-    v.a[j * *n + i] += a[k];
-    if (i != j) v.a[i * *n + j] += a[k];
+    const double value = a[k] * v.scale[i] * v.scale[j];
+    v.a[j * *n + i] += value;
+    if (i != j) v.a[i * *n + j] += value;
   }
   const LdltInertia inertia = ldlt_factor(v);
   g_dense_factorizations.fetch_add(1, std::memory_order_relaxed);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -28,15 +29,26 @@ struct Factor {
         perm(n),
         block(n),
         scratch(n),
+        extent(2 * n),
         row_scale(n),
         scale(n),
         work(n) {}
-  LdltView view() {
-    return {n, a.data(), perm.data(), block.data(), scratch.data(), row_scale.data(), scale.data()};
+  // Without scaling, or (scaled) with the equilibration's S kept for the solve.
+  LdltView view(bool scaled = false) {
+    LdltView v;
+    v.n = n;
+    v.a = a.data();
+    v.perm = perm.data();
+    v.block = block.data();
+    v.scratch = scratch.data();
+    v.row_scale = row_scale.data();
+    v.extent = extent.data();
+    v.scale = scaled ? scale.data() : nullptr;
+    return v;
   }
   int n;
   std::vector<double> a;
-  std::vector<int> perm, block, scratch;
+  std::vector<int> perm, block, scratch, extent;
   std::vector<double> row_scale, scale, work;
 };
 
@@ -154,6 +166,26 @@ TEST(DenseLdlt, DependentConstraintsAreSingularUntilRegularised) {
   EXPECT_EQ(in.zero, 0);
   EXPECT_EQ(in.positive, 8);
   EXPECT_EQ(in.negative, 4);
+}
+
+TEST(DenseLdlt, EquilibratedSolveOfABadlyScaledKkt) {
+  // Barrier terms from 10⁻⁸ to 10¹⁰ on the diagonal, as near an interior point's solution: the
+  // scaled factorization keeps the inertia and solves to a small componentwise residual.
+  std::mt19937 rng(11);
+  MatrixXd K = kkt(12, 5, rng, 0.0);
+  for (int i = 0; i < 12; ++i) K(i, i) += std::pow(10.0, -8 + 18.0 * i / 11);
+  Factor f(K);
+  pivot::internal::ldlt_equilibrate(f.view(true));
+  const LdltInertia in = ldlt_factor(f.view(true));
+  EXPECT_EQ(in.positive, 12);
+  EXPECT_EQ(in.negative, 5);
+  EXPECT_EQ(in.zero, 0);
+  const VectorXd b = VectorXd::LinSpaced(17, -1.0, 1.0);
+  VectorXd x = b;
+  ldlt_solve(f.view(true), x.data(), f.work.data());
+  // Componentwise: |K x − b| ≤ c (|K| |x| + |b|) row by row.
+  const VectorXd bound = K.cwiseAbs() * x.cwiseAbs() + b.cwiseAbs();
+  EXPECT_LT(((K * x - b).cwiseAbs().array() / bound.array()).maxCoeff(), 1e-12);
 }
 
 TEST(DenseLdlt, ZeroMatrixIsAllZeroPivots) {

@@ -7,7 +7,7 @@
 // or MUMPS) and its CPU clock (pivot's coarse one or Ipopt's own getrusage reads). See
 // docs/benchmarks.md.
 //
-//   bench_hfvc [--calls N]
+//   bench_hfvc [--calls N] [--setup K]   (K: one set-up only, 0 = dense with the coarse clock)
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
@@ -147,24 +147,29 @@ void run_shelf(const char* name, const Setup& setup, bool tip, int calls) {
 
 int main(int argc, char** argv) {
   int calls = 2000;
+  int only = -1;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--calls") && i + 1 < argc) {
       calls = std::atoi(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--setup") && i + 1 < argc) {
+      only = std::atoi(argv[++i]);
     } else {
-      std::fprintf(stderr, "usage: bench_hfvc [--calls N]\n");
+      std::fprintf(stderr, "usage: bench_hfvc [--calls N] [--setup K]\n");
       return 2;
     }
   }
+  std::vector<Setup> setups(std::begin(kSetups), std::end(kSetups));
+  if (only >= 0 && only < static_cast<int>(setups.size())) setups = {kSetups[only]};
   using namespace pivot::test_cases;
-  for (const Setup& setup : kSetups)
+  for (const Setup& setup : setups)
     run("case 1 flip (2D)", setup, flip_against_corner(), calls, true);
-  for (const Setup& setup : kSetups) run("case 2 tilt (3D)", setup, tilt_about_edge(), calls, true);
-  for (const Setup& setup : kSetups)
+  for (const Setup& setup : setups) run("case 2 tilt (3D)", setup, tilt_about_edge(), calls, true);
+  for (const Setup& setup : setups)
     run("case 1 flip (2D)", setup, flip_against_corner(), calls / 10, false);
-  for (const Setup& setup : kSetups)
+  for (const Setup& setup : setups)
     run("case 2 tilt (3D)", setup, tilt_about_edge(), calls / 10, false);
-  for (const Setup& setup : kSetups) run_shelf("tip over the back edge", setup, true, calls);
-  for (const Setup& setup : kSetups) run_shelf("push a turned box", setup, false, calls);
+  for (const Setup& setup : setups) run_shelf("tip over the back edge", setup, true, calls);
+  for (const Setup& setup : setups) run_shelf("push a turned box", setup, false, calls);
   pivot::set_ipopt_clock(pivot::IpoptClock::kCoarse);
   return 0;
 }
