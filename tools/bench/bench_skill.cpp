@@ -6,7 +6,13 @@
 // --truth); --per-scene parameters are drawn from its generated ones with a seeded RNG. The arm
 // follows by IK unless --no-arm. See docs/benchmarks.md.
 //
+// With --detail, one line per execution before the summary (scene seed, parameter index, type,
+// end, label, errors, steps, and for translations how squarely the hand is behind the motion:
+// 1 pushes, −1 would have to pull), for looking into failures with `pivot skill --seed S
+// --param K`.
+//
 //   bench_skill [--scenes N] [--per-scene K] [--first-seed S] [--threads T] [--truth] [--no-arm]
+//               [--detail]
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -34,7 +40,7 @@ using namespace pivot;
 struct Options {
   int scenes = 100, per_scene = 20, threads = 2;
   std::uint64_t first_seed = 1;
-  bool truth = false, arm = true;
+  bool truth = false, arm = true, detail = false;
 };
 
 struct Outcome {
@@ -44,6 +50,9 @@ struct Outcome {
   double add = 0.0;
   double sim_seconds = 0.0;
   int steps = 0, failures = 0;
+  int parameter = -1, force_steps = 0;
+  double position_error = 0.0, rotation_error = 0.0;  // m, rad: reached vs subgoal
+  double behind = 0.0;  // −n·t̂: 1 when the hand is square behind the translation, −1 in front
 };
 
 // One scene: its parameters, a seeded draw of them, one execution each.
@@ -96,6 +105,13 @@ void run_scene(std::uint64_t seed, const Options& o, std::vector<Outcome>& out, 
     x.sim_seconds = result.duration;
     x.steps = result.control_steps;
     x.failures = result.synthesis_failures;
+    x.parameter = order[k];
+    x.force_steps = result.force_controlled_steps;
+    x.position_error = result.position_error;
+    x.rotation_error = result.rotation_error;
+    const Eigen::Vector3d t = task.parameter.subgoal.translation_W;
+    if (t.norm() > 0)
+      x.behind = -(object.X_WO.linear() * task.parameter.contact.n_O).dot(t.normalized());
     out.push_back(x);
   }
 }
@@ -118,10 +134,12 @@ int main(int argc, char** argv) {
       o.truth = true;
     } else if (!std::strcmp(argv[i], "--no-arm")) {
       o.arm = false;
+    } else if (!std::strcmp(argv[i], "--detail")) {
+      o.detail = true;
     } else {
       std::fprintf(stderr,
                    "usage: bench_skill [--scenes N] [--per-scene K] [--first-seed S] "
-                   "[--threads T] [--truth] [--no-arm]\n");
+                   "[--threads T] [--truth] [--no-arm] [--detail]\n");
       return 2;
     }
   }
@@ -143,9 +161,10 @@ int main(int argc, char** argv) {
         int skip = 0;
         run_scene(o.first_seed + s, o, out, skip);
         for (const Outcome& x : out)
-          std::fprintf(w, "x %d %s %d %d %.17g %.17g %d %d\n", s, x.type.c_str(),
-                       static_cast<int>(x.end), x.satisfied ? 1 : 0, x.add, x.sim_seconds, x.steps,
-                       x.failures);
+          std::fprintf(w, "x %d %s %d %d %.17g %.17g %d %d %d %d %.17g %.17g %.17g\n", s,
+                       x.type.c_str(), static_cast<int>(x.end), x.satisfied ? 1 : 0, x.add,
+                       x.sim_seconds, x.steps, x.failures, x.parameter, x.force_steps,
+                       x.position_error, x.rotation_error, x.behind);
         std::fprintf(w, "scene %d %d\n", s, skip);
         std::fflush(w);
       }
@@ -170,12 +189,14 @@ int main(int argc, char** argv) {
         continue;
       }
       char type[64];
-      int s, end, sat, steps, failures, skip;
-      double add, sim;
-      if (std::sscanf(line, "x %d %63s %d %d %lg %lg %d %d", &s, type, &end, &sat, &add, &sim,
-                      &steps, &failures) == 8) {
-        per_scene[s].push_back(
-            {type, static_cast<ExecutionEnd>(end), sat != 0, add, sim, steps, failures});
+      int s, end, sat, steps, failures, parameter, force_steps, skip;
+      double add, sim, position_error, rotation_error, behind;
+      if (std::sscanf(line, "x %d %63s %d %d %lg %lg %d %d %d %d %lg %lg %lg", &s, type, &end, &sat,
+                      &add, &sim, &steps, &failures, &parameter, &force_steps, &position_error,
+                      &rotation_error, &behind) == 13) {
+        per_scene[s].push_back({type, static_cast<ExecutionEnd>(end), sat != 0, add, sim, steps,
+                                failures, parameter, force_steps, position_error, rotation_error,
+                                behind});
       } else if (std::sscanf(line, "scene %d %d", &s, &skip) == 2) {
         skipped += skip;
         ++done;
@@ -193,6 +214,16 @@ int main(int argc, char** argv) {
 
   std::vector<Outcome> all;
   for (const auto& v : per_scene) all.insert(all.end(), v.begin(), v.end());
+  if (o.detail) {
+    std::printf("%-6s %5s %-14s %-17s %5s %8s %8s %6s %6s %8s %7s\n", "seed", "param", "type",
+                "end", "label", "pos mm", "rot deg", "steps", "force", "failed", "behind");
+    for (std::size_t s = 0; s < per_scene.size(); ++s)
+      for (const Outcome& x : per_scene[s])
+        std::printf("%-6llu %5d %-14s %-17s %5d %8.1f %8.1f %6d %6d %8d %7.2f\n",
+                    static_cast<unsigned long long>(o.first_seed + s), x.parameter, x.type.c_str(),
+                    execution_end_name(x.end), x.satisfied ? 1 : 0, 1e3 * x.position_error,
+                    x.rotation_error * 180 / M_PI, x.steps, x.force_steps, x.failures, x.behind);
+  }
   struct Tally {
     int n = 0, satisfied = 0;
     double add = 0;
