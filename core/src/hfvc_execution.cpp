@@ -242,16 +242,17 @@ Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const Executio
   result.end = ExecutionEnd::kTimeLimit;
   while (o.time - t_hfvc < options.time_limit) {
     const Status synthesis = synthesizer.synthesize(o.X_WO, command, report);
-    if (!synthesis.is_ok()) {
-      ++result.synthesis_failures;
-      if (++failures_in_a_row > options.max_synthesis_failures) {
-        result.end = ExecutionEnd::kSynthesisFailed;
-        result.reason = "synthesis failed " + std::to_string(failures_in_a_row) +
-                        " steps in a row: " + synthesis.message();
-        break;
-      }
-    } else {
+    // Every failed step is counted; only steps without a command (an infeasible force step
+    // commands the least-violating force) end the skill when they run on.
+    if (!synthesis.is_ok()) ++result.synthesis_failures;
+    if (report.force_infeasible) ++result.infeasible_force_steps;
+    if (synthesis.is_ok() || report.force_infeasible) {
       failures_in_a_row = 0;
+    } else if (++failures_in_a_row > options.max_synthesis_failures) {
+      result.end = ExecutionEnd::kSynthesisFailed;
+      result.reason = "synthesis failed " + std::to_string(failures_in_a_row) +
+                      " steps in a row: " + synthesis.message();
+      break;
     }
     result.force_controlled_steps += report.n_force;
     if (observer) {

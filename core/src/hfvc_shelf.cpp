@@ -405,9 +405,9 @@ Status HfvcSynthesizer::force_step(const Eigen::Isometry3d& X_WO, HfvcStepReport
 
 Status HfvcSynthesizer::synthesize(const Eigen::Isometry3d& X_WO, HfvcCommand& command,
                                    HfvcStepReport& report) {
+  report = HfvcStepReport{};
   if (!has_task_) return Status::error("HFVC: synthesize() before set_task()");
   if (!finite_pose(X_WO)) return Status::error("HFVC: non-finite object pose");
-  report = HfvcStepReport{};
   if (Status v = velocity_step(X_WO, report); !v.is_ok()) {
     command = HfvcCommand{};  // hold still
     return v;
@@ -447,6 +447,7 @@ Status HfvcSynthesizer::synthesize(const Eigen::Isometry3d& X_WO, HfvcCommand& c
   const Status force = force_step(X_WO, report);
   if (!force.is_ok() && report.solver_status.rfind("infeasible:", 0) == 0) {
     command.eta(5) = report.force_magnitude;
+    report.force_infeasible = true;
     return force;
   }
   if (!force.is_ok()) {

@@ -579,6 +579,7 @@ TEST(HfvcShelf, TippingForceStepBalancesTheObject) {
     HfvcStepReport report;
     const logs::Status s = synthesizer.synthesize(c.X_WO, command, report);
     ASSERT_TRUE(s.is_ok()) << s.message() << " / " << report.solver_status;
+    EXPECT_FALSE(report.force_infeasible);
     check_force_step(c, synthesizer, command, report);
   }
 }
@@ -641,6 +642,7 @@ TEST(HfvcShelf, InfeasibleForceStepIsReported) {
     ASSERT_FALSE(s.is_ok());
     EXPECT_NE(s.message().find("force QP"), std::string::npos) << s.message();
     EXPECT_NE(report.solver_status.find("infeasible"), std::string::npos) << report.solver_status;
+    EXPECT_TRUE(report.force_infeasible);
     // Still a valid command: the least-violating force along the chosen direction.
     // (The implementation commands the least-violating force; the header promises pure velocity
     // control: either is a valid command, consistent with the report.)

@@ -3,6 +3,8 @@
 // reason; the loop is bounded; the same seed gives the same execution.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -60,8 +62,10 @@ struct SkillRun {
 };
 
 // Executes the parameter with subgoal `slot` and the contact nearest `p_O_hint` on `face`.
+// `watch`, if set, sees every step.
 SkillRun run(const Scene& scene, int slot, int face, const Vector3d& p_O_hint,
-             const SimSkillRobotOptions& robot_options = {}, const ExecutionOptions& options = {}) {
+             const SimSkillRobotOptions& robot_options = {}, const ExecutionOptions& options = {},
+             const ExecutionObserver& watch = {}) {
   SkillRun out;
   const ObjectPrimitive object = true_primitive(scene.objects[0]);
   const std::vector<EnvironmentPlane> planes = shelf_planes(scene.shelf);
@@ -87,9 +91,10 @@ SkillRun run(const Scene& scene, int slot, int face, const Vector3d& p_O_hint,
   task.parameter = out.parameter;
   task.mass = scene.objects[0].mass;
   HfvcSynthesizer synthesizer;
-  ExecutionObserver observer;
+  ExecutionObserver observer = watch;
   if (std::getenv("PIVOT_SKILL_DEBUG")) {
-    observer = [](const ExecutionStep& s) {
+    observer = [watch](const ExecutionStep& s) {
+      if (watch) watch(s);
       const HandObservation& o = *s.observation;
       std::printf("t %.2f %s p_O (%.4f %.4f %.4f) hand (%.4f %.4f %.4f) |f| %.2f", o.time,
                   s.approach ? "approach" : "hfvc", o.X_WO.translation().x(),
@@ -187,6 +192,37 @@ TEST(SkillExecution, TopplesATallBoxOverItsBackEdge) {
     EXPECT_EQ(sticking, 2);
     EXPECT_EQ(separating, 2);
   }
+}
+
+TEST(SkillExecution, PivotsABoxByAnOffCentrePushThroughInfeasibleForceSteps) {
+  // Pushed into the shelf left of its centre, a box turns clockwise (the push's moment about the
+  // floor's friction centre, −z) and reaches the −30° subgoal; pushed right of its centre it
+  // reaches the +30° one, its mirror image, with the same errors. Once the face has turned
+  // off square the force step finds no exactly balancing forces (the patch cannot hold the
+  // moment) and commands the least-violating force for most of the motion; the skill goes on
+  // (the termination rule judges the progress) and ends by that rule.
+  const Vector3d size(0.06, 0.05, 0.05);
+  const Scene scene = shelf_with(ObjectShape::kCuboid, size, 0.2, 0.0, 0.05);
+  std::array<SkillRun, 2> runs;
+  for (int side = 0; side < 2; ++side) {
+    int run_length = 0, longest = 0;
+    const ExecutionObserver watch = [&](const ExecutionStep& s) {
+      if (s.report == nullptr) return;
+      run_length = s.report->force_infeasible ? run_length + 1 : 0;
+      longest = std::max(longest, run_length);
+    };
+    const double x = side == 0 ? -0.015 : 0.015;
+    runs[side] = run(scene, side == 0 ? kPlusY - 1 : kPlusY + 1, 3, Vector3d(x, -0.025, -0.01), {},
+                     {}, watch);
+    const ExecutionResult& r = runs[side].result;
+    EXPECT_EQ(runs[side].parameter.motion, MotionType::kPivot);
+    EXPECT_TRUE(r.precondition_satisfied) << r.reason;
+    EXPECT_EQ(r.end, ExecutionEnd::kStalled) << r.reason;
+    EXPECT_GT(longest, ExecutionOptions{}.max_synthesis_failures);
+    EXPECT_EQ(r.infeasible_force_steps, r.synthesis_failures);
+  }
+  EXPECT_NEAR(runs[0].result.position_error, runs[1].result.position_error, 1e-4);
+  EXPECT_NEAR(runs[0].result.rotation_error, runs[1].result.rotation_error, 1e-3);
 }
 
 TEST(SkillExecution, InfeasibleParametersFailCleanlyWithAReason) {

@@ -70,8 +70,11 @@ struct ExecutionOptions {
   double position_improvement = 5e-4;   // m: smaller changes are not improvements
   double rotation_improvement = 0.005;  // rad
   double time_limit = 6.0;              // s of HFVC execution
-  int max_synthesis_failures = 50;      // consecutive failed steps (0.5 s) end the skill
-  double position_tolerance = 0.015;    // m: the planner's (appendix C)
+  // Consecutive steps without a synthesised command (a failed velocity step, an Ipopt failure)
+  // end the skill after this many (0.5 s). An infeasible force step is not one: it commands the
+  // least-violating force, and whether that moves the object is the termination rule's to judge.
+  int max_synthesis_failures = 50;
+  double position_tolerance = 0.015;                // m: the planner's (appendix C)
   double rotation_tolerance = 0.17453292519943295;  // rad (10°)
 };
 
@@ -80,7 +83,7 @@ enum class ExecutionEnd {
   kTimeLimit,
   kRejected,         // the parameter cannot be executed (no room for the hand, unreachable)
   kNoContact,        // the approach never touched the object
-  kSynthesisFailed,  // too many consecutive failed synthesis steps
+  kSynthesisFailed,  // too many consecutive steps without a synthesised command
 };
 [[nodiscard]] const char* execution_end_name(ExecutionEnd end);
 
@@ -94,12 +97,13 @@ struct ExecutionResult {
   double rotation_error = 0.0;  // rad, over the primitive's symmetries
   double add = 0.0;             // m: mean distance of the primitive's support points
   bool same_stable_pose = false;
-  double duration = 0.0;                     // s, approach and HFVC
-  double approach_duration = 0.0;            // s
-  int control_steps = 0;                     // HFVC steps
-  int synthesis_failures = 0;                // steps whose synthesis failed (pure velocity instead)
-  int force_controlled_steps = 0;            // steps with one force direction
-  std::vector<EnvironmentContact> contacts;  // with their modes
+  double duration = 0.0;                           // s, approach and HFVC
+  double approach_duration = 0.0;                  // s
+  int control_steps = 0;                           // HFVC steps
+  int synthesis_failures = 0;                      // steps whose synthesis failed (any reason)
+  int infeasible_force_steps = 0;                  // of those, least-violating force commanded
+  int force_controlled_steps = 0;                  // steps with one force direction
+  std::vector<EnvironmentContact> contacts;        // with their modes
   Eigen::Vector3d p_OH = Eigen::Vector3d::Zero();  // where the hand touched, in O
 };
 

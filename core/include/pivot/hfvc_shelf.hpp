@@ -102,6 +102,9 @@ struct HfvcStepReport {
   Eigen::VectorXd lambda;  // contact forces (W): non-separating contacts, then the hand's point(s)
   double position_error = 0.0, rotation_error = 0.0;  // to the subgoal, m and rad
   int iterations = 0;                                 // Ipopt's, over the step's QPs
+  // The force QP found no contact forces that balance the object under the fixed contact mode,
+  // and the command carries the least-violating force (synthesize() then returns an error).
+  bool force_infeasible = false;
   std::string solver_status;
   double kkt_stationarity = 0.0, max_violation = 0.0;  // of the force QP's answer
 };
@@ -144,10 +147,11 @@ class HfvcSynthesizer {
 
   // One control step at the estimated object pose X_WO. Errors: no task, a non-finite pose, a
   // velocity step that cannot be solved (the command then holds the hand still), a force QP with
-  // no force that balances the object (report.solver_status starts with "infeasible:"; the
-  // command carries the least-violating force), or one Ipopt did not solve (the command is pure
-  // velocity control). The force magnitude may be negative (a pull along the force direction)
-  // while the contact's total normal force stays above min_hand_normal_force.
+  // no force that balances the object (report.force_infeasible, report.solver_status starts with
+  // "infeasible:"; the command carries the least-violating force), or one Ipopt did not solve
+  // (the command is pure velocity control). The force magnitude may be negative (a pull along
+  // the force direction) while the contact's total normal force stays above
+  // min_hand_normal_force.
   [[nodiscard]] logs::Status synthesize(const Eigen::Isometry3d& X_WO, HfvcCommand& command,
                                         HfvcStepReport& report);
 
