@@ -39,7 +39,8 @@ pivot_test(test_perception_workspace SOURCES core/test_perception_workspace.cpp 
 # The HFVC skill.
 pivot_test(test_skill_parameters SOURCES core/test_skill_parameters.cpp LIBS pivot_core pivot_sim LABELS core)
 pivot_test(test_hfvc SOURCES core/test_hfvc.cpp LIBS pivot_core pivot_ipopt_clock LABELS core)
-pivot_test(test_hfvc_shelf SOURCES core/test_hfvc_shelf.cpp LIBS pivot_core pivot_ipopt_clock
+pivot_test(test_hfvc_shelf SOURCES core/test_hfvc_shelf.cpp core/test_hfvc_execution.cpp
+  LIBS pivot_core pivot_ipopt_clock
   LABELS core)
 # pivot's dense LDLᵀ, Ipopt through it against Ipopt through MUMPS, and the coarse Ipopt clock.
 pivot_test(test_ipopt SOURCES core/test_dense_ldlt.cpp core/test_ipopt_clock.cpp

@@ -168,9 +168,29 @@ PoseComparison compare_object_poses(const ObjectPrimitive& object, const Eigen::
         std::clamp(std::abs(X_WA.linear().col(2).dot(X_WB.linear().col(2))), 0.0, 1.0);
     c.rotation_error = std::acos(cosine);
   }
+  // ADD over the same symmetries (a box turned half a turn about an axis is the same box; a
+  // cylinder turned about its axis, or end over end, is the same cylinder): the least mean
+  // distance of the support points over the symmetries applied to B, so that it agrees with
+  // the rotation error. Cylinders: the turn about the axis in 1° steps.
   const std::vector<Vector3d> points = primitive_support_points(object);
-  for (const Vector3d& p : points) c.add += (X_WA * p - X_WB * p).norm();
-  c.add /= static_cast<double>(points.size());
+  const auto add_with = [&](const Matrix3d& S) {
+    double sum = 0.0;
+    for (const Vector3d& p : points) sum += (X_WA * p - X_WB * (S * p)).norm();
+    return sum / static_cast<double>(points.size());
+  };
+  c.add = std::numeric_limits<double>::infinity();
+  if (object.type == PrimitiveType::kCuboid) {
+    for (const Vector3d& s :
+         {Vector3d(1, 1, 1), Vector3d(1, -1, -1), Vector3d(-1, 1, -1), Vector3d(-1, -1, 1)})
+      c.add = std::min(c.add, add_with(s.asDiagonal().toDenseMatrix()));
+  } else {
+    const Matrix3d flip = Vector3d(1, -1, -1).asDiagonal().toDenseMatrix();
+    for (int degree = 0; degree < 360; ++degree) {
+      const Matrix3d turn =
+          Eigen::AngleAxisd(degree * M_PI / 180, Vector3d::UnitZ()).toRotationMatrix();
+      c.add = std::min({c.add, add_with(turn), add_with(flip * turn)});
+    }
+  }
   // Stable pose: the axis that points up (either way) for a cuboid; standing or lying else.
   const int a = stable_pose(object, X_WA), b = stable_pose(object, X_WB);
   c.same_stable_pose = object.type == PrimitiveType::kCuboid ? a / 2 == b / 2 : a == b;

@@ -313,11 +313,8 @@ Status HfvcSynthesizer::force_step(const Eigen::Isometry3d& X_WO, HfvcStepReport
   qp.resize(n, m);
   qp.H.diagonal().head(3 * (k + np)).setConstant(2.0);
   qp.H.diagonal().segment(3 * (k + np), G).setConstant(2e-3);
-  // The slacks are scaled by √weight (variable s' = √w s), so every Hessian entry is O(1) and
-  // Ipopt's absolute tolerance means the same on every variable.
-  const double slack_scale = 1.0 / std::sqrt(kSlackWeight);
-  qp.H.diagonal().tail(6).setConstant(2.0);
-  qp.C.block(0, n - 6, 6, 6) = slack_scale * MatrixXd::Identity(6, 6);
+  qp.H.diagonal().tail(6).setConstant(2.0 * kSlackWeight);
+  qp.C.block(0, n - 6, 6, 6).setIdentity();
   const int h = 3 * k;  // the hand's force columns
   // Balance rows 0..5.
   const Matrix3d I_W = R * inertia_O_ * R.transpose();
@@ -398,7 +395,7 @@ Status HfvcSynthesizer::force_step(const Eigen::Isometry3d& X_WO, HfvcStepReport
     report.force_magnitude = report.force_direction.dot(w);
   }
   if (!result.converged) return Status::error("HFVC force QP: " + result.status);
-  const double residual = slack_scale * result.x.tail(6).cwiseAbs().maxCoeff();
+  const double residual = result.x.tail(6).cwiseAbs().maxCoeff();
   if (residual > kBalanceTolerance) {
     report.solver_status = "infeasible: no contact forces balance the object (residual " +
                            std::to_string(residual) + ")";

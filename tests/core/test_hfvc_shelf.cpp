@@ -642,7 +642,7 @@ TEST(HfvcShelf, InfeasibleForceStepIsReported) {
     ASSERT_FALSE(s.is_ok());
     EXPECT_NE(s.message().find("force QP"), std::string::npos) << s.message();
     EXPECT_NE(report.solver_status.find("infeasible"), std::string::npos) << report.solver_status;
-    EXPECT_TRUE(report.force_infeasible);
+    EXPECT_TRUE(report.force_infeasible) << report.solver_status;
     // Still a valid command: the least-violating force along the chosen direction.
     // (The implementation commands the least-violating force; the header promises pure velocity
     // control: either is a valid command, consistent with the report.)

@@ -145,7 +145,8 @@ struct ExecutionTask {
                                                const ExecutionOptions& options);
 
 // The error measures of the result, also for tests: symmetry-aware rotation error (cuboids: the
-// box's four proper symmetries; cylinders: the angle between axes), ADD over support points, and
+// box's four proper symmetries; cylinders: the angle between axes), ADD over support points under
+// the same symmetries (the least over them; cylinders: turns about the axis in 1° steps), and
 // whether both poses rest on the same face (cuboids) or stand/lie alike (cylinders).
 struct PoseComparison {
   double position_error = 0.0, rotation_error = 0.0, add = 0.0;
