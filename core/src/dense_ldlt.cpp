@@ -64,14 +64,16 @@ bool eliminate_1x1(const LdltView& v, int k, LdltInertia& inertia) {
   }
   (d > 0 ? inertia.positive : inertia.negative)++;
   const int m = nonzero_rows(v, k + 1, k, -1);
-  // Trailing block −= d l lᵀ with l = column / d, over the rows where l is nonzero.
+  // Trailing block −= d l lᵀ with l = column / d: the columns where l is nonzero, each over the
+  // contiguous rows from l's first nonzero to its last (a zero entry subtracts exactly 0, and the
+  // contiguous loop vectorizes).
+  const int lo = m > 0 ? v.scratch[0] : 0, hi = m > 0 ? v.scratch[m - 1] + 1 : 0;
+  const double* col_k = &at(v, 0, k);
   for (int jj = 0; jj < m; ++jj) {
     const int j = v.scratch[jj];
-    const double l_j = at(v, j, k) / d;
-    for (int ii = 0; ii < m; ++ii) {
-      const int i = v.scratch[ii];
-      at(v, i, j) -= at(v, i, k) * l_j;
-    }
+    const double l_j = col_k[j] / d;
+    double* col_j = &at(v, 0, j);
+    for (int i = lo; i < hi; ++i) col_j[i] -= col_k[i] * l_j;
   }
   for (int ii = 0; ii < m; ++ii) at(v, v.scratch[ii], k) /= d;
   return true;
@@ -98,15 +100,16 @@ bool eliminate_2x2(const LdltView& v, int k, LdltInertia& inertia) {
     inertia.negative += 2;
   }
   const int m = nonzero_rows(v, k + 2, k, k + 1);
-  // Trailing block −= W D⁻¹ Wᵀ, W the two columns below the block; L = W D⁻¹.
+  // Trailing block −= W D⁻¹ Wᵀ, W the two columns below the block; L = W D⁻¹ (over contiguous
+  // rows, as for a 1 × 1 pivot).
+  const int lo = m > 0 ? v.scratch[0] : 0, hi = m > 0 ? v.scratch[m - 1] + 1 : 0;
+  const double *w1_col = &at(v, 0, k), *w2_col = &at(v, 0, k + 1);
   for (int jj = 0; jj < m; ++jj) {
     const int j = v.scratch[jj];
-    const double w1 = at(v, j, k), w2 = at(v, j, k + 1);
+    const double w1 = w1_col[j], w2 = w2_col[j];
     const double l1 = (d22 * w1 - d21 * w2) / det, l2 = (d11 * w2 - d21 * w1) / det;
-    for (int ii = 0; ii < m; ++ii) {
-      const int i = v.scratch[ii];
-      at(v, i, j) -= at(v, i, k) * l1 + at(v, i, k + 1) * l2;
-    }
+    double* col_j = &at(v, 0, j);
+    for (int i = lo; i < hi; ++i) col_j[i] -= w1_col[i] * l1 + w2_col[i] * l2;
   }
   for (int jj = 0; jj < m; ++jj) {
     const int j = v.scratch[jj];

@@ -6,6 +6,10 @@
 // --truth); --per-scene parameters are drawn from its generated ones with a seeded RNG. The arm
 // follows by IK unless --no-arm. See docs/benchmarks.md.
 //
+// The same figures by object (catalogue name) and by whether the object starts within 1 cm of a
+// wall (side, back or divider: the segments of the appendix's Figure 8), and the success ratio
+// over the executions that got past the approach check.
+//
 // With --detail, one line per execution before the summary (scene seed, parameter index, type,
 // end, label, errors, steps, and for translations how squarely the hand is behind the motion:
 // 1 pushes, −1 would have to pull), for looking into failures with `pivot skill --seed S
@@ -53,7 +57,24 @@ struct Outcome {
   int parameter = -1, force_steps = 0;
   double position_error = 0.0, rotation_error = 0.0;  // m, rad: reached vs subgoal
   double behind = 0.0;  // −n·t̂: 1 when the hand is square behind the translation, −1 in front
+  std::string object;   // catalogue name
+  bool near_wall = false;
 };
+
+// Whether the object (its true primitive) starts within `gap` of a wall's patch.
+bool near_a_wall(const sim::Scene& scene, double gap) {
+  const ObjectPrimitive truth = sim::true_primitive(scene.objects[0]);
+  for (const EnvironmentPlane& plane : sim::shelf_planes(scene.shelf)) {
+    if (plane.role == PlaneRole::kFloor) continue;
+    for (const Eigen::Vector3d& p_O : primitive_support_points(truth)) {
+      const Eigen::Vector3d p = truth.X_WO * p_O, d = p - plane.centre_W;
+      const bool over = std::abs(d.dot(plane.axis_u_W)) <= plane.half_size(0) + gap &&
+                        std::abs(d.dot(plane.axis_v_W)) <= plane.half_size(1) + gap;
+      if (over && std::abs(plane.normal_W.dot(p) - plane.offset) <= gap) return true;
+    }
+  }
+  return false;
+}
 
 // One scene: its parameters, a seeded draw of them, one execution each.
 void run_scene(std::uint64_t seed, const Options& o, std::vector<Outcome>& out, int& skipped) {
@@ -89,6 +110,7 @@ void run_scene(std::uint64_t seed, const Options& o, std::vector<Outcome>& out, 
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
   std::shuffle(order.begin(), order.end(), rng);
   HfvcSynthesizer synthesizer;
+  const bool near_wall = near_a_wall(scene, 0.01);
   const int n = std::min<int>(o.per_scene, static_cast<int>(order.size()));
   for (int k = 0; k < n; ++k) {
     std::unique_ptr<sim::SimSkillRobot> robot;
@@ -107,6 +129,8 @@ void run_scene(std::uint64_t seed, const Options& o, std::vector<Outcome>& out, 
     x.failures = result.synthesis_failures;
     x.parameter = order[k];
     x.force_steps = result.force_controlled_steps;
+    x.object = scene.objects[0].name;
+    x.near_wall = near_wall;
     x.position_error = result.position_error;
     x.rotation_error = result.rotation_error;
     const Eigen::Vector3d t = task.parameter.subgoal.translation_W;
@@ -161,10 +185,11 @@ int main(int argc, char** argv) {
         int skip = 0;
         run_scene(o.first_seed + s, o, out, skip);
         for (const Outcome& x : out)
-          std::fprintf(w, "x %d %s %d %d %.17g %.17g %d %d %d %d %.17g %.17g %.17g\n", s,
+          std::fprintf(w, "x %d %s %d %d %.17g %.17g %d %d %d %d %.17g %.17g %.17g %s %d\n", s,
                        x.type.c_str(), static_cast<int>(x.end), x.satisfied ? 1 : 0, x.add,
                        x.sim_seconds, x.steps, x.failures, x.parameter, x.force_steps,
-                       x.position_error, x.rotation_error, x.behind);
+                       x.position_error, x.rotation_error, x.behind, x.object.c_str(),
+                       x.near_wall ? 1 : 0);
         std::fprintf(w, "scene %d %d\n", s, skip);
         std::fflush(w);
       }
@@ -188,15 +213,15 @@ int main(int argc, char** argv) {
         --live;
         continue;
       }
-      char type[64];
-      int s, end, sat, steps, failures, parameter, force_steps, skip;
+      char type[64], object[64];
+      int s, end, sat, steps, failures, parameter, force_steps, skip, near;
       double add, sim, position_error, rotation_error, behind;
-      if (std::sscanf(line, "x %d %63s %d %d %lg %lg %d %d %d %d %lg %lg %lg", &s, type, &end, &sat,
-                      &add, &sim, &steps, &failures, &parameter, &force_steps, &position_error,
-                      &rotation_error, &behind) == 13) {
+      if (std::sscanf(line, "x %d %63s %d %d %lg %lg %d %d %d %d %lg %lg %lg %63s %d", &s, type,
+                      &end, &sat, &add, &sim, &steps, &failures, &parameter, &force_steps,
+                      &position_error, &rotation_error, &behind, object, &near) == 15) {
         per_scene[s].push_back({type, static_cast<ExecutionEnd>(end), sat != 0, add, sim, steps,
                                 failures, parameter, force_steps, position_error, rotation_error,
-                                behind});
+                                behind, object, near != 0});
       } else if (std::sscanf(line, "scene %d %d", &s, &skip) == 2) {
         skipped += skip;
         ++done;
@@ -225,17 +250,19 @@ int main(int argc, char** argv) {
                     x.rotation_error * 180 / M_PI, x.steps, x.force_steps, x.failures, x.behind);
   }
   struct Tally {
-    int n = 0, satisfied = 0;
+    int n = 0, executed = 0, satisfied = 0;
     double add = 0;
   };
-  std::map<std::string, Tally> by_type;
+  std::map<std::string, Tally> by_type, by_object, by_wall;
   std::map<std::string, int> by_end;
   Tally total;
   double sim_seconds = 0;
   long steps = 0, failures = 0;
   for (const Outcome& x : all) {
-    for (Tally* t : {&by_type[x.type], &total}) {
+    for (Tally* t : {&by_type[x.type], &by_object[x.object],
+                     &by_wall[x.near_wall ? "near a wall" : "away from walls"], &total}) {
       ++t->n;
+      if (x.end != ExecutionEnd::kRejected) ++t->executed;
       if (x.satisfied) ++t->satisfied, t->add += x.add;
     }
     ++by_end[execution_end_name(x.end)];
@@ -254,13 +281,20 @@ int main(int argc, char** argv) {
       wall, 60.0 * all.size() / wall, sim_seconds, steps, steps / wall, failures);
   std::printf("ends:");
   for (const auto& [end, n] : by_end) std::printf("  %s %d", end.c_str(), n);
-  std::printf("\n%-14s %6s %9s %9s\n", "type", "n", "success", "ADD mm");
   const auto row = [](const std::string& name, const Tally& t) {
-    std::printf("%-14s %6d %8.1f%% %9.1f\n", name.c_str(), t.n,
+    std::printf("%-16s %6d %9d %8.1f%% %9.1f%% %9.1f\n", name.c_str(), t.n, t.executed,
                 t.n ? 100.0 * t.satisfied / t.n : 0.0,
+                t.executed ? 100.0 * t.satisfied / t.executed : 0.0,
                 t.satisfied ? 1e3 * t.add / t.satisfied : 0.0);
   };
-  for (const auto& [type, t] : by_type) row(type, t);
-  row("all", total);
+  for (const auto* table : {&by_type, &by_object, &by_wall}) {
+    std::printf("\n%-16s %6s %9s %9s %10s %9s\n",
+                table == &by_type     ? "type"
+                : table == &by_object ? "object"
+                                      : "start",
+                "n", "executed", "success", "of exec.", "ADD mm");
+    for (const auto& [name, t] : *table) row(name, t);
+    row("all", total);
+  }
   return 0;
 }
