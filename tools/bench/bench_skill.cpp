@@ -167,9 +167,8 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  // One process per --threads (independent workers; with MUMPS chosen, Ipopt could not run in
-  // threads): worker k runs scenes k, k + T,
-  // …, and sends one line per execution, and "scene" after each scene, through a pipe.
+  // One process per --threads (independent workers): worker k runs scenes k, k + T, …, and sends
+  // one line per execution, and "scene" after each scene, through a pipe.
   const bool tty = isatty(2);
   const auto t0 = Clock::now();
   std::vector<FILE*> pipes;
