@@ -5,6 +5,7 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -66,8 +67,13 @@ class ServerProcess {
     std::vector<std::string> args = {PIVOT_DDS_BINARY,       "serve",       model,     "--domain",
                                      std::to_string(domain), "--transport", "loopback"};
     args.insert(args.end(), extra.begin(), extra.end());
+    const pid_t parent = getpid();
     pid_ = fork();
     if (pid_ == 0) {
+      // The server dies with the test, also when the test is killed (a ctest timeout, a crash),
+      // so no stray server keeps a domain busy for the next test.
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (getppid() != parent) _exit(127);
       const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       dup2(fd, 1);
       dup2(fd, 2);

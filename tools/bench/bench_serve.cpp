@@ -8,6 +8,7 @@
 //               [--max-delay-ms 0.5] [--domain 97]
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -124,8 +125,12 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
 
   // The server process.
+  const pid_t parent = getpid();
   const pid_t pid = fork();
   if (pid == 0) {
+    // The server dies with the benchmark, however it ends (a closed pipe, Ctrl-C).
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (getppid() != parent) _exit(127);
     // The server's own lines (ready, metrics) would cut through the table.
     const int devnull = open("/dev/null", O_WRONLY);
     dup2(devnull, STDOUT_FILENO);
