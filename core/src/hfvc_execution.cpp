@@ -3,11 +3,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
 namespace pivot {
 namespace {
+
+// "0.1 s", not std::to_string's "0.100000 s".
+std::string seconds_text(double seconds) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g s", seconds);
+  return text;
+}
 
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
@@ -262,10 +270,8 @@ Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const Executio
   result.end = ExecutionEnd::kTimeLimit;
   while (o.time - t_hfvc < options.time_limit) {
     const Status synthesis = synthesizer.synthesize(o.X_WO, command, report);
-    // Every failed step is counted; only steps without a command (an infeasible force step
-    // commands the least-violating force) end the skill when they run on.
-    if (!synthesis.is_ok()) ++result.synthesis_failures;
-    if (report.force_infeasible) ++result.infeasible_force_steps;
+    // Only steps without a command (an infeasible force step commands the least-violating
+    // force) end the skill when they run on.
     if (synthesis.is_ok() || report.force_infeasible) {
       failures_in_a_row = 0;
     } else if (++failures_in_a_row > options.max_synthesis_failures) {
@@ -274,7 +280,6 @@ Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const Executio
                       " steps in a row: " + synthesis.message();
       break;
     }
-    result.force_controlled_steps += report.n_force;
     if (observer) {
       ExecutionStep step;
       step.observation = &o;
@@ -296,16 +301,20 @@ Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const Executio
     if (o.time - t_hfvc < options.termination_grace) last_improvement = o.time;
     if (o.time - last_improvement > options.stall_time + 1e-9) {
       result.end = ExecutionEnd::kStalled;
-      result.reason = "neither error improved for " + std::to_string(options.stall_time) + " s";
+      result.reason = "neither error improved for " + seconds_text(options.stall_time);
       break;
     }
+    // The step is executed: its synthesis counts (the one that ended the loop does not).
+    ++result.control_steps;
+    result.force_controlled_steps += report.n_force;
+    if (!synthesis.is_ok()) ++result.synthesis_failures;
+    if (report.force_infeasible) ++result.infeasible_force_steps;
     PIVOT_RETURN_IF_ERROR(robot.command(command));
     PIVOT_RETURN_IF_ERROR(robot.step());
     PIVOT_RETURN_IF_ERROR(observe(robot, o));
-    ++result.control_steps;
   }
   if (result.end == ExecutionEnd::kTimeLimit)
-    result.reason = "time limit of " + std::to_string(options.time_limit) + " s";
+    result.reason = "time limit of " + seconds_text(options.time_limit);
   finish(task, o.X_WO, o.time - t_start, options, result);
   return Status::ok();
 }

@@ -99,9 +99,10 @@ struct ExecutionResult {
   bool same_stable_pose = false;
   double duration = 0.0;                           // s, approach and HFVC
   double approach_duration = 0.0;                  // s
-  int control_steps = 0;                           // HFVC steps
-  int synthesis_failures = 0;                      // steps whose synthesis failed (any reason)
-  int infeasible_force_steps = 0;                  // of those, least-violating force commanded
+  int control_steps = 0;                           // HFVC steps executed (the last synthesis,
+                                                   // which ended the loop, is not)
+  int synthesis_failures = 0;                      // of those, with a failed synthesis (any reason)
+  int infeasible_force_steps = 0;                  // of the failed, least-violating force commanded
   int force_controlled_steps = 0;                  // steps with one force direction
   std::vector<EnvironmentContact> contacts;        // with their modes
   Eigen::Vector3d p_OH = Eigen::Vector3d::Zero();  // where the hand touched, in O
