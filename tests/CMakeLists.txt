@@ -101,9 +101,10 @@ add_test(NAME cli_train_bad_shard COMMAND sh -c "$<TARGET_FILE:pivot> train ${PI
 set_tests_properties(cli_train PROPERTIES PASS_REGULAR_EXPRESSION "wrote .*tiny.pvw and plots.*cli_train_ok" LABELS train)
 set_tests_properties(cli_train_bad_shard PROPERTIES PASS_REGULAR_EXPRESSION "pivot: error: reading the dataset: [^\n]*none.mcap: no such file[\r\n]+rc=1" LABELS train)
 
-# The precondition server over Fast DDS (issue 8): `pivot-dds serve` in its own process, loopback
-# only, one DDS domain per test.
-foreach(t parity load restart bad_requests)
+# The precondition server over Fast DDS (issue 8): `pivot-dds serve` in its own process, one DDS
+# domain per test; loopback UDP except test_serve_transports (shared memory, UDP on every
+# interface).
+foreach(t parity load restart bad_requests transports)
   pivot_test(test_serve_${t} SOURCES dds/test_serve_${t}.cpp LIBS pivot_serve LABELS dds)
   target_compile_definitions(test_serve_${t} PRIVATE PIVOT_DDS_BINARY="$<TARGET_FILE:pivot_dds>")
   add_dependencies(test_serve_${t} pivot_dds)
@@ -111,6 +112,9 @@ endforeach()
 set_tests_properties(test_serve_bad_requests PROPERTIES FIXTURES_SETUP dds_model)
 pivot_test(test_serve_batcher SOURCES dds/test_serve_batcher.cpp LIBS pivot_serve LABELS dds)
 target_include_directories(test_serve_batcher PRIVATE ${CMAKE_SOURCE_DIR}/inference/dds/src)
+pivot_test(test_serve_reply_filter SOURCES dds/test_serve_reply_filter.cpp
+  LIBS pivot_serve pivot_dds_types LABELS dds)
+target_include_directories(test_serve_reply_filter PRIVATE ${CMAKE_SOURCE_DIR}/inference/dds/src)
 add_test(NAME cli_serve_score COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dds/cli_serve_score.sh
   $<TARGET_FILE:pivot_dds> ${CMAKE_BINARY_DIR}/test-scratch/dds/bad.pvw 65)
 set_tests_properties(cli_serve_score PROPERTIES FIXTURES_REQUIRED dds_model LABELS dds

@@ -62,10 +62,11 @@ inline TransportOptions loopback(int domain) {
 class ServerProcess {
  public:
   ServerProcess(const std::string& model, int domain, std::vector<std::string> extra,
-                const std::string& log_name)
+                const std::string& log_name, TransportKind transport = TransportKind::kLoopback)
       : log_(scratch(log_name + ".log")) {
-    std::vector<std::string> args = {PIVOT_DDS_BINARY,       "serve",       model,     "--domain",
-                                     std::to_string(domain), "--transport", "loopback"};
+    std::vector<std::string> args = {
+        PIVOT_DDS_BINARY,         "serve", model, "--domain", std::to_string(domain), "--transport",
+        transport_name(transport)};
     args.insert(args.end(), extra.begin(), extra.end());
     const pid_t parent = getpid();
     pid_ = fork();
@@ -159,9 +160,11 @@ inline ScoreRequestView view(const SceneQuery& q, int param_dim = 12) {
   return r;
 }
 
-inline std::unique_ptr<Client> connect(int domain) {
+inline std::unique_ptr<Client> connect(int domain,
+                                       TransportKind transport = TransportKind::kLoopback) {
   ClientOptions o;
   o.transport = loopback(domain);
+  o.transport.kind = transport;
   std::unique_ptr<Client> c;
   logs::Status st = Client::create(o, &c);
   EXPECT_TRUE(st.is_ok()) << st.message();

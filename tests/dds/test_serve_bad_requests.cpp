@@ -75,5 +75,19 @@ TEST(ServeBadRequests, ErrorRepliesNameTheProblemAndServingGoesOn) {
   EXPECT_EQ(client->stray_replies(), 0u);
 }
 
+// A client id the reply filter cannot hold (a quote) is refused by name, before any DDS entity.
+TEST(ServeBadRequests, AClientIdWithAQuoteIsRefused) {
+  ClientOptions o;
+  o.transport = testing::loopback(64);
+  o.client_id = "robot's planner";
+  std::unique_ptr<Client> c;
+  const logs::Status st = Client::create(o, &c);
+  ASSERT_FALSE(st.is_ok());
+  EXPECT_EQ(st.message(),
+            "client id 'robot's planner' holds a quote, which the reply filter's quoted parameter "
+            "cannot");
+  EXPECT_FALSE(c);
+}
+
 }  // namespace
 }  // namespace pivot::dds

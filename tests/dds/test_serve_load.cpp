@@ -41,7 +41,7 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
     std::string error;
   };
   std::vector<std::vector<Got>> got(kClients);
-  std::vector<std::uint64_t> strays(kClients);
+  std::vector<std::uint64_t> strays(kClients), foreign(kClients);
   std::vector<std::thread> threads;
   // wait_for_server sees the client's side of the match; the server's reply writer can learn of a
   // client's reader a little later, and a reply written before that is lost (volatile
@@ -72,6 +72,7 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
       }
       while (!flying.empty()) drain_one();
       strays[static_cast<std::size_t>(c)] = client->stray_replies();
+      foreign[static_cast<std::size_t>(c)] = client->foreign_replies();
     });
   }
   for (auto& t : threads) t.join();
@@ -81,6 +82,8 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
     const auto& g = got[static_cast<std::size_t>(c)];
     ASSERT_EQ(static_cast<int>(g.size()), kRequestsPerClient) << "client " << c;
     EXPECT_EQ(strays[static_cast<std::size_t>(c)], 0u) << "client " << c << " got duplicates";
+    // The reply filter keeps the other 7 clients' replies away from this one.
+    EXPECT_EQ(foreign[static_cast<std::size_t>(c)], 0u) << "client " << c;
     for (int i = 0; i < kRequestsPerClient; ++i) {
       const Got& r = g[static_cast<std::size_t>(i)];
       ASSERT_TRUE(r.ok) << "client " << c << " request " << i << ": " << r.error;

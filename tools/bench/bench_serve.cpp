@@ -57,6 +57,9 @@ inference::ModelConfig bench_config() {
 
 struct Cell {
   std::vector<double> latency_ms;
+  // From each reply: the server's queueing and engine time; the rest of the round trip is
+  // transport (client and server DDS stacks, both directions).
+  std::vector<double> queue_ms, compute_ms, transport_ms;
   double wall_s = 0;
   long params = 0;
 };
@@ -67,6 +70,7 @@ int main(int argc, char** argv) {
   std::vector<int> batches = {1, 16, 256, 1024}, clients = {1, 2, 4, 8};
   double seconds = 1.0, max_delay_ms = 0.5;
   int workers = 2, domain = 97;
+  std::string transport = "loopback";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--batches")
@@ -81,9 +85,14 @@ int main(int argc, char** argv) {
       max_delay_ms = std::stod(v);
     else if (a == "--domain")
       domain = std::stoi(v);
+    else if (a == "--transport")
+      transport = v;
     else
       return std::fprintf(stderr, "bench_serve: unknown option %s\n", a.c_str()), 2;
   }
+  dds::TransportKind kind = dds::TransportKind::kLoopback;
+  if (auto st = dds::parse_transport(transport, &kind); !st.is_ok())
+    return std::fprintf(stderr, "bench_serve: --transport: %s\n", st.message().c_str()), 2;
   const auto config = bench_config();
   const std::string model_path = (std::filesystem::temp_directory_path() /
                                   ("bench_serve_" + std::to_string(getpid()) + ".pvw"))
@@ -95,9 +104,9 @@ int main(int argc, char** argv) {
   if (!inference::Model::load(model_path, &model).is_ok()) return 1;
   std::printf(
       "model: small config (%.2f MFLOP/sample), engine ISA %s; server: %d workers, max "
-      "batch 1024, max delay %.2f ms, loopback UDP, domain %d\n",
+      "batch 1024, max delay %.2f ms, transport %s, domain %d\n",
       model->flops_per_sample() / 1e6, inference::isa_name(inference::best_isa()), workers,
-      max_delay_ms, domain);
+      max_delay_ms, dds::transport_name(kind), domain);
 
   // In-process: set_scene + score per call, as a server request costs the engine.
   const int max_b = *std::max_element(batches.begin(), batches.end());
@@ -138,19 +147,22 @@ int main(int argc, char** argv) {
     const std::string d = std::to_string(domain), w = std::to_string(workers),
                       md = std::to_string(max_delay_ms);
     execl(PIVOT_DDS_BINARY, PIVOT_DDS_BINARY, "serve", model_path.c_str(), "--domain", d.c_str(),
-          "--transport", "loopback", "--workers", w.c_str(), "--max-batch", "1024",
+          "--transport", transport.c_str(), "--workers", w.c_str(), "--max-batch", "1024",
           "--max-delay-ms", md.c_str(), "--max-request-params", "4096",
           static_cast<char*>(nullptr));
     _exit(127);
   }
-  std::printf("%6s %7s | %9s %9s | %9s %11s | %s\n", "batch", "clients", "p50 ms", "p99 ms",
-              "req/s", "params/s", "p50 over local (in-process engine, 1 thread)");
+  std::printf("%6s %7s | %9s %9s | %9s %11s | %9s | %7s %7s %9s\n", "batch", "clients", "p50 ms",
+              "p99 ms", "req/s", "params/s", "over local", "queue", "compute", "transport");
+  std::printf(
+      "(over local: p50 minus the in-process engine's p50 (1 thread); queue, compute: p50 of "
+      "the server's own times from the replies; transport: p50 of round trip minus both)\n");
   const int max_c = *std::max_element(clients.begin(), clients.end());
   std::vector<std::unique_ptr<dds::Client>> cs;
   for (int c = 0; c < max_c; ++c) {
     dds::ClientOptions co;
     co.transport.domain = domain;
-    co.transport.kind = dds::TransportKind::kLoopback;
+    co.transport.kind = kind;
     std::unique_ptr<dds::Client> client;
     if (!dds::Client::create(co, &client).is_ok()) return 1;
     if (auto st = client->wait_for_server(30); !st.is_ok())
@@ -185,8 +197,11 @@ int main(int argc, char** argv) {
               ++failed;
               break;
             }
-            cell.latency_ms.push_back(
-                std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+            const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+            cell.latency_ms.push_back(ms);
+            cell.queue_ms.push_back(reply.queue_ms);
+            cell.compute_ms.push_back(reply.compute_ms);
+            cell.transport_ms.push_back(ms - reply.queue_ms - reply.compute_ms);
             cell.params += batches[b];
           }
           cell.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
@@ -194,16 +209,20 @@ int main(int argc, char** argv) {
       }
       for (auto& t : threads) t.join();
       (void)t0;
-      std::vector<double> all;
+      std::vector<double> all, queue, compute, transport;
       double reqs_per_s = 0, params_per_s = 0;
       for (const Cell& cell : cells) {
         all.insert(all.end(), cell.latency_ms.begin(), cell.latency_ms.end());
+        queue.insert(queue.end(), cell.queue_ms.begin(), cell.queue_ms.end());
+        compute.insert(compute.end(), cell.compute_ms.begin(), cell.compute_ms.end());
+        transport.insert(transport.end(), cell.transport_ms.begin(), cell.transport_ms.end());
         reqs_per_s += static_cast<double>(cell.latency_ms.size()) / cell.wall_s;
         params_per_s += static_cast<double>(cell.params) / cell.wall_s;
       }
       failures += failed.load();
-      std::printf("%6d %7d | %9.3f %9.3f | %9.0f %11.0f | %+.3f ms\n", batches[b], n_clients,
-                  pct(all, 0.5), pct(all, 0.99), reqs_per_s, params_per_s, pct(all, 0.5) - local);
+      std::printf("%6d %7d | %9.3f %9.3f | %9.0f %11.0f | %+9.3f | %7.3f %7.3f %9.3f\n", batches[b],
+                  n_clients, pct(all, 0.5), pct(all, 0.99), reqs_per_s, params_per_s,
+                  pct(all, 0.5) - local, pct(queue, 0.5), pct(compute, 0.5), pct(transport, 0.5));
       std::fflush(stdout);
     }
   }

@@ -58,6 +58,13 @@ void run_serve(const std::string& model_path, const TransportFlags& tf, dds::Ser
   sigaddset(&signals, SIGINT);
   sigaddset(&signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  if (o.transport.kind == dds::TransportKind::kShm) {
+    int removed = 0;
+    if (auto st = dds::remove_stale_shm_files("/dev/shm", &removed); !st.is_ok())
+      std::fprintf(stderr, "warning: %s\n", st.message().c_str());
+    else if (removed > 0)
+      std::printf("removed %d shared-memory files left by killed DDS processes\n", removed);
+  }
   std::unique_ptr<dds::Server> server;
   if (auto st = dds::Server::create(model, o, &server); !st.is_ok())
     throw CommandError("starting the server: " + st.message());

@@ -14,7 +14,6 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
-#include <fastdds/dds/topic/TypeSupport.hpp>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -64,7 +63,7 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
   bool resend_due = false;
   Clock::time_point matched_at, resend_at;
   bool closing = false;
-  std::atomic<std::uint64_t> next_id{1}, stray{0}, resent{0};
+  std::atomic<std::uint64_t> next_id{1}, stray{0}, resent{0}, foreign{0};
   std::mutex write_mutex;  // one write at a time from the caller and timer threads
   std::thread timer;
   fdds::DataReader* health_reader = nullptr;
@@ -99,7 +98,11 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
     pivot_dds::ScoreReply s;
     fdds::SampleInfo info;
     while (r->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data || s.client_id() != options.client_id) continue;
+      if (!info.valid_data) continue;
+      if (s.client_id() != options.client_id) {
+        ++foreign;
+        continue;
+      }
       std::unique_lock lock(mutex);
       auto it = pending.find(s.request_id());
       if (it == pending.end()) {
@@ -236,38 +239,28 @@ logs::Status Client::create(const ClientOptions& o, std::unique_ptr<Client>* out
   s.options = o;
   if (s.options.client_id.empty())
     s.options.client_id = internal::host_pid() + "-" + std::to_string(counter++);
+  PIVOT_RETURN_IF_ERROR(internal::check_client_id(s.options.client_id));
   s.participant = internal::create_participant(o.transport, "pivot-client " + s.options.client_id);
   if (s.participant == nullptr)
     return logs::Status::error("could not create a DDS participant on domain " +
                                std::to_string(o.transport.domain));
-  fdds::TypeSupport req_t(new pivot_dds::ScoreRequestPubSubType());
-  fdds::TypeSupport rep_t(new pivot_dds::ScoreReplyPubSubType());
-  fdds::TypeSupport health_t(new pivot_dds::HealthPubSubType());
-  fdds::TypeSupport metrics_t(new pivot_dds::MetricsPubSubType());
-  for (auto* t : {&req_t, &rep_t, &health_t, &metrics_t}) (void)t->register_type(s.participant);
-  auto* health_topic =
-      s.participant->create_topic(kHealthTopic, health_t.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  auto* metrics_topic = s.participant->create_topic(kMetricsTopic, metrics_t.get_type_name(),
-                                                    fdds::TOPIC_QOS_DEFAULT);
-  auto* req_topic =
-      s.participant->create_topic(kRequestTopic, req_t.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  auto* rep_topic =
-      s.participant->create_topic(kReplyTopic, rep_t.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  internal::Topics topics;
+  PIVOT_RETURN_IF_ERROR(internal::create_topics(s.participant, &topics));
+  fdds::ContentFilteredTopic* own_replies = nullptr;
+  PIVOT_RETURN_IF_ERROR(internal::create_reply_filter(s.participant, topics.reply,
+                                                      s.options.client_id, &own_replies));
   auto* pub = s.participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   auto* sub = s.participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (!req_topic || !rep_topic || !pub || !sub)
-    return logs::Status::error("could not create the DDS topics");
-  s.writer = pub->create_datawriter(req_topic, internal::stream_writer_qos(1024), &s);
+  if (!pub || !sub) return logs::Status::error("could not create the DDS publisher and subscriber");
+  s.writer = pub->create_datawriter(topics.request, internal::stream_writer_qos(1024), &s);
   // Transient local, as the server's reply writer: see server.cpp.
   auto reply_qos = internal::stream_reader_qos(256);
   reply_qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  s.reader = sub->create_datareader(rep_topic, reply_qos, &s);
+  s.reader = sub->create_datareader(own_replies, reply_qos, &s);
   auto metrics_qos = internal::stream_reader_qos(1);
   metrics_qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
-  if (health_topic && metrics_topic) {
-    s.health_reader = sub->create_datareader(health_topic, internal::latched_reader_qos(), &s);
-    s.metrics_reader = sub->create_datareader(metrics_topic, metrics_qos, &s);
-  }
+  s.health_reader = sub->create_datareader(topics.health, internal::latched_reader_qos(), &s);
+  s.metrics_reader = sub->create_datareader(topics.metrics, metrics_qos, &s);
   if (!s.writer || !s.reader || !s.health_reader || !s.metrics_reader)
     return logs::Status::error("could not create the DDS endpoints");
   s.timer = std::thread([&s] { s.timer_loop(); });
@@ -344,5 +337,6 @@ bool Client::server_metrics(ServerMetrics* out) const {
 const std::string& Client::client_id() const { return impl_->options.client_id; }
 std::uint64_t Client::stray_replies() const { return impl_->stray.load(); }
 std::uint64_t Client::resent_requests() const { return impl_->resent.load(); }
+std::uint64_t Client::foreign_replies() const { return impl_->foreign.load(); }
 
 }  // namespace pivot::dds

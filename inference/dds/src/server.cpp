@@ -12,7 +12,6 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
-#include <fastdds/dds/topic/TypeSupport.hpp>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -40,6 +39,9 @@ double percentile(std::vector<double> v, double q) {
   std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
   return v[k];
 }
+
+// Clients whose reply filter the reply writer evaluates itself.
+constexpr std::uint32_t kMaxWriterFilters = 128;
 
 // The first non-finite value of v, or -1.
 long first_non_finite(const std::vector<float>& v) {
@@ -447,37 +449,28 @@ logs::Status Server::create(std::shared_ptr<const inference::Model> model, const
   if (s.participant == nullptr)
     return logs::Status::error("could not create a DDS participant on domain " +
                                std::to_string(o.transport.domain));
-  fdds::TypeSupport req_t(new pivot_dds::ScoreRequestPubSubType());
-  fdds::TypeSupport rep_t(new pivot_dds::ScoreReplyPubSubType());
-  fdds::TypeSupport health_t(new pivot_dds::HealthPubSubType());
-  fdds::TypeSupport metrics_t(new pivot_dds::MetricsPubSubType());
-  for (auto* t : {&req_t, &rep_t, &health_t, &metrics_t}) (void)t->register_type(s.participant);
-  auto* req_topic =
-      s.participant->create_topic(kRequestTopic, req_t.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  auto* rep_topic =
-      s.participant->create_topic(kReplyTopic, rep_t.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  auto* health_topic =
-      s.participant->create_topic(kHealthTopic, health_t.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  auto* metrics_topic = s.participant->create_topic(kMetricsTopic, metrics_t.get_type_name(),
-                                                    fdds::TOPIC_QOS_DEFAULT);
+  internal::Topics topics;
+  PIVOT_RETURN_IF_ERROR(internal::create_topics(s.participant, &topics));
   auto* pub = s.participant->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   auto* sub = s.participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
-  if (!req_topic || !rep_topic || !health_topic || !metrics_topic || !pub || !sub)
-    return logs::Status::error("could not create the DDS topics");
+  if (!pub || !sub) return logs::Status::error("could not create the DDS publisher and subscriber");
   // Replies are kept for late-matching readers (transient local): a client's reader can match
   // this writer a moment after the client already sees the server, and a reply written in that
   // moment would otherwise be lost (the client filters out the other clients' replies).
   auto reply_qos = internal::stream_writer_qos(256);
   reply_qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  s.reply_writer = pub->create_datawriter(rep_topic, reply_qos);
-  s.health_writer = pub->create_datawriter(health_topic, internal::latched_writer_qos());
+  // Clients' readers filter on their client id; the writer applies up to this many filters
+  // itself, so each reply goes to its client only (beyond it, readers filter what they get).
+  reply_qos.writer_resource_limits().reader_filters_allocation.maximum = kMaxWriterFilters;
+  s.reply_writer = pub->create_datawriter(topics.reply, reply_qos);
+  s.health_writer = pub->create_datawriter(topics.health, internal::latched_writer_qos());
   auto metrics_qos = internal::stream_writer_qos(1);
   metrics_qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
-  s.metrics_writer = pub->create_datawriter(metrics_topic, metrics_qos);
+  s.metrics_writer = pub->create_datawriter(topics.metrics, metrics_qos);
   if (!s.reply_writer || !s.health_writer || !s.metrics_writer)
     return logs::Status::error("could not create the DDS writers");
   for (int i = 0; i < o.workers; ++i) s.workers.emplace_back([&s, i] { s.worker_loop(i); });
-  s.request_reader = sub->create_datareader(req_topic, internal::stream_reader_qos(1024), &s);
+  s.request_reader = sub->create_datareader(topics.request, internal::stream_reader_qos(1024), &s);
   if (!s.request_reader) return logs::Status::error("could not create the request reader");
   s.metrics_thread = std::thread([&s] { s.metrics_loop(); });
   s.publish_health(true);

@@ -2,12 +2,27 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
+#include <bit>
+#include <chrono>
 #include <cmath>
+#include <cstring>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/topic/IContentFilter.hpp>
+#include <fastdds/dds/topic/IContentFilterFactory.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <system_error>
+#include <vector>
 
 #include "participant.hpp"
+#include "preconditionPubSubTypes.h"
 
 namespace pivot::dds {
 
@@ -45,6 +60,89 @@ logs::Status validate_transport(const TransportOptions& o) {
   if (!(o.announcement_period_s > 0) || !(o.lease_duration_s > o.announcement_period_s))
     return logs::Status::error(
         "announcement_period_s must be > 0 and lease_duration_s larger than it");
+  return logs::Status::ok();
+}
+
+namespace {
+
+// Every file under `dir` that some process maps, from the /proc/*/maps this process may read
+// (not those of other users' or protected processes).
+std::set<std::string> mapped_files(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::set<std::string> out;
+  const std::string prefix = dir + "/";
+  std::error_code ec;
+  for (fs::directory_iterator it("/proc", ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string pid = it->path().filename().string();
+    if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::ifstream maps(it->path() / "maps");
+    if (!maps) continue;
+    for (std::string line; std::getline(maps, line);) {
+      const auto at = line.find(prefix);
+      if (at == std::string::npos) continue;
+      std::string path = line.substr(at);
+      if (path.ends_with(" (deleted)")) continue;  // an unlinked file: not under the name any more
+      out.insert(path);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+logs::Status remove_stale_shm_files(const std::string& dir, int* removed) {
+  namespace fs = std::filesystem;
+  int count = 0;
+  std::error_code ec;
+  // Fast DDS's files by segment: "fastrtps_X" (the segment), "fastrtps_X_el" / "_sl" (its
+  // exclusive or shared lock file) and "sem.fastrtps_X_mutex" (its named semaphore).
+  std::map<std::string, std::vector<fs::path>> groups;
+  std::set<std::string> locked_groups;  // groups with a lock file
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    std::string name = it->path().filename().string();
+    std::string base;
+    if (name.starts_with("sem.fastrtps_") && name.ends_with("_mutex")) {
+      base = name.substr(4, name.size() - 4 - 6);
+    } else if (name.starts_with("fastrtps_")) {
+      base = name;
+      if (name.ends_with("_el") || name.ends_with("_sl")) {
+        base = name.substr(0, name.size() - 3);
+        locked_groups.insert(base);
+      }
+    } else {
+      continue;
+    }
+    groups[base].push_back(it->path());
+  }
+  if (ec) return logs::Status::error("reading " + dir + ": " + ec.message());
+  const std::set<std::string> mapped = mapped_files(dir);
+  const auto now = fs::file_time_type::clock::now();
+  for (const auto& [base, files] : groups) {
+    bool keep = false;
+    for (const fs::path& f : files) {
+      // Mapped by a living process, or so young that its creator may not hold the lock yet.
+      const auto written = fs::last_write_time(f, ec);
+      keep = keep || mapped.contains(f.string()) || ec || now - written < std::chrono::seconds(1);
+    }
+    if (keep) continue;
+    int lock_fd = -1;
+    if (locked_groups.contains(base)) {
+      for (const fs::path& f : files)
+        if (f.filename().string().size() == base.size() + 3 &&
+            f.filename().string().starts_with(base))
+          lock_fd = ::open(f.c_str(), O_RDONLY | O_CLOEXEC);
+      // Held (shared or exclusive) by a living process: leave the group.
+      if (lock_fd < 0 || flock(lock_fd, LOCK_EX | LOCK_NB) != 0) {
+        if (lock_fd >= 0) ::close(lock_fd);
+        continue;
+      }
+    }
+    // Removed while the lock is held, so no process can take the names over halfway.
+    for (const fs::path& f : files)
+      if (fs::remove(f, ec)) ++count;
+    if (lock_fd >= 0) ::close(lock_fd);
+  }
+  if (removed != nullptr) *removed = count;
   return logs::Status::ok();
 }
 
@@ -125,6 +223,114 @@ void destroy_participant(fdds::DomainParticipant* p) {
   if (p == nullptr) return;
   (void)p->delete_contained_entities();
   (void)fdds::DomainParticipantFactory::get_instance()->delete_participant(p);
+}
+
+bool reply_may_be_for(const unsigned char* data, std::uint32_t length, std::string_view client_id) {
+  constexpr std::uint32_t kHeader = 4, kIdAt = kHeader + 8, kCharsAt = kIdAt + 4;
+  if (data == nullptr || length < kCharsAt) return true;  // not a reply: the reader decides
+  const bool little_endian = (data[1] & 1) != 0;
+  std::uint32_t n = 0;
+  std::memcpy(&n, data + kIdAt, 4);
+  if (little_endian != (std::endian::native == std::endian::little)) n = __builtin_bswap32(n);
+  if (n == 0 || n > length - kCharsAt) return true;
+  return n - 1 == client_id.size() && std::memcmp(data + kCharsAt, client_id.data(), n - 1) == 0;
+}
+
+namespace {
+
+// The reply filter's class. A reader on the reply topic filtered with it gets the replies whose
+// client_id equals the filter's one parameter (a quoted string, as in DDS-SQL). It reads the
+// client id straight from the serialized sample, where ScoreReply's layout puts it: after the
+// 4-byte encapsulation header, request_id (8 bytes at offset 0), then client_id as a 4-byte
+// length (with the terminating NUL) and its characters at offset 8. That holds for plain CDR
+// and XCDR2 alike, either byte order. The server registers the class too, so its reply writer
+// evaluates each reader's filter before sending (Fast DDS's writer-side filtering). Fast DDS's
+// DDS-SQL filter would select the same replies but deserialises every sample into dynamic data
+// first: it made a 256-probability round trip 9-12 ms slower with 8 clients (2026-12-13).
+constexpr const char* kClientIdFilterClass = "PIVOT_CLIENT_ID";
+
+class ClientIdFilter final : public fdds::IContentFilter {
+ public:
+  explicit ClientIdFilter(std::string id) : id_(std::move(id)) {}
+  bool evaluate(const SerializedPayload& payload, const FilterSampleInfo& /*info*/,
+                const GUID_t& /*reader*/) const override {
+    return reply_may_be_for(payload.data, payload.length, id_);
+  }
+
+ private:
+  std::string id_;
+};
+
+class ClientIdFilterFactory final : public fdds::IContentFilterFactory {
+ public:
+  ReturnCode_t create_content_filter(const char* /*class_name*/, const char* type_name,
+                                     const fdds::TopicDataType* /*type*/,
+                                     const char* /*expression*/, const ParameterSeq& parameters,
+                                     fdds::IContentFilter*& filter) override {
+    if (std::string_view(type_name) != "pivot_dds::ScoreReply" || parameters.length() != 1 ||
+        parameters[0] == nullptr)
+      return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    const std::string id = parameters[0];
+    if (id.size() < 2 || id.front() != '\'' || id.back() != '\'')
+      return ReturnCode_t::RETCODE_BAD_PARAMETER;
+    delete static_cast<ClientIdFilter*>(filter);  // new parameters replace an old instance
+    filter = new ClientIdFilter(id.substr(1, id.size() - 2));
+    return ReturnCode_t::RETCODE_OK;
+  }
+  ReturnCode_t delete_content_filter(const char* /*class_name*/,
+                                     fdds::IContentFilter* filter) override {
+    delete static_cast<ClientIdFilter*>(filter);  // this factory makes no other kind
+    return ReturnCode_t::RETCODE_OK;
+  }
+};
+
+ClientIdFilterFactory& client_id_filter_factory() {
+  static ClientIdFilterFactory factory;  // outlives every participant
+  return factory;
+}
+
+}  // namespace
+
+logs::Status create_topics(fdds::DomainParticipant* p, Topics* out) {
+  if (p->register_content_filter_factory(kClientIdFilterClass, &client_id_filter_factory()) !=
+      ReturnCode_t::RETCODE_OK)
+    return logs::Status::error("could not register the reply filter's class");
+  fdds::TypeSupport req_t(new pivot_dds::ScoreRequestPubSubType());
+  fdds::TypeSupport rep_t(new pivot_dds::ScoreReplyPubSubType());
+  fdds::TypeSupport health_t(new pivot_dds::HealthPubSubType());
+  fdds::TypeSupport metrics_t(new pivot_dds::MetricsPubSubType());
+  for (auto* t : {&req_t, &rep_t, &health_t, &metrics_t})
+    if (t->register_type(p) != ReturnCode_t::RETCODE_OK)
+      return logs::Status::error("could not register the DDS type " + t->get_type_name());
+  out->request = p->create_topic(kRequestTopic, req_t.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  out->reply = p->create_topic(kReplyTopic, rep_t.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  out->health = p->create_topic(kHealthTopic, health_t.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  out->metrics = p->create_topic(kMetricsTopic, metrics_t.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+  for (auto [topic, name] : {std::pair{out->request, kRequestTopic},
+                             {out->reply, kReplyTopic},
+                             {out->health, kHealthTopic},
+                             {out->metrics, kMetricsTopic}})
+    if (topic == nullptr)
+      return logs::Status::error(std::string("could not create the DDS topic ") + name);
+  return logs::Status::ok();
+}
+
+logs::Status check_client_id(const std::string& client_id) {
+  if (client_id.find('\'') != std::string::npos)
+    return logs::Status::error("client id '" + client_id +
+                               "' holds a quote, which the reply filter's quoted parameter cannot");
+  return logs::Status::ok();
+}
+
+logs::Status create_reply_filter(fdds::DomainParticipant* p, fdds::Topic* reply,
+                                 const std::string& client_id, fdds::ContentFilteredTopic** out) {
+  PIVOT_RETURN_IF_ERROR(check_client_id(client_id));
+  *out = p->create_contentfilteredtopic(std::string(kReplyTopic) + "/own", reply, "client_id = %0",
+                                        {"'" + client_id + "'"}, kClientIdFilterClass);
+  if (*out == nullptr)
+    return logs::Status::error("could not create the reply filter for client id '" + client_id +
+                               "'");
+  return logs::Status::ok();
 }
 
 static void common_stream(fdds::HistoryQosPolicy& h, fdds::ReliabilityQosPolicy& r,

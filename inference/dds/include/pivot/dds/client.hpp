@@ -83,6 +83,10 @@ class Client {
   [[nodiscard]] std::uint64_t stray_replies() const;
   /// Requests sent again because a server (re)matched while they were pending.
   [[nodiscard]] std::uint64_t resent_requests() const;
+  /// Replies to other clients that reached this one. The reply reader filters on the client id
+  /// (the server applies the filter before sending), so this stays 0 unless a server or another
+  /// DDS implementation ignores the filter; such replies are dropped.
+  [[nodiscard]] std::uint64_t foreign_replies() const;
 
   struct Impl;
 

@@ -36,6 +36,19 @@ struct TransportOptions {
 /// Checks domain range and positive sizes; errors name the field.
 [[nodiscard]] logs::Status validate_transport(const TransportOptions& options);
 
+/// Removes the shared-memory files (segments, port queues, their lock files and semaphores) that
+/// Fast DDS processes killed without shutting down left in `dir`. A segment's files are removed
+/// only when no process maps any of them, none is younger than 1 s, and its lock file, where it
+/// has one, is not held: Fast DDS holds the lock of each `<name>_el` / `<name>_sl` file as long as
+/// its owner lives. Which processes map a file is read from /proc/*/maps; processes whose maps
+/// cannot be read (other users', protected ones) are taken not to use it, so run this as the user
+/// of the DDS processes. Fast DDS itself reclaims a dead owner's locked segments when a new
+/// shared-memory participant starts, but not the port queues of a live peer that a killed
+/// process was writing to; this removes both. `removed` (optional) counts the files removed.
+/// Errors name an unreadable directory.
+[[nodiscard]] logs::Status remove_stale_shm_files(const std::string& dir = "/dev/shm",
+                                                  int* removed = nullptr);
+
 /// Topic names shared by the server and clients.
 inline constexpr const char* kRequestTopic = "pivot/precondition/request";
 inline constexpr const char* kReplyTopic = "pivot/precondition/reply";
