@@ -20,7 +20,9 @@ namespace pivot::dds {
 struct ServerOptions {
   TransportOptions transport;
   int max_batch = 256;            ///< parameters per engine call (and per batch), >= 1
-  double max_delay_ms = 1.0;      ///< longest a request waits for others to batch with, >= 0
+  /// Longest a request waits for others to batch with, >= 0. The default 0 batches what queued
+  /// while the workers were busy and adds no delay to a request that finds a worker idle.
+  double max_delay_ms = 0.0;
   int workers = 1;                ///< worker threads, one Engine (1 thread) each, 1..64
   int max_request_params = 4096;  ///< larger requests get kTooLarge, >= 1
   double metrics_period_s = 1.0;  ///< metrics topic (and callback) period, > 0
