@@ -1,11 +1,13 @@
 // The precondition server's cost over the in-process engine: latency p50/p99 and throughput for
 // requests of 1…1024 parameters from 1…8 concurrent clients (one scene shared by all, so the
 // server may batch them), against the same model's in-process Engine (1 thread). The server runs
-// as its own `pivot-dds serve` process over loopback UDP. Small model config (the tests'), so that
-// transport cost is visible next to compute. See docs/benchmarks.md.
+// as its own `pivot-dds serve` process over loopback UDP (or --transport shm|udp). Small model
+// config (the tests'), so that transport cost is visible next to compute. Each round trip is also
+// split into the server's queue and compute times (from the reply) and the rest, the transport.
+// See docs/benchmarks.md.
 //
 //   bench_serve [--batches 1,16,256,1024] [--clients 1,2,4,8] [--seconds 1] [--workers 2]
-//               [--max-delay-ms 0.5] [--domain 97]
+//               [--max-delay-ms 0] [--domain 97] [--transport loopback|shm|udp]
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -68,7 +70,7 @@ struct Cell {
 
 int main(int argc, char** argv) {
   std::vector<int> batches = {1, 16, 256, 1024}, clients = {1, 2, 4, 8};
-  double seconds = 1.0, max_delay_ms = 0.5;
+  double seconds = 1.0, max_delay_ms = 0.0;
   int workers = 2, domain = 97;
   std::string transport = "loopback";
   for (int i = 1; i + 1 < argc; i += 2) {
