@@ -18,6 +18,7 @@ add_library(pivot_sim
   src/physics_model.cpp
   src/physics_solver.cpp
   src/physics_step.cpp
+  src/physics_subspace.cpp
   src/physics_log.cpp
   src/skill_robot.cpp
   src/skill_log.cpp

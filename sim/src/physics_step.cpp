@@ -13,6 +13,27 @@ namespace {
 using Eigen::Matrix3d;
 using Eigen::Vector3d;
 
+// Small products written out (the generic ones are not inlined).
+Vector3d mul(const Matrix3d& A, const Vector3d& x) {
+  return {A(0, 0) * x[0] + A(0, 1) * x[1] + A(0, 2) * x[2],
+          A(1, 0) * x[0] + A(1, 1) * x[1] + A(1, 2) * x[2],
+          A(2, 0) * x[0] + A(2, 1) * x[1] + A(2, 2) * x[2]};
+}
+Vector3d mul(const Eigen::Matrix<double, 3, 6>& J, const Vector6d& v) {
+  Vector3d u;
+  for (int i = 0; i < 3; ++i) {
+    double s = 0.0;
+    for (int k = 0; k < 6; ++k) s += J(i, k) * v[k];
+    u[i] = s;
+  }
+  return u;
+}
+// v += sign · M x.
+void add_mul(Vector6d& v, const Eigen::Matrix<double, 6, 3>& M, const Vector3d& x, double sign) {
+  const Vector3d y = sign * x;
+  for (int k = 0; k < 6; ++k) v[k] += M(k, 0) * y[0] + M(k, 1) * y[1] + M(k, 2) * y[2];
+}
+
 Matrix3d skew(const Vector3d& r) {
   Matrix3d S;
   S << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
@@ -112,13 +133,19 @@ void detect(const PhysicsModel& model, PhysicsData& d) {
       d.points.clear();
       collide(geoms[i].shape, geometry_pose(model, d, static_cast<int>(i)), geoms[j].shape,
               geometry_pose(model, d, static_cast<int>(j)), margin, d.points);
+      if (d.points.empty()) continue;
+      const double mu = model.friction(static_cast<int>(i), static_cast<int>(j));
+      // The points of a face manifold share their normal: one tangent basis for all of them.
+      Vector3d n = d.points.front().n_W, t1, t2;
+      internal::tangent_basis(n, t1, t2);
       for (const ContactPoint& p : d.points) {
         Contact c;
         c.geometry_a = static_cast<int>(i), c.geometry_b = static_cast<int>(j);
         c.body_a = geoms[i].body, c.body_b = geoms[j].body;
         c.p_W = p.p_W, c.n_W = p.n_W, c.gap = p.gap, c.feature = p.feature;
-        internal::tangent_basis(c.n_W, c.t1_W, c.t2_W);
-        c.mu = model.friction(c.geometry_a, c.geometry_b);
+        if (p.n_W != n) n = p.n_W, internal::tangent_basis(n, t1, t2);
+        c.t1_W = t1, c.t2_W = t2;
+        c.mu = mu;
         // Warm start from the nearest previous contact of the pair within 2 mm.
         double best = 0.002 * 0.002;
         for (const Contact& q : d.previous) {
@@ -167,11 +194,16 @@ void build_rows(const PhysicsModel& model, PhysicsData& d, double h) {
   }
 }
 
+// Fewest contacts for subspace steps: below, as for one object on the shelf with the fingertip,
+// Gauss-Seidel alone converges in a few sweeps and is cheaper.
+constexpr std::size_t kSubspaceContacts = 16;
+
 // Block Gauss-Seidel sweeps until a sweep changes no body's velocity by more than the tolerance
 // (angular velocities counted at 0.1 m from the centre of mass).
 int solve(const PhysicsModel& model, PhysicsData& d) {
   const auto& opt = model.options();
   const std::size_t n = d.rows.size();
+  const int subspace_every = 1 + static_cast<int>(n / 32);
   int sweep = 0;
   for (; sweep < opt.max_iterations; ++sweep) {
     d.v_sweep = d.v;
@@ -180,15 +212,16 @@ int solve(const PhysicsModel& model, PhysicsData& d) {
       const std::size_t i = sweep % 2 == 0 ? k : n - 1 - k;
       PhysicsData::Row& r = d.rows[i];
       Contact& c = d.contacts[i];
-      Vector3d u = r.bias;
-      if (r.slot_b >= 0) u += r.Jb * d.v[r.slot_b];
-      if (r.slot_a >= 0) u -= r.Ja * d.v[r.slot_a];
-      const Vector3d lambda =
-          internal::solve_contact_block(r.W, r.W_inv, u - r.W * c.force, c.mu, c.force);
+      // The block's linear term: relative velocity less W times the current force.
+      Vector3d u = r.bias - mul(r.W, c.force);
+      if (r.slot_b >= 0) u += mul(r.Jb, d.v[r.slot_b]);
+      if (r.slot_a >= 0) u -= mul(r.Ja, d.v[r.slot_a]);
+      const Vector3d lambda = internal::solve_contact_block(r.W, r.W_inv, u, c.mu, c.force);
       const Vector3d delta = lambda - c.force;
+      if (delta.x() == 0 && delta.y() == 0 && delta.z() == 0) continue;
       c.force = lambda;
-      if (r.slot_b >= 0) d.v[r.slot_b] += r.Mb * delta;
-      if (r.slot_a >= 0) d.v[r.slot_a] -= r.Ma * delta;
+      if (r.slot_b >= 0) add_mul(d.v[r.slot_b], r.Mb, delta, 1.0);
+      if (r.slot_a >= 0) add_mul(d.v[r.slot_a], r.Ma, delta, -1.0);
     }
     double change = 0.0;
     for (std::size_t b = 0; b < d.v.size(); ++b) {
@@ -197,6 +230,11 @@ int solve(const PhysicsModel& model, PhysicsData& d) {
           {change, dv.head<3>().cwiseAbs().maxCoeff(), 0.1 * dv.tail<3>().cwiseAbs().maxCoeff()});
     }
     if (change <= opt.tolerance) return sweep + 1;
+    // After a sweep that did not converge, a subspace step over the active contacts: after every
+    // sweep from 16 to 31 contacts, every second one for more (its cost grows with the cube).
+    if (n >= kSubspaceContacts && (sweep + 1) % subspace_every == 0 &&
+        internal::subspace_step(d, opt.normal_compliance))
+      d.diagnostics.subspace_steps++;
   }
   return -sweep;
 }

@@ -8,7 +8,9 @@
 #include <cstring>
 #include <limits>
 #include <numbers>
+#include <string>
 
+#include "alloc_counter.hpp"
 #include "pivot/sim/physics.hpp"
 
 namespace pivot::sim {
@@ -198,6 +200,79 @@ TEST(Physics, BoxPushedAtItsTopEdgeTowardsAWallPivotsAndEndsStandingAgainstIt) {
   EXPECT_NEAR(X.translation().z(), L / 2, 1e-3) << "it stands on its end";
   EXPECT_NEAR(X.translation().x(), H / 2, 2e-3) << "against the wall";
   EXPECT_LT(d.V_WB[w.box].norm(), 1e-3);
+}
+
+// --- a chain of boxes pushed along the floor -----------------------------------------------------
+
+TEST(Physics, ChainOfThreeBoxesPushedAlongTheFloorConvergesAndNeedsTheSumOfTheirFriction) {
+  // Three boxes of different masses in a row 1 mm apart, pushed by the fingertip at 2 cm/s along
+  // +x: they close up, slide together at the commanded speed, and the fingertip's force is
+  // Σ μ m_i g.
+  World w = ground_world(dynamic_options());
+  const Eigen::Vector3d size(0.0927, 0.1763, 0.0451);
+  const double masses[3] = {0.514, 0.3, 0.7}, mu = 0.5, speed = 0.02;
+  int boxes[3];
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(w.model
+                    .add_box("box" + std::to_string(i), size, masses[i],
+                             at(i * (size.x() + 0.001), 0, size.z() / 2), &boxes[i])
+                    .is_ok());
+  }
+  FingertipSpec tip;
+  ASSERT_TRUE(w.model.add_fingertip(tip, at(-size.x() / 2 - tip.radius - 1e-4, 0, 0.02)).is_ok());
+  PhysicsData d(w.model);
+  ASSERT_TRUE(set_command(w.model, d, HfvcCommand::velocity({speed, 0, 0})).is_ok());
+  // The drive's lead builds up to Σ μ m_i g (about 1.3 s), the chain breaks away and settles;
+  // then 1.5 s of steady sliding are measured.
+  double force = 0.0, sweeps = 0.0;
+  const int settle = 300, steps = 150;
+  for (int i = 0; i < settle + steps; ++i) {
+    ASSERT_TRUE(step(w.model, d).is_ok());
+    sweeps += d.diagnostics.last_iterations;
+    if (i < settle) continue;
+    force += -d.external_wrench_fingertip_W.x();
+    for (int k = 0; k < 3; ++k) {  // together, at the commanded speed (the drive still rings)
+      EXPECT_NEAR(d.V_WB[boxes[k]].x(), speed, 0.03 * speed) << "box " << k << " step " << i;
+      EXPECT_NEAR(d.V_WB[boxes[k]].x(), d.V_WB[boxes[0]].x(), 1e-4) << "box " << k;
+    }
+  }
+  // Quasi-static sliding: the push balances the floor friction of all three, Σ μ m_i g.
+  const double expected = mu * kG * (masses[0] + masses[1] + masses[2]);
+  EXPECT_NEAR(force / steps, expected, 0.02 * expected);
+  for (int k = 0; k + 1 < 3; ++k) {
+    const double gap =
+        d.X_WB[boxes[k + 1]].translation().x() - d.X_WB[boxes[k]].translation().x() - size.x();
+    EXPECT_LT(std::abs(gap), 1e-3) << "boxes " << k << " and " << k + 1 << " touch";
+  }
+  // The solve converges through closing, breakaway and sliding: few solver steps at the sweep cap
+  // and few sweeps on average (block Gauss-Seidel alone: 270 of 2,250 at the cap, 44 sweeps).
+  const std::uint64_t capped = d.diagnostics.unconverged_steps;
+  EXPECT_LE(capped, d.diagnostics.solver_steps / 50)
+      << capped << " of " << d.diagnostics.solver_steps << " solver steps at the cap";
+  EXPECT_LT(sweeps / (settle + steps), 20.0);
+  EXPECT_GT(d.diagnostics.subspace_steps, 0u);
+}
+
+TEST(Physics, StepsAllocateNothingOnceWarm) {
+  // Three boxes pushed in a row (Gauss-Seidel sweeps and subspace steps both run).
+  World w = ground_world(dynamic_options(), true);
+  const Eigen::Vector3d size(0.0927, 0.1763, 0.0451);
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(w.model
+                    .add_box("box" + std::to_string(i), size, 0.5,
+                             at(0.3 - i * (size.x() + 0.001), 0, size.z() / 2))
+                    .is_ok());
+  }
+  FingertipSpec tip;
+  ASSERT_TRUE(
+      w.model.add_fingertip(tip, at(0.3 + size.x() / 2 + tip.radius + 1e-4, 0, 0.02)).is_ok());
+  PhysicsData d(w.model);
+  ASSERT_TRUE(set_command(w.model, d, HfvcCommand::velocity({-0.02, 0, 0})).is_ok());
+  for (int i = 0; i < 200; ++i) ASSERT_TRUE(step(w.model, d).is_ok());
+  const long before = g_allocations.load();
+  for (int i = 0; i < 100; ++i) ASSERT_TRUE(step(w.model, d).is_ok());
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_GT(d.diagnostics.subspace_steps, 0u);  // warmed up too
 }
 
 // --- rest, penetration, energy

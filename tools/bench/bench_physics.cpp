@@ -3,12 +3,13 @@
 // while sliding, creep under a static load below the friction limit, the friction limit in every
 // direction, and how the cost grows with objects and contacts. See docs/benchmarks.md.
 //
-//   bench_physics [--repeats N]
+//   bench_physics [--repeats N] [--reference-only]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -72,8 +73,16 @@ Reference reference_scene(int n, bool arm) {
   return r;
 }
 
+// CPU time of this thread (s): unlike wall time, not inflated while other processes hold the core.
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 struct PushResult {
   double steps_per_s = 0;
+  double steps_per_cpu_s = 0;  // per second of this thread's CPU time
   int min_floor = 1 << 30, max_floor = 0;
   double mean_contacts = 0;
   double mean_iterations = 0;
@@ -90,6 +99,7 @@ PushResult push(int n, double seconds, bool arm) {
   PushResult out;
   long contacts = 0, iterations = 0;
   const auto t0 = Clock::now();
+  const double cpu0 = thread_cpu_seconds();
   for (int i = 0; i < steps; ++i) {
     if (!step(r.model, d).is_ok()) std::abort();
     contacts += static_cast<long>(d.contacts.size());
@@ -105,7 +115,9 @@ PushResult push(int n, double seconds, bool arm) {
     }
   }
   const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double cpu = thread_cpu_seconds() - cpu0;
   out.steps_per_s = steps * r.model.options().substeps / s;
+  out.steps_per_cpu_s = steps * r.model.options().substeps / cpu;
   out.mean_contacts = static_cast<double>(contacts) / steps;
   out.mean_iterations = static_cast<double>(iterations) / steps;
   out.unconverged = d.diagnostics.unconverged_steps;
@@ -139,25 +151,33 @@ double loaded_box(double ratio, double angle, double seconds) {
 
 int main(int argc, char** argv) {
   int repeats = 5;
+  bool reference_only = false;  // the engine-only reference rate, nothing else
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--repeats" && i + 1 < argc) {
       repeats = std::max(1, std::atoi(argv[++i]));
+    } else if (a == "--reference-only") {
+      reference_only = true;
     } else {
-      std::fprintf(stderr, "usage: bench_physics [--repeats N]\n");
+      std::fprintf(stderr, "usage: bench_physics [--repeats N] [--reference-only]\n");
       return 2;
     }
   }
   std::printf("reference scene: sugar box pushed at 2 cm/s into the side wall, 2 ms steps, 7 s\n");
   for (const bool arm : {false, true}) {
-    std::vector<double> rates;
+    if (arm && reference_only) return 0;
+    std::vector<double> rates, cpu_rates;
     PushResult last;
-    for (int k = 0; k < repeats; ++k) rates.push_back((last = push(1, 7.0, arm)).steps_per_s);
+    for (int k = 0; k < repeats; ++k) {
+      last = push(1, 7.0, arm);
+      rates.push_back(last.steps_per_s), cpu_rates.push_back(last.steps_per_cpu_s);
+    }
     std::printf(
-        "  %-22s %9.0f solver steps/s (median of %d), %.1f contacts/step, floor contacts "
-        "while sliding %d..%d\n",
-        arm ? "with arm IK + torques" : "engine only", median(rates), repeats, last.mean_contacts,
-        last.min_floor, last.max_floor);
+        "  %-22s %9.0f solver steps/s (median of %d; %.0f per CPU second), %.1f contacts/step, "
+        "floor contacts while sliding %d..%d, %.1f sweeps/step, %llu unconverged\n",
+        arm ? "with arm IK + torques" : "engine only", median(rates), repeats, median(cpu_rates),
+        last.mean_contacts, last.min_floor, last.max_floor, last.mean_iterations,
+        static_cast<unsigned long long>(last.unconverged));
   }
   std::printf("scaling (engine only, boxes in a row, pushed 5 s):\n");
   for (const int n : {1, 2, 3, 4}) {

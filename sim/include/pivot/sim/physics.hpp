@@ -2,9 +2,10 @@
 // meshes, the robot's fingertip) against the static shelf and each other; each step the body
 // velocities minimise a quadratic (mass over the step, plus the fingertip's drive) under exact
 // circular friction cones relaxed in the convex Anitescu way, solved by block Gauss-Seidel with
-// warm starts. The fingertip is a floating body driven by the hybrid force-velocity execution law;
-// the Panda follows it by inverse kinematics and its joint torques are recorded. docs/sim.md
-// describes the model, its parameters and its artefacts.
+// warm starts and, for larger contact sets, subspace (active-set Newton) steps between sweeps.
+// The fingertip is a floating body driven by the hybrid force-velocity execution law; the Panda
+// follows it by inverse kinematics and its joint torques are recorded. docs/sim.md describes the
+// model, its parameters and its artefacts.
 //
 // Frames and units: world W (z up), each body's frame B at its centre of mass with the axes of the
 // object frame O; metres, seconds, kilograms, newtons. Twists and wrenches are [linear; angular]
@@ -191,6 +192,7 @@ struct Contact {
 struct PhysicsDiagnostics {
   std::uint64_t solver_steps = 0;
   std::uint64_t unconverged_steps = 0;  // hit max_iterations
+  std::uint64_t subspace_steps = 0;     // active-set steps taken between sweeps
   std::uint64_t ik_failures = 0;        // arm could not reach the fingertip
   int last_iterations = 0;
   double max_penetration = 0.0;  // m, over the run
@@ -236,6 +238,15 @@ struct PhysicsData {
   std::vector<ContactPoint> points;
   std::vector<Matrix6d> H_inv;
   std::vector<Vector6d> v, v_sweep;
+  // The subspace step's workspace: per contact its basis (columns of P) and first variable, the
+  // reduced matrix, right-hand side and step (grown, never shrunk).
+  struct Subspace {
+    std::vector<Eigen::Matrix3d> P;
+    std::vector<int> size, offset;
+    std::vector<Eigen::Vector3d> u, step, projected, best;
+    std::vector<double> K0, K, r0, r;
+    std::vector<Vector6d> dv;
+  } subspace;
 };
 
 // Sets the fingertip's command. The reference keeps its lead along directions that stay
