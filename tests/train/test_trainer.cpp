@@ -1,7 +1,8 @@
 // Training a tiny model on the generated dataset learns the rule well above chance, the scale split
 // holds out what it says, the exported file reloaded in the engine reproduces torch's probabilities
 // (on the held-out inputs and on 1,000 prepared samples) and the metrics computed from the engine's
-// probabilities are the trainer's. Also: the PR/ROC plots are written, bad options are refused.
+// probabilities are the trainer's. Also: the PR/ROC plots are written, the learning-rate schedules,
+// bad options are refused.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -34,22 +35,54 @@ std::string scratch(const std::string& name) {
   return (dir / name).string();
 }
 
+struct Trained {
+  std::vector<Sample> samples;
+  TrainOptions options;
+  TrainResult result;
+};
+
+// The tiny model trained once for this binary (the tests below share it).
+const Trained& trained() {
+  static const Trained t = [] {
+    Trained t;
+    SyntheticOptions data;
+    data.seed = 4;
+    data.scenes = 300;
+    data.params_per_scene = 10;
+    data.label_noise = 0.05f;  // the best possible accuracy on this data is 0.95
+    t.samples = make_synthetic_samples(data);
+    TrainOptions& o = t.options;
+    o.epochs = 8;
+    o.batch = 32;
+    o.lr = 2e-3;
+    o.seed = 5;
+    o.threads = 1;
+    o.plots_dir = scratch("plots");
+    o.keep_test_inputs = true;
+    t.result = train_model(t.samples, tiny_config(), o, stderr);
+    return t;
+  }();
+  return t;
+}
+
+// torch's eval-mode probabilities of the exported (folded) model on `inputs`.
+std::vector<float> folded_probabilities(const inference::WeightFile& w,
+                                        const std::vector<NetInput>& inputs) {
+  torch::NoGradGuard no_grad;
+  std::vector<float> out;
+  for (std::size_t first = 0; first < inputs.size(); first += 100) {
+    const std::size_t n = std::min<std::size_t>(100, inputs.size() - first);
+    const torch::Tensor logit = folded_forward(w, make_batch(inputs, first, n, w.config));
+    const torch::Tensor p = torch::sigmoid(logit).contiguous();
+    out.insert(out.end(), p.data_ptr<float>(), p.data_ptr<float>() + n);
+  }
+  return out;
+}
+
 TEST(Trainer, LearnsTheGeneratedRuleAndTheEngineReproducesTheExport) {
-  SyntheticOptions data;
-  data.seed = 4;
-  data.scenes = 300;
-  data.params_per_scene = 10;
-  data.label_noise = 0.05f;  // the best possible accuracy on this data is 0.95
-  const std::vector<Sample> samples = make_synthetic_samples(data);
-  TrainOptions o;
-  o.epochs = 8;
-  o.batch = 32;
-  o.lr = 2e-3;
-  o.seed = 5;
-  o.threads = 1;
-  o.plots_dir = scratch("plots");
-  o.keep_test_inputs = true;
-  const TrainResult r = train_model(samples, tiny_config(), o, stderr);
+  const std::vector<Sample>& samples = trained().samples;
+  const TrainOptions& o = trained().options;
+  const TrainResult& r = trained().result;
 
   // The split holds out exactly the samples with an axis scale outside [low, high].
   std::size_t held_out = 0;
@@ -91,15 +124,8 @@ TEST(Trainer, LearnsTheGeneratedRuleAndTheEngineReproducesTheExport) {
   }
 
   // Parity of the trained model on 1,000 further prepared samples (another seed's scenes).
-  PointNet net(w.config);
   const std::vector<NetInput> more = prepared_inputs(w.config, 1000, 77);
-  torch::NoGradGuard no_grad;
-  std::vector<float> want;
-  for (std::size_t first = 0; first < more.size(); first += 100) {
-    const torch::Tensor logit = folded_forward(w, make_batch(more, first, 100, w.config));
-    const torch::Tensor p = torch::sigmoid(logit).contiguous();
-    want.insert(want.end(), p.data_ptr<float>(), p.data_ptr<float>() + 100);
-  }
+  const std::vector<float> want = folded_probabilities(w, more);
   for (inference::Isa isa : fp32_paths()) {
     EXPECT_LT(max_abs_difference(engine_probabilities(w, isa, more, more.size()), want), 1e-5f)
         << inference::isa_name(isa);
@@ -111,6 +137,67 @@ TEST(Trainer, LearnsTheGeneratedRuleAndTheEngineReproducesTheExport) {
     EXPECT_TRUE(sim::read_png((std::filesystem::path(o.plots_dir) / name).string(), img).is_ok());
     EXPECT_EQ(img.width, 512);
   }
+}
+
+TEST(Trainer, LearningRateSchedules) {
+  TrainOptions o;
+  o.lr = 2e-3;
+  const std::size_t per_epoch = 10, total = 100;
+  for (std::size_t t : {0u, 37u, 99u}) EXPECT_EQ(learning_rate(o, t, total, per_epoch), 2e-3);
+  // Cosine: the peak at the first step, half way down at the middle, near 0 at the last.
+  o.lr_schedule = LrSchedule::kCosine;
+  EXPECT_DOUBLE_EQ(learning_rate(o, 0, total, per_epoch), 2e-3);
+  EXPECT_NEAR(learning_rate(o, 50, total, per_epoch), 1e-3, 1e-15);
+  EXPECT_NEAR(learning_rate(o, 99, total, per_epoch), 2e-3 * 0.5 * (1 + std::cos(M_PI * 0.99)),
+              1e-15);
+  for (std::size_t t = 1; t < total; ++t)
+    EXPECT_LT(learning_rate(o, t, total, per_epoch), learning_rate(o, t - 1, total, per_epoch));
+  // Warm-up of 2 epochs (20 steps): linear to the peak, then the cosine over the other 80.
+  o.warmup_epochs = 2;
+  EXPECT_DOUBLE_EQ(learning_rate(o, 0, total, per_epoch), 2e-3 / 20);
+  EXPECT_DOUBLE_EQ(learning_rate(o, 9, total, per_epoch), 2e-3 * 10 / 20);
+  EXPECT_DOUBLE_EQ(learning_rate(o, 19, total, per_epoch), 2e-3);
+  EXPECT_DOUBLE_EQ(learning_rate(o, 20, total, per_epoch), 2e-3);
+  EXPECT_NEAR(learning_rate(o, 60, total, per_epoch), 1e-3, 1e-15);
+  // Step: ×0.1 at half and at three quarters of the steps after the warm-up.
+  o.lr_schedule = LrSchedule::kStep;
+  EXPECT_DOUBLE_EQ(learning_rate(o, 59, total, per_epoch), 2e-3);
+  EXPECT_DOUBLE_EQ(learning_rate(o, 60, total, per_epoch), 2e-4);
+  EXPECT_DOUBLE_EQ(learning_rate(o, 79, total, per_epoch), 2e-4);
+  EXPECT_DOUBLE_EQ(learning_rate(o, 80, total, per_epoch), 2e-5);
+  EXPECT_DOUBLE_EQ(learning_rate(o, 99, total, per_epoch), 2e-5);
+
+  LrSchedule s = LrSchedule::kConstant;
+  EXPECT_TRUE(parse_lr_schedule("cosine", &s).is_ok());
+  EXPECT_EQ(s, LrSchedule::kCosine);
+  const logs::Status bad = parse_lr_schedule("linear", &s);
+  EXPECT_EQ(bad.message(),
+            "unknown learning-rate schedule \"linear\" (use constant, cosine or step)");
+}
+
+TEST(Trainer, ScheduleReachesTheOptimizer) {
+  // Two epochs, constant against step (×0.1 from the second epoch on): the first epochs are the
+  // same steps at the same rate, the second epochs are not, so the exported weights differ.
+  SyntheticOptions data;
+  data.scenes = 40;
+  const std::vector<Sample> samples = make_synthetic_samples(data);
+  TrainOptions o;
+  o.epochs = 2;
+  o.threads = 1;
+  const TrainResult constant = train_model(samples, tiny_config(), o, nullptr);
+  o.lr_schedule = LrSchedule::kStep;
+  const TrainResult step = train_model(samples, tiny_config(), o, nullptr);
+  ASSERT_EQ(step.epochs.size(), 2u);
+  EXPECT_DOUBLE_EQ(step.epochs[0].lr, 1e-3);
+  EXPECT_DOUBLE_EQ(step.epochs[1].lr, 1e-5);
+  EXPECT_EQ(step.epochs[0].train.loss, constant.epochs[0].train.loss);
+  EXPECT_EQ(step.epochs[0].test.loss, constant.epochs[0].test.loss);
+  EXPECT_NE(step.epochs[1].test.loss, constant.epochs[1].test.loss);
+  ASSERT_EQ(step.weights.tensors.size(), constant.weights.tensors.size());
+  std::size_t differing = 0;
+  for (std::size_t i = 0; i < step.weights.tensors.size(); ++i)
+    differing += step.weights.tensors[i].data != constant.weights.tensors[i].data;
+  EXPECT_EQ(differing, step.weights.tensors.size());
 }
 
 TEST(Trainer, RefusesBadOptionsAndSplits) {
@@ -134,6 +221,15 @@ TEST(Trainer, RefusesBadOptionsAndSplits) {
     EXPECT_NE(std::string(e.what()).find("leaves 100 training and 0 test samples"),
               std::string::npos)
         << e.what();
+  }
+  o = TrainOptions{};
+  o.epochs = 3;
+  o.warmup_epochs = 3;
+  try {
+    (void)train_model(samples, tiny_config(), o, nullptr);
+    FAIL() << "warm-up as long as the run accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "warm-up must be at least 0 and shorter than the run's epochs");
   }
   inference::ModelConfig bad = tiny_config();
   bad.sa2.centroids = 64;  // more than the 32 SA1 centroids

@@ -27,6 +27,7 @@ struct TrainArgs {
   train::TrainOptions options;
   train::SyntheticOptions synthetic;
   int shards = 4;
+  std::string lr_schedule = "constant";
 };
 
 void check(const logs::Status& s, const std::string& what) {
@@ -84,6 +85,7 @@ void run(TrainArgs& a) {
   std::vector<train::Sample> samples;
   check(train::read_dataset(shard_paths(a.datasets), samples), "reading the dataset");
   std::printf("read %zu samples\n", samples.size());
+  check(train::parse_lr_schedule(a.lr_schedule, &a.options.lr_schedule), "--lr-schedule");
   a.options.plots_dir = a.plots_dir;
   a.options.version = "pivot train seed " + std::to_string(a.options.seed);
   train::TrainResult r;
@@ -114,7 +116,15 @@ void add_train_command(CLI::App& app) {
   c->add_option("--out", args->out, "Weight file to write (MODEL.pvw)");
   c->add_option("--epochs", args->options.epochs, "Training epochs")->capture_default_str();
   c->add_option("--batch", args->options.batch, "Samples per step")->capture_default_str();
-  c->add_option("--lr", args->options.lr, "Adam learning rate")->capture_default_str();
+  c->add_option("--lr", args->options.lr, "Adam learning rate (the peak, with a schedule)")
+      ->capture_default_str();
+  c->add_option("--lr-schedule", args->lr_schedule,
+                "Learning rate over the run: constant, cosine (to 0 at the last step) or step "
+                "(x0.1 at 1/2 and again at 3/4 of the steps)")
+      ->capture_default_str();
+  c->add_option("--warmup-epochs", args->options.warmup_epochs,
+                "Linear learning-rate warm-up before the schedule, in epochs (may be fractional)")
+      ->capture_default_str();
   c->add_option("--seed", args->options.seed, "Seed of initialisation, shuffling, subsampling")
       ->capture_default_str();
   c->add_option("--config", args->config,

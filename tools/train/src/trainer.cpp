@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <numeric>
 #include <random>
@@ -31,6 +32,8 @@ void check_options(const TrainOptions& o, const inference::ModelConfig& config) 
   if (o.epochs < 1) throw std::invalid_argument("epochs must be at least 1");
   if (o.batch < 2) throw std::invalid_argument("batch must be at least 2 (batch norm needs two)");
   if (!(o.lr > 0)) throw std::invalid_argument("learning rate must be positive");
+  if (!(o.warmup_epochs >= 0 && o.warmup_epochs < o.epochs))
+    throw std::invalid_argument("warm-up must be at least 0 and shorter than the run's epochs");
   if (!(o.split.low < o.split.high))
     throw std::invalid_argument("test split: low scale must be below high scale");
   const logs::Status s = inference::validate_weights(inference::random_weights(config, 0));
@@ -77,16 +80,64 @@ struct Progress {
     const double rate = elapsed > 0 ? done / elapsed : 0.0;
     const double eta = rate > 0 ? (total - done) / rate : 0.0;
     std::fprintf(out,
-                 "%sepoch %d/%d  train loss %.4f acc %.3f prec %.3f rec %.3f | test loss %.4f acc "
-                 "%.3f prec %.3f rec %.3f | %.0f samples/s  ETA %s\n",
-                 tty ? "\r" : "", r.epoch, epochs, r.train.loss, r.train.accuracy,
+                 "%sepoch %d/%d  lr %.2e  train loss %.4f acc %.3f prec %.3f rec %.3f | test loss "
+                 "%.4f acc %.3f prec %.3f rec %.3f | %.0f samples/s  ETA %s\n",
+                 tty ? "\r" : "", r.epoch, epochs, r.lr, r.train.loss, r.train.accuracy,
                  r.train.precision, r.train.recall, r.test.loss, r.test.accuracy, r.test.precision,
                  r.test.recall, rate, format_duration(eta).c_str());
     std::fflush(out);
   }
 };
 
+void set_learning_rate(torch::optim::Adam& adam, double lr) {
+  for (torch::optim::OptimizerParamGroup& g : adam.param_groups())
+    static_cast<torch::optim::AdamOptions&>(g.options()).lr(lr);
+}
+
 }  // namespace
+
+const char* lr_schedule_name(LrSchedule s) {
+  switch (s) {
+    case LrSchedule::kConstant:
+      return "constant";
+    case LrSchedule::kCosine:
+      return "cosine";
+    case LrSchedule::kStep:
+      return "step";
+  }
+  return "?";
+}
+
+logs::Status parse_lr_schedule(std::string_view name, LrSchedule* out) {
+  for (LrSchedule s : {LrSchedule::kConstant, LrSchedule::kCosine, LrSchedule::kStep}) {
+    if (name == lr_schedule_name(s)) {
+      *out = s;
+      return logs::Status::ok();
+    }
+  }
+  return logs::Status::error("unknown learning-rate schedule \"" + std::string(name) +
+                             "\" (use constant, cosine or step)");
+}
+
+double learning_rate(const TrainOptions& o, std::size_t step, std::size_t total_steps,
+                     std::size_t steps_per_epoch) {
+  const auto warm = static_cast<std::size_t>(
+      std::llround(o.warmup_epochs * static_cast<double>(steps_per_epoch)));
+  if (step < warm) return o.lr * static_cast<double>(step + 1) / static_cast<double>(warm);
+  // Fraction of the steps after the warm-up already taken, in [0, 1).
+  const double u =
+      static_cast<double>(step - warm) /
+      static_cast<double>(std::max<std::size_t>(1, total_steps - std::min(warm, total_steps)));
+  switch (o.lr_schedule) {
+    case LrSchedule::kConstant:
+      return o.lr;
+    case LrSchedule::kCosine:
+      return o.lr * 0.5 * (1.0 + std::cos(M_PI * u));
+    case LrSchedule::kStep:
+      return o.lr * (u < 0.5 ? 1.0 : u < 0.75 ? 0.1 : 0.01);
+  }
+  return o.lr;
+}
 
 logs::Status write_curve_plots(const std::string& dir, const std::vector<float>& probabilities,
                                const std::vector<int>& labels) {
@@ -135,6 +186,9 @@ TrainResult train_model(const std::vector<Sample>& samples, const inference::Mod
   const std::size_t batches = std::max<std::size_t>(1, train_ids.size() / batch);
   Progress progress{progress_out, progress_out != nullptr && isatty(fileno(progress_out)) != 0};
   progress.total = static_cast<std::size_t>(o.epochs) * batches * batch;
+  const std::size_t total_steps = static_cast<std::size_t>(o.epochs) * batches;
+  std::size_t step = 0;
+  double lr = o.lr;
   std::vector<NetInput> inputs(batch);
   for (int epoch = 1; epoch <= o.epochs; ++epoch) {
     const Clock::time_point t0 = Clock::now();
@@ -160,6 +214,8 @@ TrainResult train_model(const std::vector<Sample>& samples, const inference::Mod
         const torch::Tensor se = (out.reached_delta - b.reached_delta).pow(2).sum(1);
         loss = loss + o.dynamics_weight * (se * w).sum() / w.sum().clamp_min(1.0);
       }
+      lr = learning_rate(o, step++, total_steps, batches);
+      set_learning_rate(adam, lr);
       adam.zero_grad();
       loss.backward();
       adam.step();
@@ -171,6 +227,7 @@ TrainResult train_model(const std::vector<Sample>& samples, const inference::Mod
     }
     EpochReport r;
     r.epoch = epoch;
+    r.lr = lr;
     r.train = compute_metrics(train_p, train_labels);
     r.train.loss = loss_sum / static_cast<double>(train_p.size());
     result.test_probabilities = predict(net, test_inputs, config);

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "pivot/inference/weights.hpp"
@@ -16,16 +17,28 @@
 
 namespace pivot::train {
 
+// How the learning rate moves over the run (per step, after an optional linear warm-up):
+// constant; cosine, from --lr down to 0 at the last step; step, ×0.1 at half and again at three
+// quarters of the steps after the warm-up.
+enum class LrSchedule { kConstant, kCosine, kStep };
+
+// "constant", "cosine", "step".
+[[nodiscard]] const char* lr_schedule_name(LrSchedule s);
+// Parses a name of lr_schedule_name; an error lists the names.
+[[nodiscard]] logs::Status parse_lr_schedule(std::string_view name, LrSchedule* out);
+
 struct TrainOptions {
   int epochs = 20;
-  int batch = 32;                 // samples per step (>= 2: batch norm needs two)
-  double lr = 1e-3;               // Adam learning rate
-  std::uint64_t seed = 1;         // model initialisation, shuffling, subsampling and dropout
-  ScaleSplit split;               // which samples are held out
-  std::string plots_dir;          // PR and ROC PNGs of the final test predictions (empty: none)
-  int threads = 0;                // torch intra-op threads (0: torch's default)
-  double dynamics_weight = 1.0;   // weight of the reached-delta loss (dynamics head only)
-  bool keep_test_inputs = false;  // return the prepared test inputs (for tests)
+  int batch = 32;    // samples per step (>= 2: batch norm needs two)
+  double lr = 1e-3;  // Adam learning rate (the peak, with a schedule)
+  LrSchedule lr_schedule = LrSchedule::kConstant;
+  double warmup_epochs = 0;      // linear warm-up from lr / warm-up steps to lr (may be fractional)
+  std::uint64_t seed = 1;        // model initialisation, shuffling, subsampling and dropout
+  ScaleSplit split;              // which samples are held out
+  std::string plots_dir;         // PR and ROC PNGs of the final test predictions (empty: none)
+  int threads = 0;               // torch intra-op threads (0: torch's default)
+  double dynamics_weight = 1.0;  // weight of the reached-delta loss (dynamics head only)
+  bool keep_test_inputs = false;        // return the prepared test inputs (for tests)
   std::string version = "pivot train";  // written into the weight file's config
 };
 
@@ -33,6 +46,7 @@ struct EpochReport {
   int epoch = 0;
   BinaryMetrics train;  // from the training-mode forward passes of the epoch
   BinaryMetrics test;   // eval mode, on the fixed test subsample
+  double lr = 0;        // learning rate of the epoch's last step
   double seconds = 0;
 };
 
@@ -46,6 +60,11 @@ struct TrainResult {
   std::vector<int> test_labels;
   std::vector<NetInput> test_inputs;
 };
+
+// The learning rate of step `step` (0-based) of `total_steps`, with `steps_per_epoch` steps an
+// epoch (for the warm-up, given in epochs).
+[[nodiscard]] double learning_rate(const TrainOptions& o, std::size_t step, std::size_t total_steps,
+                                   std::size_t steps_per_epoch);
 
 // Trains on `samples` (each already passed check_sample) and exports the weights. `config` must
 // pass the weight file's config checks. Progress goes to `progress` (null: quiet): a line
