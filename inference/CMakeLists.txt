@@ -1,5 +1,6 @@
 # pivot_inference: the weight file, sampling and grouping, and the PointNet++ precondition engine
-# with its scalar reference kernels and AVX2 / AVX-512 / AMX-bf16 kernels chosen at run time.
+# with its scalar reference kernels and AVX2 / AVX-512 / AVX512-BF16 / AMX-bf16 kernels chosen at
+# run time.
 add_library(pivot_inference STATIC
   src/sampling.cpp
   src/sampling_avx512.cpp
@@ -11,6 +12,7 @@ add_library(pivot_inference STATIC
   src/kernels_ref.cpp
   src/kernels_avx2.cpp
   src/kernels_avx512.cpp
+  src/kernels_avx512bf16.cpp
   src/kernels_amx.cpp
 )
 # Each ISA's kernels are compiled for that ISA only; CPUID picks one at run time. GCC 12 warns
@@ -18,6 +20,8 @@ add_library(pivot_inference STATIC
 set_source_files_properties(src/kernels_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-O3")
 set_source_files_properties(src/kernels_avx512.cpp PROPERTIES
   COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512bw;-mavx512vl;-O3;-Wno-maybe-uninitialized")
+set_source_files_properties(src/kernels_avx512bf16.cpp PROPERTIES
+  COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512bf16;-O3;-Wno-maybe-uninitialized")
 set_source_files_properties(src/kernels_amx.cpp PROPERTIES
   COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-mavx512bw;-mavx512vl;-mamx-tile;-mamx-bf16;-mavx512bf16;-O3;-Wno-maybe-uninitialized")
 # Sampling must give the contract's indices bit for bit: no fused multiply-add in its distances.

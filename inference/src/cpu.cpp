@@ -11,8 +11,9 @@ namespace {
 
 struct CpuFeatures {
   bool avx2_fma = false;
-  bool avx512 = false;  // F + BW + VL with the OS saving ZMM state
-  bool amx = false;     // AMX-TILE + AMX-BF16 + AVX512-BF16 (permission checked separately)
+  bool avx512 = false;       // F + BW + VL with the OS saving ZMM state
+  bool avx512_bf16 = false;  // the above + AVX512-BF16 (vdpbf16ps, vcvtneps2bf16)
+  bool amx = false;          // AMX-TILE + AMX-BF16 + AVX512-BF16 (permission checked separately)
 };
 
 std::uint64_t xgetbv0() {
@@ -37,10 +38,11 @@ CpuFeatures detect() {
   const bool amx_bf16 = (d >> 22) & 1, amx_tile = (d >> 24) & 1;
   unsigned a1 = 0, b1 = 0, c1 = 0, d1 = 0;
   __get_cpuid_count(7, 1, &a1, &b1, &c1, &d1);
-  const bool avx512_bf16 = (a1 >> 5) & 1;
+  const bool avx512_bf16 = (a1 >> 5) & 1;  // leaf 7 subleaf 1, EAX bit 5
   f.avx2_fma = os_avx && avx2 && fma;
   f.avx512 = f.avx2_fma && os_avx512 && avx512f && avx512bw && avx512vl;
-  f.amx = f.avx512 && amx_tile && amx_bf16 && avx512_bf16;
+  f.avx512_bf16 = f.avx512 && avx512_bf16;
+  f.amx = f.avx512_bf16 && amx_tile && amx_bf16;
   return f;
 }
 
@@ -76,6 +78,8 @@ const char* isa_name(Isa isa) {
       return "avx2";
     case Isa::kAvx512:
       return "avx512";
+    case Isa::kAvx512Bf16:
+      return "avx512bf16";
     case Isa::kAmx:
       return "amx";
   }
@@ -83,14 +87,15 @@ const char* isa_name(Isa isa) {
 }
 
 logs::Status parse_isa(std::string_view name, Isa* out) {
-  for (Isa i : {Isa::kAuto, Isa::kReference, Isa::kAvx2, Isa::kAvx512, Isa::kAmx}) {
+  for (Isa i :
+       {Isa::kAuto, Isa::kReference, Isa::kAvx2, Isa::kAvx512, Isa::kAvx512Bf16, Isa::kAmx}) {
     if (name == isa_name(i)) {
       *out = i;
       return logs::Status::ok();
     }
   }
   return logs::Status::error("unknown inference ISA \"" + std::string(name) +
-                             "\" (use auto, ref, avx2, avx512 or amx)");
+                             "\" (use auto, ref, avx2, avx512, avx512bf16 or amx)");
 }
 
 bool isa_available(Isa isa) {
@@ -102,6 +107,8 @@ bool isa_available(Isa isa) {
       return features().avx2_fma;
     case Isa::kAvx512:
       return features().avx512;
+    case Isa::kAvx512Bf16:
+      return features().avx512_bf16;
     case Isa::kAmx:
       return features().amx && internal::amx_permission_granted();
   }
@@ -109,8 +116,8 @@ bool isa_available(Isa isa) {
 }
 
 Isa best_isa() {
-  // fp32 paths only: AMX rounds inputs to bf16 (probabilities within ~1e-2 of the trained model's),
-  // so it is used only when asked for.
+  // fp32 paths only: AVX512-BF16 and AMX round inputs to bf16 (probabilities within ~1e-2 of the
+  // fp32 paths'), so they are used only when asked for.
   for (Isa i : {Isa::kAvx512, Isa::kAvx2}) {
     if (isa_available(i)) return i;
   }

@@ -94,7 +94,7 @@ void sample_share(void* ctx, int t) {
 
 std::string available_list() {
   std::string s = "ref";
-  for (Isa i : {Isa::kAvx2, Isa::kAvx512, Isa::kAmx}) {
+  for (Isa i : {Isa::kAvx2, Isa::kAvx512, Isa::kAvx512Bf16, Isa::kAmx}) {
     if (isa_available(i)) s += std::string(", ") + isa_name(i);
   }
   return s;
@@ -149,6 +149,7 @@ Status Engine::create(std::shared_ptr<const Model> model, const EngineOptions& o
   d.options = options;
   d.isa = isa;
   d.kernels = &internal::kernels_for(isa);
+  d.kernels_fp32 = internal::is_bf16(isa) ? &internal::kernels_for(Isa::kAvx512) : d.kernels;
   internal::allocate_buffers(d);
   d.pool = std::make_unique<internal::ThreadPool>(options.threads);
   *out = std::move(e);

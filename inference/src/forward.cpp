@@ -22,14 +22,14 @@ std::size_t sz(int a, int b = 1, int c = 1) {
   return static_cast<std::size_t>(a) * static_cast<std::size_t>(b) * static_cast<std::size_t>(c);
 }
 
-// Runs `rows` rows of x (stride ldx) through `layers` (each with ReLU). With a group, the last
-// layer max-pools into acc (stride ldacc) and nullptr is returned; without, the output of the last
-// layer is returned (stride = its width). An empty chain pools x itself.
-const float* run_chain(const EngineData& e, ThreadWorkspace& ws, const float* x, int rows, int ldx,
+// Runs `rows` rows of x (stride ldx) through `layers` (each with ReLU) on kernels k. With a group,
+// the last layer max-pools into acc (stride ldacc) and nullptr is returned; without, the output of
+// the last layer is returned (stride = its width). An empty chain pools x itself.
+const float* run_chain(const Kernels& k, ThreadWorkspace& ws, const float* x, int rows, int ldx,
                        const std::vector<PackedLinear>& layers, float* buf_a, float* buf_b,
                        const int* group, float* acc, int ldacc, int x_width) {
   if (layers.empty()) {
-    if (group != nullptr) e.kernels->max_pool(x, rows, x_width, ldx, group, acc, ldacc);
+    if (group != nullptr) k.max_pool(x, rows, x_width, ldx, group, acc, ldacc);
     return x;
   }
   float* bufs[2] = {buf_a, buf_b};
@@ -46,12 +46,12 @@ const float* run_chain(const EngineData& e, ThreadWorkspace& ws, const float* x,
       a.group = group;
       a.acc = acc;
       a.ldacc = ldacc;
-      e.kernels->linear(a);
+      k.linear(a);
       return nullptr;
     }
     a.y = bufs[i % 2];
     a.ldy = layers[i].out;
-    e.kernels->linear(a);
+    k.linear(a);
     x = a.y;
     ldx = a.ldy;
   }
@@ -70,12 +70,8 @@ void point_part(const EngineData& e, ThreadWorkspace& ws, const SplitLayer& s, c
   a.y = y;
   a.ldy = s.out;
   (void)ws;
-  // The point columns (small coordinate differences) stay fp32 on the AMX path too.
-  if (e.isa == Isa::kAmx) {
-    linear_avx512(a);
-  } else {
-    e.kernels->linear(a);
-  }
+  // The point columns (small coordinate differences) stay fp32 on the bf16 paths too.
+  e.kernels_fp32->linear(a);
 }
 
 }  // namespace
@@ -111,7 +107,7 @@ void allocate_buffers(EngineData& e) {
     ws.g3.resize(sz(kBlock, w3));
     ws.h_a.resize(sz(kBlock, head_w));
     ws.h_b.resize(sz(kBlock, head_w));
-    ws.bf16.resize(e.isa == Isa::kAmx ? amx_scratch_elems(max_rows, max_in) : 1);
+    ws.bf16.resize(is_bf16(e.isa) ? bf16_scratch_elems(max_rows, max_in) : 1);
   }
   allocate_scene(m, e.scene);
   for (ThreadWorkspace& ws : e.ws) allocate_scene(m, ws.scene);
@@ -211,8 +207,8 @@ void prepare_scene(const EngineData& e, SceneData& s, ThreadWorkspace& ws) {
       v[3] = s.flag[pt];
     }
     point_part(e, ws, f1, ws.point_in.data(), rows, 4, true, ws.tile_in.data());
-    run_chain(e, ws, ws.tile_in.data(), rows, f1.out, m.sa1, ws.tile_a.data(), ws.tile_b.data(),
-              s.env_group.data() + t0, s.env_max.data(), w1, f1.out);
+    run_chain(*e.kernels_fp32, ws, ws.tile_in.data(), rows, f1.out, m.sa1, ws.tile_a.data(),
+              ws.tile_b.data(), s.env_group.data() + t0, s.env_max.data(), w1, f1.out);
   }
 
   // SA2 rows: distinct neighbours; the xyz columns and bias applied now.
@@ -263,8 +259,8 @@ void sa12(const EngineData& e, const SceneData& s, ThreadWorkspace& ws, const fl
       const float* p0 = s.obj_p0.data() + sz(t0 + r, f1.out);
       e.kernels->add_relu(p0, ws.uq.data(), ws.tile_in.data() + sz(r, f1.out), f1.out);
     }
-    run_chain(e, ws, ws.tile_in.data(), rows, f1.out, m.sa1, ws.tile_a.data(), ws.tile_b.data(),
-              s.obj_group.data() + t0, ws.f1.data(), w1, f1.out);
+    run_chain(*e.kernels_fp32, ws, ws.tile_in.data(), rows, f1.out, m.sa1, ws.tile_a.data(),
+              ws.tile_b.data(), s.obj_group.data() + t0, ws.f1.data(), w1, f1.out);
   }
   // SA2: the feature columns of the first layer once per SA1 centroid (G = W_f f1), then per row
   // h0 = relu(G[j] + W_xyz (x_j - x_c) + b), the rest of the MLP pooled into f2.
@@ -286,8 +282,8 @@ void sa12(const EngineData& e, const SceneData& s, ThreadWorkspace& ws, const fl
       const float* gj = ws.g2.data() + sz(s.rows2_point[t0 + r], f2.out);
       e.kernels->add_relu(gj, d, ws.tile_in.data() + sz(r, f2.out), f2.out);
     }
-    run_chain(e, ws, ws.tile_in.data(), rows, f2.out, m.sa2, ws.tile_a.data(), ws.tile_b.data(),
-              s.rows2_group.data() + t0, f2_slot, w2, f2.out);
+    run_chain(*e.kernels, ws, ws.tile_in.data(), rows, f2.out, m.sa2, ws.tile_a.data(),
+              ws.tile_b.data(), s.rows2_group.data() + t0, f2_slot, w2, f2.out);
   }
 }
 
@@ -321,7 +317,7 @@ void sa3_head(const EngineData& e, ThreadWorkspace& ws, const float* sa3_c, bool
   }
   std::fill(ws.g3.begin(), ws.g3.begin() + sz(nb, w3), 0.0f);
   const SceneData& s0 = e.scene;  // group3 (row -> slot) is the same in every scene buffer
-  run_chain(e, ws, ws.s3_a.data(), rows3, f3.out, m.sa3, ws.s3_b.data(), ws.s3_a.data(),
+  run_chain(*e.kernels, ws, ws.s3_a.data(), rows3, f3.out, m.sa3, ws.s3_b.data(), ws.s3_a.data(),
             s0.group3.data(), ws.g3.data(), w3, f3.out);
   // Head: hidden layers with ReLU, then the logit (and the dynamics) without.
   const float* x = ws.g3.data();

@@ -43,8 +43,8 @@ struct PackedLinear {
   // padded past `out`).
   AlignedVector<float> panels16;
   AlignedVector<float> panels64;
-  // bf16 (AMX): for each 16-output panel, round_up(in, 32)/2 rows of 16 pairs: element
-  // (k/2, j, k%2) = bf16(W[p*16 + j, k]) (zero padded in k and j).
+  // bf16 (AMX and AVX512-BF16): for each 16-output panel, round_up(in, 32)/2 rows of 16 pairs:
+  // element (k/2, j, k%2) = bf16(W[p*16 + j, k]) (zero padded in k and j).
   AlignedVector<std::uint16_t> tiles_bf16;
   int in_padded_bf16 = 0;  // round_up(in, 32)
 };
@@ -68,8 +68,8 @@ struct LinearArgs {
   const int* group = nullptr;
   float* acc = nullptr;
   int ldacc = 0;
-  // AMX only: scratch of at least round_up(rows, 16) * w->in_padded_bf16 uint16 plus 16*16 floats
-  // per thread (the engine's workspace provides it).
+  // bf16 paths only: scratch of at least bf16_scratch_elems(rows, w->in) uint16 per thread (the
+  // engine's workspace provides it).
   std::uint16_t* bf16_scratch = nullptr;
 };
 
@@ -95,13 +95,22 @@ void max_pool_avx2(const float* x, int rows, int width, int ldx, const int* grou
 void linear_avx512(const LinearArgs& args);
 void max_pool_avx512(const float* x, int rows, int width, int ldx, const int* group, float* acc,
                      int ldacc);
+void linear_avx512bf16(const LinearArgs& args);
 void linear_amx(const LinearArgs& args);
+// The bf16 paths' input rounding: rows × in fp32 (stride ldx) rounded to nearest even bf16 into
+// rows of in_padded (zero padded; rows padded with zero rows to a multiple of 16). Needs
+// AVX512-BF16 (kernels_avx512bf16.cpp).
+void round_rows_bf16(const float* x, int rows, int in, int ldx, int in_padded, std::uint16_t* dst);
 
 // The kernels of one concrete ISA (not kAuto); the caller checked isa_available.
 const Kernels& kernels_for(Isa isa);
 
-// Bytes of bf16 scratch LinearArgs::bf16_scratch needs for `rows` rows of a layer with `in` inputs.
-std::size_t amx_scratch_elems(int rows, int in);
+// Elements of the bf16 scratch LinearArgs::bf16_scratch needs for `rows` rows of a layer with
+// `in` inputs (enough for both bf16 paths).
+std::size_t bf16_scratch_elems(int rows, int in);
+
+// Whether the path rounds its inputs to bf16 (AVX512-BF16, AMX).
+inline bool is_bf16(Isa isa) { return isa == Isa::kAvx512Bf16 || isa == Isa::kAmx; }
 
 // AVX-512 sampling (sampling_avx512.cpp), identical bit for bit to the scalar functions, for up
 // to kSimdSamplingMaxPoints points (ball query also needs k <= that); sampling.cpp dispatches.

@@ -1,11 +1,11 @@
 // AMX-bf16 linear kernel (compiled with -mamx-tile -mamx-bf16 -mavx512bf16 plus AVX-512): the
-// rows are rounded to bf16 into the caller's scratch, multiplied in 32-row × 32-output blocks of
-// four fp32 accumulator tiles against weights pre-packed as bf16 VNNI pairs, and finished with the
-// fp32 bias, ReLU and max-pool epilogue. Accumulation is fp32; only the inputs are bf16.
+// rows are rounded to bf16 into the caller's scratch (round_rows_bf16, shared with AVX512-BF16),
+// multiplied in 32-row × 32-output blocks of four fp32 accumulator tiles against weights pre-packed
+// as bf16 VNNI pairs, and finished with the fp32 bias, ReLU and max-pool epilogue. Accumulation is
+// fp32; only the inputs are bf16.
 #include <immintrin.h>
 
 #include <algorithm>
-#include <cstring>
 
 #include "kernels.hpp"
 
@@ -35,24 +35,6 @@ __mmask16 tail_mask(int remaining) {
   if (remaining >= 16) return 0xFFFF;
   if (remaining <= 0) return 0;
   return static_cast<__mmask16>((1u << remaining) - 1u);
-}
-
-// Rounds rows × in fp32 (stride ldx) to bf16 rows of `in_padded` (zero padded, rows padded to 16).
-void convert_rows(const float* x, int rows, int in, int ldx, int in_padded, std::uint16_t* dst) {
-  const int rows_padded = (rows + 15) / 16 * 16;
-  for (int r = 0; r < rows_padded; ++r) {
-    std::uint16_t* d = dst + static_cast<std::ptrdiff_t>(r) * in_padded;
-    if (r >= rows) {
-      std::memset(d, 0, static_cast<std::size_t>(in_padded) * 2);
-      continue;
-    }
-    const float* s = x + static_cast<std::ptrdiff_t>(r) * ldx;
-    for (int k = 0; k < in_padded; k += 16) {
-      const __m512 v = _mm512_maskz_loadu_ps(tail_mask(in - k), s + k);
-      const __m256bh b = _mm512_cvtneps_pbh(v);
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(d + k), reinterpret_cast<const __m256i&>(b));
-    }
-  }
 }
 
 // Bias, ReLU and store / max-pool of one 16 × 16 staged block at rows r0.., outputs o0...
@@ -89,7 +71,7 @@ void linear_amx(const LinearArgs& a) {
       reinterpret_cast<std::uintptr_t>(xa + static_cast<std::size_t>(rows_padded) * kp);
   stage_addr = (stage_addr + 63) & ~static_cast<std::uintptr_t>(63);
   float* stage = reinterpret_cast<float*>(stage_addr);
-  convert_rows(a.x, a.rows, w.in, a.ldx, kp, xa);
+  round_rows_bf16(a.x, a.rows, w.in, a.ldx, kp, xa);
   configure_tiles();
   const std::size_t a_stride = static_cast<std::size_t>(kp) * 2;
   const std::size_t panel_elems = static_cast<std::size_t>(kp / 2) * 32;

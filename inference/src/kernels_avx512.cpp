@@ -1,10 +1,11 @@
 // AVX-512F kernels (compiled with -mavx512f -mavx512bw -mavx512vl): a 6-row × 64-output
 // register-blocked micro-kernel over weights packed in 64-wide panels, bias, ReLU and the max-pool
-// over neighbour groups fused into its epilogue.
+// over neighbour groups fused into its epilogue (epilogue_avx512.hpp).
 #include <immintrin.h>
 
 #include <algorithm>
 
+#include "epilogue_avx512.hpp"
 #include "kernels.hpp"
 
 namespace pivot::inference::internal {
@@ -13,12 +14,6 @@ namespace {
 
 constexpr int kMr = 6;
 constexpr int kNr = kPanelAvx512;  // 64 outputs: 4 zmm
-
-__mmask16 tail_mask(int remaining) {
-  if (remaining >= 16) return 0xFFFF;
-  if (remaining <= 0) return 0;
-  return static_cast<__mmask16>((1u << remaining) - 1u);
-}
 
 // Rows [r0, r0 + MR) × outputs [p * 64, p * 64 + 64) of one layer.
 template <int MR>
@@ -48,42 +43,7 @@ inline void micro_kernel(const LinearArgs& a, int r0, int p) {
       c[r][3] = _mm512_fmadd_ps(xb, w3, c[r][3]);
     }
   }
-  // Epilogue: + bias, ReLU, then store, or max into the group's accumulator; consecutive rows of
-  // one group (the usual case: a centroid's neighbours) are reduced in registers first.
-  const int o0 = p * kNr;
-  const __m512 zero = _mm512_setzero_ps();
-#pragma GCC unroll 4
-  for (int j = 0; j < 4; ++j) {
-    const __mmask16 m = tail_mask(w.out - o0 - 16 * j);
-    if (m == 0) continue;
-    const __m512 b = _mm512_load_ps(w.bias.data() + o0 + 16 * j);
-    __m512 v[MR];
-#pragma GCC unroll 8
-    for (int r = 0; r < MR; ++r) {
-      v[r] = _mm512_add_ps(c[r][j], b);
-      if (a.relu) v[r] = _mm512_max_ps(v[r], zero);
-    }
-    if (a.group == nullptr) {
-#pragma GCC unroll 8
-      for (int r = 0; r < MR; ++r) {
-        _mm512_mask_storeu_ps(a.y + static_cast<std::ptrdiff_t>(r0 + r) * a.ldy + o0 + 16 * j, m,
-                              v[r]);
-      }
-      continue;
-    }
-    const int* g = a.group + r0;
-    __m512 run = v[0];
-#pragma GCC unroll 8
-    for (int r = 1; r <= MR; ++r) {
-      if (r < MR && g[r] == g[r - 1]) {
-        run = _mm512_max_ps(run, v[r]);
-        continue;
-      }
-      float* acc = a.acc + static_cast<std::ptrdiff_t>(g[r - 1]) * a.ldacc + o0 + 16 * j;
-      _mm512_mask_storeu_ps(acc, m, _mm512_max_ps(_mm512_maskz_loadu_ps(m, acc), run));
-      if (r < MR) run = v[r];
-    }
-  }
+  store_block<MR>(a, c, r0, p * kNr);
 }
 
 }  // namespace

@@ -93,7 +93,7 @@ void add_relu_ref(const float* a, const float* b, float* y, int n) {
   for (int i = 0; i < n; ++i) y[i] = std::max(a[i] + b[i], 0.0f);
 }
 
-std::size_t amx_scratch_elems(int rows, int in) {
+std::size_t bf16_scratch_elems(int rows, int in) {
   // bf16 copy of the rows (padded to 16 rows and 32 inputs) plus a 16 × 16 fp32 staging tile
   // (counted in uint16 units).
   return static_cast<std::size_t>(round_up(std::max(rows, 1), 16)) * round_up(std::max(in, 1), 32) +
@@ -104,12 +104,15 @@ const Kernels& kernels_for(Isa isa) {
   static const Kernels ref{linear_ref, max_pool_ref, add_relu_ref};
   static const Kernels avx2{linear_avx2, max_pool_avx2, add_relu_avx2};
   static const Kernels avx512{linear_avx512, max_pool_avx512, add_relu_avx512};
+  static const Kernels avx512bf16{linear_avx512bf16, max_pool_avx512, add_relu_avx512};
   static const Kernels amx{linear_amx, max_pool_avx512, add_relu_avx512};
   switch (isa) {
     case Isa::kAvx2:
       return avx2;
     case Isa::kAvx512:
       return avx512;
+    case Isa::kAvx512Bf16:
+      return avx512bf16;
     case Isa::kAmx:
       return amx;
     default:

@@ -68,7 +68,7 @@ struct ThreadWorkspace {
   AlignedVector<float> s3_a, s3_b;               // kBlock × sa2 centroids × widest sa3 layer
   AlignedVector<float> g3;                       // kBlock × sa3 output width
   AlignedVector<float> h_a, h_b;                 // kBlock × widest head layer
-  AlignedVector<std::uint16_t> bf16;             // AMX scratch
+  AlignedVector<std::uint16_t> bf16;             // bf16 paths' scratch
   std::vector<float> point_in;                   // point-column inputs, rows × 4
   SceneData scene;                               // this thread's scene in score_samples
   AlignedVector<float> sa3_c_slots;              // kBlock × that scene's sa3_c
@@ -101,6 +101,8 @@ struct EngineData {
   EngineOptions options;
   Isa isa = Isa::kReference;
   const Kernels* kernels = nullptr;
+  // The point columns and SA1's MLP: fp32 on every path (on the bf16 paths, AVX-512's kernels).
+  const Kernels* kernels_fp32 = nullptr;
   std::vector<ThreadWorkspace> ws;
   SceneData scene;
   std::unique_ptr<ThreadPool> pool;

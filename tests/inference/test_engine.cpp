@@ -1,6 +1,7 @@
 // The whole forward pass: the reference path against the literal contract network (scenes.hpp),
 // every SIMD path against the reference path, the engine's sampling against the sampling
-// functions, and results independent of thread count and of how a batch is split.
+// functions, and results independent of thread count and of how a batch is split. Tests of a path
+// this CPU lacks report themselves skipped.
 #include <gtest/gtest.h>
 
 #include "pivot/inference/engine.hpp"
@@ -42,6 +43,28 @@ Outputs run(Engine& e, const TestScene& s, const std::vector<float>& q, int n) {
   EXPECT_TRUE(ss.is_ok()) << ss.message();
   return o;
 }
+
+bool is_bf16(Isa isa) { return isa == Isa::kAvx512Bf16 || isa == Isa::kAmx; }
+
+// One instance per path; a path this CPU cannot run is skipped, saying so.
+class EnginePath : public ::testing::TestWithParam<Isa> {
+ protected:
+  void SetUp() override {
+    if (!isa_available(GetParam()))
+      GTEST_SKIP() << isa_name(GetParam()) << " is not available on this CPU";
+  }
+};
+class SimdEnginePath : public EnginePath {};
+
+std::string path_name(const ::testing::TestParamInfo<Isa>& i) { return isa_name(i.param); }
+
+INSTANTIATE_TEST_SUITE_P(Isa, EnginePath,
+                         ::testing::Values(Isa::kReference, Isa::kAvx2, Isa::kAvx512,
+                                           Isa::kAvx512Bf16, Isa::kAmx),
+                         path_name);
+INSTANTIATE_TEST_SUITE_P(Isa, SimdEnginePath,
+                         ::testing::Values(Isa::kAvx2, Isa::kAvx512, Isa::kAvx512Bf16, Isa::kAmx),
+                         path_name);
 
 void expect_matches_literal(const WeightFile& w, const TestScene& s, int n, double tol) {
   const std::vector<float> q = random_params(n, w.config.param_dim, 77);
@@ -122,7 +145,8 @@ TEST(Engine, SamplingIsTheContractsFunctions) {
   EXPECT_GT(padded, 5);
 }
 
-TEST(Engine, EverySimdPathMatchesTheReference) {
+TEST_P(SimdEnginePath, MatchesTheReference) {
+  const Isa isa = GetParam();
   ModelConfig c;
   c.dynamics_head = true;
   const WeightFile w = random_weights(c, 8);
@@ -135,60 +159,56 @@ TEST(Engine, EverySimdPathMatchesTheReference) {
   int mid = 0;
   for (float p : r.prob) mid += p > 0.02f && p < 0.98f;
   EXPECT_GT(mid, n / 2);
-  for (Isa isa : {Isa::kAvx2, Isa::kAvx512, Isa::kAmx}) {
-    if (!isa_available(isa)) continue;
-    std::unique_ptr<Engine> e = make_engine(w, isa, 2);
-    ASSERT_EQ(e->isa(), isa);
-    const Outputs o = run(*e, s, q, n);
-    const bool bf16 = isa == Isa::kAmx;
-    int agree = 0;
-    for (int i = 0; i < n; ++i) {
-      if (bf16) {
-        EXPECT_NEAR(o.prob[i], r.prob[i], 1e-2) << isa_name(isa) << " sample " << i;
-      } else {
-        EXPECT_NEAR(o.prob[i], r.prob[i], 1e-6) << isa_name(isa) << " sample " << i;
-        EXPECT_NEAR(o.logit[i], r.logit[i], 1e-5 * std::max(1.0f, std::fabs(r.logit[i])));
-        for (int d = 0; d < 3; ++d) {
-          EXPECT_NEAR(o.dyn[3 * i + d], r.dyn[3 * i + d],
-                      1e-5 * std::max(1.0f, std::fabs(r.dyn[3 * i + d])));
-        }
-      }
-      agree += (o.prob[i] >= 0.5f) == (r.prob[i] >= 0.5f);
-    }
+  std::unique_ptr<Engine> e = make_engine(w, isa, 2);
+  ASSERT_EQ(e->isa(), isa);
+  const Outputs o = run(*e, s, q, n);
+  const bool bf16 = is_bf16(isa);
+  int agree = 0;
+  for (int i = 0; i < n; ++i) {
     if (bf16) {
-      EXPECT_GE(agree, n - 1) << "bf16 decisions";
+      EXPECT_NEAR(o.prob[i], r.prob[i], 1e-2) << isa_name(isa) << " sample " << i;
+    } else {
+      EXPECT_NEAR(o.prob[i], r.prob[i], 1e-6) << isa_name(isa) << " sample " << i;
+      EXPECT_NEAR(o.logit[i], r.logit[i], 1e-5 * std::max(1.0f, std::fabs(r.logit[i])));
+      for (int d = 0; d < 3; ++d) {
+        EXPECT_NEAR(o.dyn[3 * i + d], r.dyn[3 * i + d],
+                    1e-5 * std::max(1.0f, std::fabs(r.dyn[3 * i + d])));
+      }
     }
+    agree += (o.prob[i] >= 0.5f) == (r.prob[i] >= 0.5f);
+  }
+  if (bf16) {
+    EXPECT_GE(agree, n - 1) << "bf16 decisions";
   }
 }
 
-TEST(Engine, ResultsIndependentOfThreadsAndBatchSplit) {
+TEST_P(EnginePath, ResultsIndependentOfThreadsAndBatchSplit) {
+  const Isa isa = GetParam();
   const WeightFile w = random_weights(ModelConfig{}, 4);
   const TestScene s = random_scene(256, 256, 4);
   const int n = 37;
   const std::vector<float> q = random_params(n, 12, 5);
-  for (Isa isa : {Isa::kReference, Isa::kAvx2, Isa::kAvx512, Isa::kAmx}) {
-    if (!isa_available(isa)) continue;
-    const Outputs one = run(*make_engine(w, isa, 1), s, q, n);
-    for (int threads : {2, 3}) {
-      const Outputs many = run(*make_engine(w, isa, threads), s, q, n);
-      EXPECT_EQ(many.prob, one.prob) << isa_name(isa) << " threads " << threads;
-      EXPECT_EQ(many.logit, one.logit) << isa_name(isa) << " threads " << threads;
-    }
-    // One at a time, on an engine that saw another scene in between.
-    std::unique_ptr<Engine> e = make_engine(w, isa, 2);
-    const TestScene other = random_scene(256, 256, 40);
-    (void)run(*e, other, q, 3);
-    ASSERT_TRUE(e->set_scene(s.object_xyz.data(), 256, s.env_xyz.data(), 256).is_ok());
-    for (int i = 0; i < n; ++i) {
-      float p = 0, l = 0;
-      ASSERT_TRUE(e->score(q.data() + 12 * i, 1, &p, &l).is_ok());
-      EXPECT_EQ(p, one.prob[i]) << isa_name(isa) << " sample " << i;
-      EXPECT_EQ(l, one.logit[i]) << isa_name(isa) << " sample " << i;
-    }
+  const Outputs one = run(*make_engine(w, isa, 1), s, q, n);
+  for (int threads : {2, 3}) {
+    const Outputs many = run(*make_engine(w, isa, threads), s, q, n);
+    EXPECT_EQ(many.prob, one.prob) << isa_name(isa) << " threads " << threads;
+    EXPECT_EQ(many.logit, one.logit) << isa_name(isa) << " threads " << threads;
+  }
+  // One at a time, on an engine that saw another scene in between.
+  std::unique_ptr<Engine> e = make_engine(w, isa, 2);
+  const TestScene other = random_scene(256, 256, 40);
+  (void)run(*e, other, q, 3);
+  ASSERT_TRUE(e->set_scene(s.object_xyz.data(), 256, s.env_xyz.data(), 256).is_ok());
+  for (int i = 0; i < n; ++i) {
+    float p = 0, l = 0;
+    ASSERT_TRUE(e->score(q.data() + 12 * i, 1, &p, &l).is_ok());
+    EXPECT_EQ(p, one.prob[i]) << isa_name(isa) << " sample " << i;
+    EXPECT_EQ(l, one.logit[i]) << isa_name(isa) << " sample " << i;
   }
 }
 
-TEST(Engine, ScoreSamplesEqualsOneSceneAtATime) {
+TEST_P(EnginePath, ScoreSamplesEqualsOneSceneAtATime) {
+  const Isa isa = GetParam();
   const WeightFile w = random_weights(ModelConfig{}, 6);
   const int n = 19;  // two threads, blocks of 8 and a partial block each
   std::vector<float> obj, env;
@@ -199,17 +219,14 @@ TEST(Engine, ScoreSamplesEqualsOneSceneAtATime) {
     env.insert(env.end(), scenes.back().env_xyz.begin(), scenes.back().env_xyz.end());
   }
   const std::vector<float> q = random_params(n, 12, 61);
-  for (Isa isa : {Isa::kReference, Isa::kAvx512, Isa::kAmx}) {
-    if (!isa_available(isa)) continue;
-    std::unique_ptr<Engine> e = make_engine(w, isa, 2, 32);
-    std::vector<float> p(n), l(n);
-    ASSERT_TRUE(e->score_samples(obj.data(), env.data(), q.data(), n, p.data(), l.data()).is_ok());
-    for (int i = 0; i < n; ++i) {
-      const std::vector<float> qi(q.begin() + 12 * i, q.begin() + 12 * i + 12);
-      const Outputs one = run(*e, scenes[i], qi, 1);
-      EXPECT_EQ(p[i], one.prob[0]) << isa_name(isa) << " sample " << i;
-      EXPECT_EQ(l[i], one.logit[0]) << isa_name(isa) << " sample " << i;
-    }
+  std::unique_ptr<Engine> e = make_engine(w, isa, 2, 32);
+  std::vector<float> p(n), l(n);
+  ASSERT_TRUE(e->score_samples(obj.data(), env.data(), q.data(), n, p.data(), l.data()).is_ok());
+  for (int i = 0; i < n; ++i) {
+    const std::vector<float> qi(q.begin() + 12 * i, q.begin() + 12 * i + 12);
+    const Outputs one = run(*e, scenes[i], qi, 1);
+    EXPECT_EQ(p[i], one.prob[0]) << isa_name(isa) << " sample " << i;
+    EXPECT_EQ(l[i], one.logit[0]) << isa_name(isa) << " sample " << i;
   }
 }
 

@@ -83,7 +83,7 @@ TEST_F(EngineErrors, BadOptionsAndUnavailablePaths) {
             "threads = 0 is not in 1..64");
   EXPECT_EQ(Engine::create(model_, {Isa::kReference, 1, 0}, &e).message(),
             "max_batch = 0 must be >= 1");
-  for (Isa isa : {Isa::kAvx2, Isa::kAvx512, Isa::kAmx}) {
+  for (Isa isa : {Isa::kAvx2, Isa::kAvx512, Isa::kAvx512Bf16, Isa::kAmx}) {
     if (isa_available(isa)) continue;
     const std::string msg = Engine::create(model_, {isa, 1, 16}, &e).message();
     EXPECT_EQ(msg.rfind(std::string("inference ISA ") + isa_name(isa) +
@@ -94,7 +94,9 @@ TEST_F(EngineErrors, BadOptionsAndUnavailablePaths) {
   }
   Isa parsed;
   EXPECT_EQ(parse_isa("sse", &parsed).message(),
-            "unknown inference ISA \"sse\" (use auto, ref, avx2, avx512 or amx)");
+            "unknown inference ISA \"sse\" (use auto, ref, avx2, avx512, avx512bf16 or amx)");
+  EXPECT_TRUE(parse_isa("avx512bf16", &parsed).is_ok());
+  EXPECT_EQ(parsed, Isa::kAvx512Bf16);
 }
 
 TEST_F(EngineErrors, EnvironmentOverride) {
@@ -107,13 +109,24 @@ TEST_F(EngineErrors, EnvironmentOverride) {
     ASSERT_TRUE(Engine::create(model_, {Isa::kAvx2, 1, 4}, &e).is_ok());
     EXPECT_EQ(e->isa(), Isa::kAvx2);
   }
+  // The bf16 paths only when forced: by the variable, as here, or by the options.
+  if (isa_available(Isa::kAvx512Bf16)) {
+    setenv("PIVOT_INFERENCE_ISA", "avx512bf16", 1);
+    ASSERT_TRUE(Engine::create(model_, {Isa::kAuto, 1, 4}, &e).is_ok());
+    EXPECT_EQ(e->isa(), Isa::kAvx512Bf16);
+  }
   setenv("PIVOT_INFERENCE_ISA", "avx9", 1);
   EXPECT_EQ(Engine::create(model_, {Isa::kAuto, 1, 4}, &e).message(),
-            "PIVOT_INFERENCE_ISA: unknown inference ISA \"avx9\" (use auto, ref, avx2, avx512 or "
-            "amx)");
+            "PIVOT_INFERENCE_ISA: unknown inference ISA \"avx9\" (use auto, ref, avx2, avx512, "
+            "avx512bf16 or amx)");
   unsetenv("PIVOT_INFERENCE_ISA");
   ASSERT_TRUE(Engine::create(model_, {Isa::kAuto, 1, 4}, &e).is_ok());
   EXPECT_EQ(e->isa(), best_isa());
+  // Auto picks an fp32 path: the best this CPU has.
+  const Isa want = isa_available(Isa::kAvx512) ? Isa::kAvx512
+                   : isa_available(Isa::kAvx2) ? Isa::kAvx2
+                                               : Isa::kReference;
+  EXPECT_EQ(best_isa(), want);
 }
 
 }  // namespace

@@ -21,7 +21,24 @@ TEST(NoAllocation, CounterSeesAllocations) {
   EXPECT_GE(g_allocations.load() - before, 2);
 }
 
-TEST(NoAllocation, SetSceneAndScoreAfterWarmUp) {
+// One instance per path; a path this CPU cannot run is skipped, saying so.
+class NoAllocationOnPath : public ::testing::TestWithParam<Isa> {
+ protected:
+  void SetUp() override {
+    if (!isa_available(GetParam()))
+      GTEST_SKIP() << isa_name(GetParam()) << " is not available on this CPU";
+  }
+};
+
+INSTANTIATE_TEST_SUITE_P(Isa, NoAllocationOnPath,
+                         ::testing::Values(Isa::kReference, Isa::kAvx2, Isa::kAvx512,
+                                           Isa::kAvx512Bf16, Isa::kAmx),
+                         [](const ::testing::TestParamInfo<Isa>& i) {
+                           return std::string(isa_name(i.param));
+                         });
+
+TEST_P(NoAllocationOnPath, SetSceneAndScoreAfterWarmUp) {
+  const Isa isa = GetParam();
   ModelConfig c;
   c.dynamics_head = true;
   std::shared_ptr<const Model> model;
@@ -33,27 +50,24 @@ TEST(NoAllocation, SetSceneAndScoreAfterWarmUp) {
   std::vector<float> obj = a.object_xyz, env = a.env_xyz;
   obj.insert(obj.end(), b.object_xyz.begin(), b.object_xyz.end());
   env.insert(env.end(), b.env_xyz.begin(), b.env_xyz.end());
-  for (Isa isa : {Isa::kReference, Isa::kAvx2, Isa::kAvx512, Isa::kAmx}) {
-    if (!isa_available(isa)) continue;
-    std::unique_ptr<Engine> e;
-    ASSERT_TRUE(Engine::create(model, {isa, 2, 64}, &e).is_ok());
-    ASSERT_TRUE(e->set_scene(a.object_xyz.data(), 256, a.env_xyz.data(), 256).is_ok());
-    ASSERT_TRUE(e->score(q.data(), 17, p.data(), l.data(), d.data()).is_ok());
-    ASSERT_TRUE(e->score_samples(obj.data(), env.data(), q.data(), 2, p.data(), l.data(), d.data())
-                    .is_ok());
-    const long before = g_allocations.load();
-    for (const testing::TestScene* s : {&b, &a}) {
-      ASSERT_TRUE(e->set_scene(s->object_xyz.data(), 256, s->env_xyz.data(), 256).is_ok());
-      for (int n : {1, 9, 17}) {
-        ASSERT_TRUE(e->score(q.data(), n, p.data(), l.data(), d.data()).is_ok());
-      }
+  std::unique_ptr<Engine> e;
+  ASSERT_TRUE(Engine::create(model, {isa, 2, 64}, &e).is_ok());
+  ASSERT_TRUE(e->set_scene(a.object_xyz.data(), 256, a.env_xyz.data(), 256).is_ok());
+  ASSERT_TRUE(e->score(q.data(), 17, p.data(), l.data(), d.data()).is_ok());
+  ASSERT_TRUE(
+      e->score_samples(obj.data(), env.data(), q.data(), 2, p.data(), l.data(), d.data()).is_ok());
+  const long before = g_allocations.load();
+  for (const testing::TestScene* s : {&b, &a}) {
+    ASSERT_TRUE(e->set_scene(s->object_xyz.data(), 256, s->env_xyz.data(), 256).is_ok());
+    for (int n : {1, 9, 17}) {
+      ASSERT_TRUE(e->score(q.data(), n, p.data(), l.data(), d.data()).is_ok());
     }
-    const long before_samples = g_allocations.load();
-    ASSERT_TRUE(e->score_samples(obj.data(), env.data(), q.data(), 2, p.data(), l.data(), d.data())
-                    .is_ok());
-    EXPECT_EQ(before_samples - before, 0) << isa_name(isa) << " set_scene and score";
-    EXPECT_EQ(g_allocations.load() - before_samples, 0) << isa_name(isa) << " score_samples";
   }
+  const long before_samples = g_allocations.load();
+  ASSERT_TRUE(
+      e->score_samples(obj.data(), env.data(), q.data(), 2, p.data(), l.data(), d.data()).is_ok());
+  EXPECT_EQ(before_samples - before, 0) << isa_name(isa) << " set_scene and score";
+  EXPECT_EQ(g_allocations.load() - before_samples, 0) << isa_name(isa) << " score_samples";
 }
 
 }  // namespace

@@ -89,7 +89,7 @@ inline float max_abs_difference(const std::vector<float>& a, const std::vector<f
   return m;
 }
 
-// The engine's fp32 paths this CPU can run (the bf16 AMX path has its own tolerance).
+// The engine's fp32 paths this CPU can run (the bf16 paths have their own tolerance).
 inline std::vector<inference::Isa> fp32_paths() {
   std::vector<inference::Isa> out;
   for (inference::Isa isa :

@@ -1,8 +1,9 @@
 // Training a tiny model on the generated dataset learns the rule well above chance, the scale split
 // holds out what it says, the exported file reloaded in the engine reproduces torch's probabilities
 // (on the held-out inputs and on 1,000 prepared samples) and the metrics computed from the engine's
-// probabilities are the trainer's. Also: the PR/ROC plots are written, the learning-rate schedules,
-// bad options are refused.
+// probabilities are the trainer's; on the bf16 paths the engine stays within 1e-2 of torch and
+// agrees on the decision for at least 99.5% of 1,000 samples. Also: the PR/ROC plots are written,
+// the learning-rate schedules, bad options are refused.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -137,6 +138,43 @@ TEST(Trainer, LearnsTheGeneratedRuleAndTheEngineReproducesTheExport) {
     EXPECT_TRUE(sim::read_png((std::filesystem::path(o.plots_dir) / name).string(), img).is_ok());
     EXPECT_EQ(img.width, 512);
   }
+}
+
+// The bf16 paths on the trained model: within 1e-2 of torch's fp32 probabilities, the same
+// decision at 0.5 for at least 99.5% of 1,000 prepared samples. A path this CPU lacks is skipped.
+class TrainedBf16 : public ::testing::TestWithParam<inference::Isa> {
+ protected:
+  void SetUp() override {
+    if (!inference::isa_available(GetParam()))
+      GTEST_SKIP() << inference::isa_name(GetParam()) << " is not available on this CPU";
+  }
+};
+
+INSTANTIATE_TEST_SUITE_P(Isa, TrainedBf16,
+                         ::testing::Values(inference::Isa::kAvx512Bf16, inference::Isa::kAmx),
+                         [](const ::testing::TestParamInfo<inference::Isa>& i) {
+                           return std::string(inference::isa_name(i.param));
+                         });
+
+TEST_P(TrainedBf16, CloseToTorchAndTheSameDecisions) {
+  const inference::WeightFile& w = trained().result.weights;
+  const std::vector<NetInput> more = prepared_inputs(w.config, 1000, 77);
+  const std::vector<float> want = folded_probabilities(w, more);
+  const std::vector<float> got = engine_probabilities(w, GetParam(), more, more.size());
+  ASSERT_EQ(got.size(), want.size());
+  // The trained model's probabilities are spread (the comparison means something).
+  int uncertain = 0, agree = 0;
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    uncertain += want[i] > 0.05f && want[i] < 0.95f;
+    agree += (got[i] >= 0.5f) == (want[i] >= 0.5f);
+  }
+  EXPECT_GT(uncertain, 200);
+  const float max_diff = max_abs_difference(got, want);
+  EXPECT_LT(max_diff, 1e-2f);
+  EXPECT_GE(agree, 995);
+  std::printf(
+      "%s: max |p - p_torch| %.2e, decisions agree on %d of %zu (%d with 0.05 < p < 0.95)\n",
+      inference::isa_name(GetParam()), max_diff, agree, want.size(), uncertain);
 }
 
 TEST(Trainer, LearningRateSchedules) {

@@ -4,7 +4,8 @@
 // parameters), with GFLOP/s (at the contract's FLOPs per sample) as a fraction of the peak. Random
 // weights, default model, seeded scenes. See docs/benchmarks.md.
 //
-//   bench_inference [--threads 1,2] [--batches 1,16,256,1024] [--paths ref,avx2,avx512,amx]
+//   bench_inference [--threads 1,2] [--batches 1,16,256,1024]
+//                   [--paths ref,avx2,avx512,avx512bf16,amx]
 //                   [--planner 4096] [--trials 5] [--min-seconds 0.3] [--ref-max-batch 16]
 #include <immintrin.h>
 #include <unistd.h>
@@ -184,7 +185,7 @@ int main(int argc, char** argv) {
     }
   }
   if (paths.empty()) {
-    for (Isa isa : {Isa::kReference, Isa::kAvx2, Isa::kAvx512, Isa::kAmx}) {
+    for (Isa isa : {Isa::kReference, Isa::kAvx2, Isa::kAvx512, Isa::kAvx512Bf16, Isa::kAmx}) {
       if (isa_available(isa)) paths.push_back(isa);
     }
   }
@@ -313,7 +314,8 @@ int main(int argc, char** argv) {
       "\ncontract GFLOP/s = samples/s x %.1f MFLOP (the network as the contract writes it); "
       "executed GFLOP/s = samples/s x the FLOPs the engine performs (row counts of the planner "
       "scene; the samples' scenes are drawn the same way); peak = the FMA peak of the path's ISA "
-      "at that thread count (AVX-512 for ref and amx), measured again just before each group.\n",
+      "at that thread count (AVX-512 fp32 for ref, avx512bf16 and amx), measured again just before "
+      "each group.\n",
       flops / 1e6);
   return 0;
 }

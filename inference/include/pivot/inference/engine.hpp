@@ -16,11 +16,12 @@
 namespace pivot::inference {
 
 /// The kernel paths. kAuto picks the fastest fp32 path the CPU (and OS) allows: AVX-512, AVX2,
-/// ref. AMX (bf16 inputs, fp32 accumulation; probabilities within ~1e-2) is used only when asked
-/// for, by this enum or PIVOT_INFERENCE_ISA=amx.
-enum class Isa { kAuto, kReference, kAvx2, kAvx512, kAmx };
+/// ref. The bf16 paths, AVX512-BF16 (vdpbf16ps) and AMX (tiles), round the layers' inputs and
+/// weights to bf16 and accumulate in fp32 (probabilities within ~1e-2); they are used only when
+/// asked for, by this enum or PIVOT_INFERENCE_ISA=avx512bf16|amx.
+enum class Isa { kAuto, kReference, kAvx2, kAvx512, kAvx512Bf16, kAmx };
 
-/// "auto", "ref", "avx2", "avx512", "amx".
+/// "auto", "ref", "avx2", "avx512", "avx512bf16", "amx".
 [[nodiscard]] const char* isa_name(Isa isa);
 /// Parses the names above; an unknown name is an error listing the valid ones.
 [[nodiscard]] logs::Status parse_isa(std::string_view name, Isa* out);
@@ -61,8 +62,9 @@ class Model {
 };
 
 struct EngineOptions {
-  /// Kernel path; kAuto defers to the env var PIVOT_INFERENCE_ISA (ref|avx2|avx512|amx|auto) when
-  /// set, else best_isa(). An explicit value here wins over the env var.
+  /// Kernel path; kAuto defers to the env var PIVOT_INFERENCE_ISA
+  /// (ref|avx2|avx512|avx512bf16|amx|auto) when set, else best_isa(). An explicit value here wins
+  /// over the env var.
   Isa isa = Isa::kAuto;
   /// Threads scoring parameters (the caller's thread plus threads - 1 pool threads), 1..64.
   int threads = 1;
