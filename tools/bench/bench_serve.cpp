@@ -7,7 +7,11 @@
 // See docs/benchmarks.md.
 //
 //   bench_serve [--batches 1,16,256,1024] [--clients 1,2,4,8] [--seconds 1] [--workers 2]
-//               [--max-delay-ms 0] [--domain 97] [--transport loopback|shm|udp]
+//               [--max-delay-ms 0] [--domain 97] [--transport loopback|shm|udp] [--rounds 5]
+//
+// Each batch size is measured in --rounds rounds; a round runs the in-process engine, then each
+// client count, for seconds / rounds each, so that "over local" compares medians taken side by
+// side over the same stretch of machine load.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -71,7 +75,7 @@ struct Cell {
 int main(int argc, char** argv) {
   std::vector<int> batches = {1, 16, 256, 1024}, clients = {1, 2, 4, 8};
   double seconds = 1.0, max_delay_ms = 0.0;
-  int workers = 2, domain = 97;
+  int workers = 2, domain = 97, rounds = 5;
   std::string transport = "loopback";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
@@ -89,6 +93,8 @@ int main(int argc, char** argv) {
       domain = std::stoi(v);
     else if (a == "--transport")
       transport = v;
+    else if (a == "--rounds")
+      rounds = std::max(1, std::stoi(v));
     else
       return std::fprintf(stderr, "bench_serve: unknown option %s\n", a.c_str()), 2;
   }
@@ -117,21 +123,19 @@ int main(int argc, char** argv) {
   std::unique_ptr<inference::Engine> engine;
   if (!inference::Engine::create(model, eo, &engine).is_ok()) return 1;
   std::vector<float> prob(static_cast<std::size_t>(max_b));
-  // Measured right before each batch's server cells, so both see the same machine load.
-  auto local_p50 = [&](int batch) {
-    const dds::SceneQuery q = dds::random_scene(config, batch, 5);
-    std::vector<double> lat;
+  // One block of in-process calls, appended to lat. Blocks alternate with the server cells'
+  // (--rounds), so both see the same machine load.
+  auto local_block = [&](int batch, const dds::SceneQuery& q, double block_s,
+                         std::vector<double>* lat) {
     const auto t0 = Clock::now();
-    while (lat.size() < 5 || std::chrono::duration<double>(Clock::now() - t0).count() < seconds) {
+    for (int k = 0; k < 5 || std::chrono::duration<double>(Clock::now() - t0).count() < block_s;
+         ++k) {
       const auto t = Clock::now();
       if (!engine->set_scene(q.object_xyz.data(), 256, q.env_xyz.data(), 256).is_ok() ||
           !engine->score(q.params.data(), batch, prob.data()).is_ok())
         std::abort();
-      lat.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
+      lat->push_back(std::chrono::duration<double, std::milli>(Clock::now() - t).count());
     }
-    std::printf("%6d %7s | %9.3f %9.3f | %9.0f %11.0f |\n", batch, "local", pct(lat, 0.5),
-                pct(lat, 0.99), 1e3 / pct(lat, 0.5), batch / (pct(lat, 0.5) / 1e3));
-    return pct(lat, 0.5);
   };
   std::fflush(stdout);
 
@@ -172,48 +176,60 @@ int main(int argc, char** argv) {
     cs.push_back(std::move(client));
   }
   int failures = 0;
+  const double block_s = seconds / rounds;
   for (std::size_t b = 0; b < batches.size(); ++b) {
-    const double local = local_p50(batches[b]);
     const dds::SceneQuery q = dds::random_scene(config, batches[b], 5);
     dds::ScoreRequestView v;
     v.object_xyz = q.object_xyz;
     v.env_xyz = q.env_xyz;
     v.params = q.params;
-    for (int n_clients : clients) {
-      std::vector<Cell> cells(static_cast<std::size_t>(n_clients));
-      std::vector<std::thread> threads;
-      std::atomic<int> failed{0};
-      const auto t0 = Clock::now();
-      for (int c = 0; c < n_clients; ++c) {
-        threads.emplace_back([&, c] {
-          Cell& cell = cells[static_cast<std::size_t>(c)];
-          dds::ScoreReply reply;
-          for (int warm = 0; warm < 2; ++warm)
-            (void)cs[static_cast<std::size_t>(c)]->score(v, 30, &reply);
-          const auto start = Clock::now();
-          while (cell.latency_ms.size() < 5 ||
-                 std::chrono::duration<double>(Clock::now() - start).count() < seconds) {
-            const auto t = Clock::now();
-            if (!cs[static_cast<std::size_t>(c)]->score(v, 30, &reply).is_ok() ||
-                reply.status != dds::ReplyStatus::kOk) {
-              ++failed;
-              break;
+    std::vector<double> local;
+    // cells[i][c]: client c of the i-th client count, over all rounds.
+    std::vector<std::vector<Cell>> cells(clients.size());
+    for (std::size_t i = 0; i < clients.size(); ++i)
+      cells[i].resize(static_cast<std::size_t>(clients[i]));
+    for (int round = 0; round < rounds; ++round) {
+      local_block(batches[b], q, block_s, &local);
+      for (std::size_t i = 0; i < clients.size(); ++i) {
+        std::vector<std::thread> threads;
+        std::atomic<int> failed{0};
+        for (int c = 0; c < clients[i]; ++c) {
+          threads.emplace_back([&, i, c] {
+            Cell& cell = cells[i][static_cast<std::size_t>(c)];
+            dds::Client& client = *cs[static_cast<std::size_t>(c)];
+            dds::ScoreReply reply;
+            for (int warm = 0; warm < 2; ++warm) (void)client.score(v, 30, &reply);
+            const auto start = Clock::now();
+            for (int k = 0;
+                 k < 5 || std::chrono::duration<double>(Clock::now() - start).count() < block_s;
+                 ++k) {
+              const auto t = Clock::now();
+              if (!client.score(v, 30, &reply).is_ok() || reply.status != dds::ReplyStatus::kOk) {
+                ++failed;
+                break;
+              }
+              const double ms =
+                  std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+              cell.latency_ms.push_back(ms);
+              cell.queue_ms.push_back(reply.queue_ms);
+              cell.compute_ms.push_back(reply.compute_ms);
+              cell.transport_ms.push_back(ms - reply.queue_ms - reply.compute_ms);
+              cell.params += batches[b];
             }
-            const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-            cell.latency_ms.push_back(ms);
-            cell.queue_ms.push_back(reply.queue_ms);
-            cell.compute_ms.push_back(reply.compute_ms);
-            cell.transport_ms.push_back(ms - reply.queue_ms - reply.compute_ms);
-            cell.params += batches[b];
-          }
-          cell.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
-        });
+            cell.wall_s += std::chrono::duration<double>(Clock::now() - start).count();
+          });
+        }
+        for (auto& t : threads) t.join();
+        failures += failed.load();
       }
-      for (auto& t : threads) t.join();
-      (void)t0;
+    }
+    const double local_p50 = pct(local, 0.5);
+    std::printf("%6d %7s | %9.3f %9.3f | %9.0f %11.0f |\n", batches[b], "local", local_p50,
+                pct(local, 0.99), 1e3 / local_p50, batches[b] / (local_p50 / 1e3));
+    for (std::size_t i = 0; i < clients.size(); ++i) {
       std::vector<double> all, queue, compute, transport;
       double reqs_per_s = 0, params_per_s = 0;
-      for (const Cell& cell : cells) {
+      for (const Cell& cell : cells[i]) {
         all.insert(all.end(), cell.latency_ms.begin(), cell.latency_ms.end());
         queue.insert(queue.end(), cell.queue_ms.begin(), cell.queue_ms.end());
         compute.insert(compute.end(), cell.compute_ms.begin(), cell.compute_ms.end());
@@ -221,12 +237,12 @@ int main(int argc, char** argv) {
         reqs_per_s += static_cast<double>(cell.latency_ms.size()) / cell.wall_s;
         params_per_s += static_cast<double>(cell.params) / cell.wall_s;
       }
-      failures += failed.load();
-      std::printf("%6d %7d | %9.3f %9.3f | %9.0f %11.0f | %+9.3f | %7.3f %7.3f %9.3f\n", batches[b],
-                  n_clients, pct(all, 0.5), pct(all, 0.99), reqs_per_s, params_per_s,
-                  pct(all, 0.5) - local, pct(queue, 0.5), pct(compute, 0.5), pct(transport, 0.5));
-      std::fflush(stdout);
+      std::printf("%6d %7d | %9.3f %9.3f | %9.0f %11.0f | %+9.3f | %7.3f %7.3f %9.3f\n",
+                  batches[b], clients[i], pct(all, 0.5), pct(all, 0.99), reqs_per_s,
+                  params_per_s, pct(all, 0.5) - local_p50, pct(queue, 0.5), pct(compute, 0.5),
+                  pct(transport, 0.5));
     }
+    std::fflush(stdout);
   }
   cs.clear();
   kill(pid, SIGTERM);

@@ -41,8 +41,12 @@ bool Batcher::pop_batch(std::vector<Job>* out) {
     if (queue_.empty()) return false;
     // Wait for company: until enough parameters are queued or the oldest waited max_delay.
     const SteadyTime until = queue_.front().received + max_delay_;
-    cv_.wait_until(lock, until,
-                   [&] { return closed_ || queue_.empty() || queued_params_ >= max_params_; });
+    // Only a wait that can last: a timed wait whose deadline has passed still enters the kernel
+    // and arms a timer, which cost each request about 60 us on the 2-vCPU VM of
+    // docs/benchmarks.md.
+    if (max_delay_.count() > 0 && std::chrono::steady_clock::now() < until)
+      cv_.wait_until(lock, until,
+                     [&] { return closed_ || queue_.empty() || queued_params_ >= max_params_; });
     if (queue_.empty()) continue;  // another worker took them
     long taken = 0;
     while (!queue_.empty() && (out->empty() || taken + queue_.front().n <= max_params_)) {

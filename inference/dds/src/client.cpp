@@ -3,6 +3,7 @@
 
 #include <time.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -168,11 +169,22 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
     return writer->write(s);  // bool in Fast DDS 2.9
   }
 
-  // Expires timed-out calls and resends pending requests after a (re)match.
+  // Expires timed-out calls and resends pending requests after a (re)match. Sleeps until the
+  // earliest expiry or resend, at most kTimerPeriod; score_async wakes it only for a call that
+  // expires sooner (timer_wake_at), so a client that is not timing out wakes 10 times a second.
+  static constexpr auto kTimerPeriod = std::chrono::milliseconds(100);
+  Clock::time_point timer_wake_at;  // under mutex
+
   void timer_loop() {
     std::unique_lock lock(mutex);
     while (!closing) {
-      cv.wait_for(lock, std::chrono::milliseconds(5));
+      const auto before = Clock::now();
+      auto wake = before + kTimerPeriod;
+      for (const auto& [id, p] : pending) wake = std::min(wake, p.expires);
+      // A resend past its time waits for the reply reader to match, which notifies.
+      if (resend_due && resend_at > before) wake = std::min(wake, resend_at);
+      timer_wake_at = wake;
+      cv.wait_until(lock, wake);
       const auto now = Clock::now();
       for (auto it = pending.begin(); it != pending.end();) {
         if (now < it->second.expires && !closing) {
@@ -298,10 +310,13 @@ std::future<ScoreOutcome> Client::score_async(const ScoreRequestView& r, double 
               std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
   std::future<ScoreOutcome> f = p.promise.get_future();
   pivot_dds::ScoreRequest to_send = s;
+  bool wake_timer = false;
   {
     std::lock_guard lock(impl_->mutex);
+    wake_timer = p.expires < impl_->timer_wake_at;
     impl_->pending.emplace(id, std::move(p));
   }
+  if (wake_timer) impl_->cv.notify_all();
   if (!impl_->write(&to_send)) {
     std::lock_guard lock(impl_->mutex);
     auto it = impl_->pending.find(id);
