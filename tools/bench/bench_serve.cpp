@@ -208,8 +208,7 @@ int main(int argc, char** argv) {
                 ++failed;
                 break;
               }
-              const double ms =
-                  std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+              const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t).count();
               cell.latency_ms.push_back(ms);
               cell.queue_ms.push_back(reply.queue_ms);
               cell.compute_ms.push_back(reply.compute_ms);
@@ -237,9 +236,9 @@ int main(int argc, char** argv) {
         reqs_per_s += static_cast<double>(cell.latency_ms.size()) / cell.wall_s;
         params_per_s += static_cast<double>(cell.params) / cell.wall_s;
       }
-      std::printf("%6d %7d | %9.3f %9.3f | %9.0f %11.0f | %+9.3f | %7.3f %7.3f %9.3f\n",
-                  batches[b], clients[i], pct(all, 0.5), pct(all, 0.99), reqs_per_s,
-                  params_per_s, pct(all, 0.5) - local_p50, pct(queue, 0.5), pct(compute, 0.5),
+      std::printf("%6d %7d | %9.3f %9.3f | %9.0f %11.0f | %+9.3f | %7.3f %7.3f %9.3f\n", batches[b],
+                  clients[i], pct(all, 0.5), pct(all, 0.99), reqs_per_s, params_per_s,
+                  pct(all, 0.5) - local_p50, pct(queue, 0.5), pct(compute, 0.5),
                   pct(transport, 0.5));
     }
     std::fflush(stdout);
