@@ -161,10 +161,12 @@ inline ScoreRequestView view(const SceneQuery& q, int param_dim = 12) {
 }
 
 inline std::unique_ptr<Client> connect(int domain,
-                                       TransportKind transport = TransportKind::kLoopback) {
+                                       TransportKind transport = TransportKind::kLoopback,
+                                       double poll_us = 0) {
   ClientOptions o;
   o.transport = loopback(domain);
   o.transport.kind = transport;
+  o.poll_us = poll_us;
   std::unique_ptr<Client> c;
   logs::Status st = Client::create(o, &c);
   EXPECT_TRUE(st.is_ok()) << st.message();

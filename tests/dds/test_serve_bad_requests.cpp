@@ -89,5 +89,20 @@ TEST(ServeBadRequests, AClientIdWithAQuoteIsRefused) {
   EXPECT_FALSE(c);
 }
 
+// A polling budget that is negative, not a number or over a second is refused by name.
+TEST(ServeBadRequests, ABadPollingBudgetIsRefused) {
+  for (const double poll : {-1.0, std::nan(""), 2e6}) {
+    ClientOptions o;
+    o.transport = testing::loopback(64);
+    o.poll_us = poll;
+    std::unique_ptr<Client> c;
+    const logs::Status st = Client::create(o, &c);
+    ASSERT_FALSE(st.is_ok()) << poll;
+    EXPECT_EQ(st.message().rfind("poll_us must be in 0..1e6 microseconds, not ", 0), 0u)
+        << st.message();
+    EXPECT_FALSE(c);
+  }
+}
+
 }  // namespace
 }  // namespace pivot::dds

@@ -33,12 +33,23 @@ TEST(ServeParity, RepliesEqualTheInProcessEngine) {
   EXPECT_EQ(health.workers, 2);
   EXPECT_EQ(health.max_batch, 64);
 
+  // A client that polls for its replies (every other request below) gets the same results.
+  auto poller = testing::connect(kDomain, TransportKind::kLoopback, 20000);
+  ASSERT_TRUE(poller) << server.log();
+
   // Alone: sizes around the server's max batch of 64 (which splits them over engine calls).
   const int sizes[] = {0, 1, 7, 63, 64, 65, 200};
   for (int i = 0; i < 7; ++i) {
     const SceneQuery q = random_scene(config, sizes[i], 100 + static_cast<std::uint64_t>(i));
     ScoreReply reply;
-    const logs::Status st = client->score(testing::view(q), 10, &reply);
+    const auto called = std::chrono::steady_clock::now();
+    const logs::Status st = (i % 2 ? poller : client)->score(testing::view(q), 10, &reply);
+    const double call_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - called)
+            .count();
+    // The reply's round trip holds the server's queue and compute times and lies inside the call.
+    EXPECT_GE(reply.round_trip_ms, reply.queue_ms + reply.compute_ms) << "size " << sizes[i];
+    EXPECT_LE(reply.round_trip_ms, call_ms) << "size " << sizes[i];
     ASSERT_TRUE(st.is_ok()) << st.message() << "\n" << server.log();
     ASSERT_EQ(reply.status, ReplyStatus::kOk) << reply.message;
     const auto truth = engine_truth(*engine, q);

@@ -8,6 +8,7 @@
 //
 //   bench_serve [--batches 1,16,256,1024] [--clients 1,2,4,8] [--seconds 1] [--workers 2]
 //               [--max-delay-ms 0] [--domain 97] [--transport loopback|shm|udp] [--rounds 5]
+//               [--poll-us 0]
 //
 // Each batch size is measured in --rounds rounds; a round runs the in-process engine, then each
 // client count, for seconds / rounds each, so that "over local" compares medians taken side by
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
   double seconds = 1.0, max_delay_ms = 0.0;
   int workers = 2, domain = 97, rounds = 5;
   std::string transport = "loopback";
+  double poll_us = 0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--batches")
@@ -93,6 +95,8 @@ int main(int argc, char** argv) {
       domain = std::stoi(v);
     else if (a == "--transport")
       transport = v;
+    else if (a == "--poll-us")
+      poll_us = std::stod(v);
     else if (a == "--rounds")
       rounds = std::max(1, std::stoi(v));
     else
@@ -112,9 +116,9 @@ int main(int argc, char** argv) {
   if (!inference::Model::load(model_path, &model).is_ok()) return 1;
   std::printf(
       "model: small config (%.2f MFLOP/sample), engine ISA %s; server: %d workers, max "
-      "batch 1024, max delay %.2f ms, transport %s, domain %d\n",
+      "batch 1024, max delay %.2f ms, transport %s, domain %d; clients poll %.0f us\n",
       model->flops_per_sample() / 1e6, inference::isa_name(inference::best_isa()), workers,
-      max_delay_ms, dds::transport_name(kind), domain);
+      max_delay_ms, dds::transport_name(kind), domain, poll_us);
 
   // In-process: set_scene + score per call, as a server request costs the engine.
   const int max_b = *std::max_element(batches.begin(), batches.end());
@@ -169,6 +173,7 @@ int main(int argc, char** argv) {
     dds::ClientOptions co;
     co.transport.domain = domain;
     co.transport.kind = kind;
+    co.poll_us = poll_us;
     std::unique_ptr<dds::Client> client;
     if (!dds::Client::create(co, &client).is_ok()) return 1;
     if (auto st = client->wait_for_server(30); !st.is_ok())

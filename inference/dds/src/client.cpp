@@ -41,6 +41,15 @@ std::string seconds_text(double s) {
   return buf;
 }
 
+// One spin-wait iteration's pause.
+void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#elif defined(__aarch64__)
+  asm volatile("yield");
+#endif
+}
+
 struct Pending {
   std::promise<ScoreOutcome> promise;
   pivot_dds::ScoreRequest sample;  // kept for resending
@@ -122,6 +131,8 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
       o.reply.model_version = std::move(s.model_version());
       o.reply.queue_ms = static_cast<double>(s.queue_ns()) / 1e6;
       o.reply.compute_ms = static_cast<double>(s.compute_ns()) / 1e6;
+      o.reply.round_trip_ms =
+          std::chrono::duration<double, std::milli>(Clock::now() - p.sent).count();
       p.promise.set_value(std::move(o));
     }
   }
@@ -162,6 +173,14 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
                  m.requests_per_s(),
                  m.parameters_per_s()};
     }
+  }
+
+  // Polls the reply of a call sent at `sent` until it is ready or options.poll_us have passed.
+  void poll_for(const std::future<ScoreOutcome>& f, Clock::time_point sent) const {
+    const auto until = sent + std::chrono::duration_cast<Clock::duration>(
+                                  std::chrono::duration<double, std::micro>(options.poll_us));
+    while (f.wait_for(std::chrono::seconds(0)) != std::future_status::ready && Clock::now() < until)
+      cpu_relax();
   }
 
   bool write(pivot_dds::ScoreRequest* s) {
@@ -244,6 +263,9 @@ Client::~Client() {
 
 logs::Status Client::create(const ClientOptions& o, std::unique_ptr<Client>* out) {
   PIVOT_RETURN_IF_ERROR(validate_transport(o.transport));
+  if (!(o.poll_us >= 0) || o.poll_us > 1e6)
+    return logs::Status::error("poll_us must be in 0..1e6 microseconds, not " +
+                               std::to_string(o.poll_us));
   static std::atomic<int> counter{0};
   std::unique_ptr<Client> c(new Client());
   c->impl_ = std::make_unique<Impl>();
@@ -331,7 +353,10 @@ std::future<ScoreOutcome> Client::score_async(const ScoreRequestView& r, double 
 }
 
 logs::Status Client::score(const ScoreRequestView& r, double timeout_s, ScoreReply* out) {
-  ScoreOutcome o = score_async(r, timeout_s).get();
+  const auto sent = Clock::now();
+  std::future<ScoreOutcome> f = score_async(r, timeout_s);
+  if (impl_->options.poll_us > 0) impl_->poll_for(f, sent);
+  ScoreOutcome o = f.get();
   if (!o.status.is_ok()) return o.status;
   *out = std::move(o.reply);
   return logs::Status::ok();

@@ -20,6 +20,13 @@ namespace pivot::dds {
 struct ClientOptions {
   TransportOptions transport;
   std::string client_id;  ///< "" = "<hostname>-<pid>-<n>", unique per Client in the process
+  /// How long a blocking score() polls for its reply before it sleeps, microseconds, 0..1e6;
+  /// 0 = it sleeps at once. A core that went idle is slow to wake (on a virtual machine, 0.1-0.3
+  /// ms after a few milliseconds idle) and a sleeping caller pays that on top of the round trip;
+  /// a polling caller keeps its core awake, at the price of that core while it waits. Worth it for
+  /// one latency-critical caller with a core to spare, not for many callers sharing few cores.
+  /// Async calls never poll.
+  double poll_us = 0.0;
 };
 
 /// One request: spans must stay valid until score/score_async returns (they are copied into the
@@ -44,6 +51,9 @@ struct ScoreReply {
   std::vector<float> dynamics;       ///< N × 3 (dx, dy metres, dyaw radians) or empty
   std::string model_version;
   double queue_ms = 0, compute_ms = 0;
+  /// From writing the request to the reply's arrival in this client (the caller's own wake-up
+  /// not included); 0 for a reply that is not the server's.
+  double round_trip_ms = 0;
 };
 
 /// What an async call resolves to: a transport-level Status (timeout, not matched, write failure)
