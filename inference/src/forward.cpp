@@ -129,6 +129,7 @@ void allocate_scene(const ModelData& m, SceneData& s) {
   s.xyz2.resize(sz(m1, 3));
   s.xyz3.resize(sz(m2, 3));
   s.obj_group.resize(sz(m1, k1));
+  s.obj_rows_point.resize(sz(m1, k1));
   s.obj_p0.resize(sz(m1, k1, m.sa1_first.out));
   s.env_rows_point.resize(sz(m1, k1));
   s.env_group.resize(sz(m1, k1));
@@ -182,6 +183,7 @@ void prepare_scene(const EngineData& e, SceneData& s, ThreadWorkspace& ws) {
         v[1] = p[1] - p_c[1];
         v[2] = p[2] - p_c[2];
         v[3] = s.flag[pt];
+        s.obj_rows_point[s.n_obj_rows] = pt;
         s.obj_group[s.n_obj_rows++] = i;
       } else {
         s.env_rows_point[n_env_rows] = pt;
@@ -191,6 +193,18 @@ void prepare_scene(const EngineData& e, SceneData& s, ThreadWorkspace& ws) {
   }
   s.n_env_rows = n_env_rows;
   point_part(e, ws, f1, obj_in, s.n_obj_rows, 4, false, s.obj_p0.data());
+  if (c.contact_relative) {
+    // The contact point relative to each object point: its point-only part, w_contact_t^T x_j.
+    const float* wt = f1.w_contact_t.data();
+    for (int r = 0; r < s.n_obj_rows; ++r) {
+      const float* p = xyz + sz(s.obj_rows_point[r], 3);
+      float* o = s.obj_p0.data() + sz(r, f1.out);
+      for (int k = 0; k < 3; ++k) {
+        const float* w = wt + sz(k, f1.out);
+        for (int u = 0; u < f1.out; ++u) o[u] += w[u] * p[k];
+      }
+    }
+  }
   // Environment rows through the whole SA1 MLP, pooled per centroid (post-ReLU values are >= 0,
   // so 0 is the identity of this max).
   std::fill(s.env_max.begin(), s.env_max.end(), 0.0f);

@@ -76,6 +76,15 @@ Status Model::create(const WeightFile& weights, std::shared_ptr<const Model>* ou
   const ModelConfig& c = weights.config;
   d.config = c;
   d.sa1_first = split(weights, "sa1.0", 4, false);
+  if (c.contact_relative) {
+    internal::SplitLayer& f1 = d.sa1_first;
+    const int pd = c.param_dim;
+    f1.w_contact_t.resize(static_cast<std::size_t>(3 * f1.out));
+    for (int k = 0; k < 3; ++k)
+      for (int o = 0; o < f1.out; ++o)
+        f1.w_contact_t[static_cast<std::size_t>(k * f1.out + o)] =
+            -f1.w_param[static_cast<std::size_t>(o * pd + 9 + k)];
+  }
   d.sa2_first = split(weights, "sa2.0", 3, true);
   d.sa3_first = split(weights, "sa3.0", 3, true);
   for (std::size_t i = 1; i < c.sa1.mlp.size(); ++i) {

@@ -18,7 +18,10 @@ struct SplitLayer {
   PackedLinear point;  // the point columns (SA1: dx, dy, dz, flag; SA2/SA3: xyz) with the bias
   int n_point = 0;
   std::vector<float> w_param;  // SA1 only: [out, param_dim], the q columns
-  PackedLinear w_feature;      // SA2/SA3: the feature columns, zero bias
+  // SA1 with contact_relative: [3, out], minus the q[9..11] columns, transposed. Object point j's
+  // q_j = q - (0…0, x_j) gives W_q q_j = W_q q + w_contact_t^T x_j, a point-only part.
+  std::vector<float> w_contact_t;
+  PackedLinear w_feature;  // SA2/SA3: the feature columns, zero bias
 };
 
 struct ModelData {
@@ -46,7 +49,8 @@ struct SceneData {
   // SA1 object rows (unique neighbour, centroid): the point-only first-layer part with bias.
   int n_obj_rows = 0;
   std::vector<int> obj_group;
-  AlignedVector<float> obj_p0;  // n_obj_rows × sa1 first width
+  std::vector<int> obj_rows_point;  // the row's point index
+  AlignedVector<float> obj_p0;      // n_obj_rows × sa1 first width
   // SA1 environment rows: fully parameter-independent, pooled once per scene.
   int n_env_rows = 0;
   std::vector<int> env_rows_point, env_group;

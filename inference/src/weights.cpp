@@ -89,6 +89,11 @@ Status check_config(const ModelConfig& c) {
   if (c.param_dim < 0 || c.param_dim > 1024) {
     return Status::error("config param_dim = " + std::to_string(c.param_dim) + " out of range");
   }
+  if (c.contact_relative && c.param_dim < 12) {
+    return Status::error(
+        "config contact_relative needs the contact point q[9..11], but param_dim = " +
+        std::to_string(c.param_dim));
+  }
   PIVOT_RETURN_IF_ERROR(check_sa("sa1", c.sa1, c.n_object_points + c.n_env_points));
   PIVOT_RETURN_IF_ERROR(check_sa("sa2", c.sa2, c.sa1.centroids));
   PIVOT_RETURN_IF_ERROR(check_widths("sa3_mlp", c.sa3_mlp));
@@ -216,7 +221,8 @@ std::string config_to_json(const ModelConfig& c) {
                    {"sa2", sa(c.sa2)},
                    {"sa3_mlp", c.sa3_mlp},
                    {"head", c.head},
-                   {"dynamics_head", c.dynamics_head}};
+                   {"dynamics_head", c.dynamics_head},
+                   {"contact_relative", c.contact_relative}};
   return j.dump();
 }
 
@@ -259,6 +265,9 @@ Status config_from_json(const std::string& text, ModelConfig* out) {
   PIVOT_RETURN_IF_ERROR(get(j, "", "sa3_mlp", &c.sa3_mlp));
   PIVOT_RETURN_IF_ERROR(get(j, "", "head", &c.head));
   PIVOT_RETURN_IF_ERROR(get(j, "", "dynamics_head", &c.dynamics_head));
+  // Optional (weight files and configs written before it have no such key).
+  if (j.contains("contact_relative"))
+    PIVOT_RETURN_IF_ERROR(get(j, "", "contact_relative", &c.contact_relative));
   *out = std::move(c);
   return Status::ok();
 }

@@ -187,6 +187,41 @@ TEST(Weights, CorruptedButResealedFilesNeverCrash) {
   EXPECT_GT(rejected, 240) << rejected << " of 300";
 }
 
+// contact_relative travels in the config; files written before the key existed read as false; it
+// needs the contact point's columns.
+TEST(Weights, ContactRelativeFlag) {
+  ModelConfig c;
+  c.contact_relative = true;
+  WeightFile r;
+  const std::vector<std::uint8_t> with = serialize_weights(random_weights(c, 3));
+  ASSERT_TRUE(parse_weights(with.data(), with.size(), &r).is_ok());
+  EXPECT_TRUE(r.config.contact_relative);
+
+  c.contact_relative = false;
+  const std::vector<std::uint8_t> b = serialize_weights(random_weights(c, 3));
+  const std::uint32_t config_len = read_u32(b, 12);
+  std::string json(reinterpret_cast<const char*>(b.data() + 16), config_len);
+  const std::string key = "\"contact_relative\":false,";  // keys are sorted: it comes first
+  const std::size_t at = json.find(key);
+  ASSERT_NE(at, std::string::npos) << json;
+  json.erase(at, key.size());
+  std::vector<std::uint8_t> old(b.begin(), b.begin() + 16);
+  write_u32(&old, 12, static_cast<std::uint32_t>(json.size()));
+  old.insert(old.end(), json.begin(), json.end());
+  old.insert(old.end(), b.begin() + 16 + config_len, b.end());
+  reseal(&old);
+  r = WeightFile{};
+  r.config.contact_relative = true;
+  const logs::Status st = parse_weights(old.data(), old.size(), &r);
+  ASSERT_TRUE(st.is_ok()) << st.message();
+  EXPECT_FALSE(r.config.contact_relative);
+
+  c.contact_relative = true;
+  c.param_dim = 8;
+  EXPECT_EQ(validate_weights(random_weights(c, 3)).message(),
+            "config contact_relative needs the contact point q[9..11], but param_dim = 8");
+}
+
 TEST(Weights, BadConfigAndDtype) {
   std::vector<std::uint8_t> b = serialize_weights(random_weights(ModelConfig{}, 1));
   // Replace the config's "model" value by a same-length wrong name.

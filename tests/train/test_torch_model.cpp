@@ -107,6 +107,60 @@ TEST(TorchModel, EngineMatchesTorchOnRandomWeightsAtDefaultWidths) {
   }
 }
 
+// contact_relative: each object point's q carries the contact point relative to that point. The
+// engine folds the point's share into SA1's per-scene part; torch subtracts it from the input.
+TEST(TorchModel, EngineMatchesTorchWithTheContactRelativeToEachPoint) {
+  torch::manual_seed(31);
+  inference::ModelConfig config = small_config(true);
+  config.contact_relative = true;
+  PointNet net(config);
+  const std::vector<NetInput> inputs = prepared_inputs(net->config, 1000, 33);
+  net->randomize(32, make_batch(inputs, 900, 100, net->config));
+  const std::vector<float> reference = torch_probabilities(net, inputs);
+  const auto [lo, hi] = std::minmax_element(reference.begin(), reference.end());
+  EXPECT_GT(*hi - *lo, 0.05f) << "probabilities barely vary; the comparison would be weak";
+  const std::string path = std::string(PIVOT_TEST_SCRATCH_DIR) + "/train/random_relative.pvw";
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  ASSERT_TRUE(inference::save_weights(export_weights(net, "relative"), path).is_ok());
+  inference::WeightFile w;
+  ASSERT_TRUE(inference::load_weights(path, &w).is_ok());
+  ASSERT_TRUE(w.config.contact_relative) << "the flag travels in the weight file";
+  for (inference::Isa isa : fp32_paths()) {
+    const std::size_t n = isa == inference::Isa::kReference ? 200 : inputs.size();
+    const std::vector<float> got = engine_probabilities(w, isa, inputs, n);
+    const std::vector<float> want(reference.begin(), reference.begin() + n);
+    EXPECT_LT(max_abs_difference(got, want), 1e-5f) << inference::isa_name(isa);
+  }
+  // One scene and many parameters (the scene's part computed once) equals sample by sample.
+  {
+    std::shared_ptr<const inference::Model> model;
+    ASSERT_TRUE(inference::Model::create(w, &model).is_ok());
+    std::unique_ptr<inference::Engine> engine;
+    ASSERT_TRUE(inference::Engine::create(model, {}, &engine).is_ok());
+    const std::vector<float>& xyz = inputs[0].xyz;
+    const int n_obj = config.n_object_points, n_env = config.n_env_points;
+    std::vector<float> params, obj, env;
+    for (int i = 0; i < 16; ++i) {
+      params.insert(params.end(), inputs[static_cast<std::size_t>(i)].q.begin(),
+                    inputs[static_cast<std::size_t>(i)].q.end());
+      obj.insert(obj.end(), xyz.begin(), xyz.begin() + 3 * n_obj);
+      env.insert(env.end(), xyz.begin() + 3 * n_obj, xyz.begin() + 3 * (n_obj + n_env));
+    }
+    std::vector<float> batched(16), single(16);
+    ASSERT_TRUE(engine->set_scene(xyz.data(), n_obj, xyz.data() + 3 * n_obj, n_env).is_ok());
+    ASSERT_TRUE(engine->score(params.data(), 16, batched.data()).is_ok());
+    ASSERT_TRUE(
+        engine->score_samples(obj.data(), env.data(), params.data(), 16, single.data()).is_ok());
+    EXPECT_EQ(batched, single);
+  }
+  // The same weights read as centroid-relative give other probabilities: the flag is used.
+  w.config.contact_relative = false;
+  const std::vector<float> ignored = engine_probabilities(w, inference::Isa::kAuto, inputs, 200);
+  EXPECT_GT(
+      max_abs_difference(ignored, std::vector<float>(reference.begin(), reference.begin() + 200)),
+      1e-3f);
+}
+
 TEST(TorchModel, EngineGroupsExactlyAsTheTrainer) {
   const inference::ModelConfig config;
   const std::vector<NetInput> inputs = prepared_inputs(config, 3, 31);

@@ -125,6 +125,10 @@ BatchTensors make_batch(const std::vector<NetInput>& inputs, std::size_t first, 
     for (int64_t i = 0; i < config.n_object_points; ++i) {
       f[i * (1 + pd)] = 1.0f;
       std::copy(in.q.begin(), in.q.begin() + pd, f + i * (1 + pd) + 1);
+      // contact_relative: the contact point relative to this point (docs/inference.md).
+      if (config.contact_relative)
+        for (int64_t k = 0; k < 3; ++k)
+          f[i * (1 + pd) + 1 + 9 + k] -= in.xyz[static_cast<std::size_t>(3 * i + k)];
     }
     copy_ints(in.sa1_centroids, t.sa1_centroids.data_ptr<int64_t>() + s * m1);
     copy_ints(in.sa1_groups, t.sa1_groups.data_ptr<int64_t>() + s * m1 * k1);

@@ -32,6 +32,10 @@ struct ModelConfig {
   std::vector<int> sa3_mlp{256, 512, 1024};
   std::vector<int> head{512, 256};  ///< Hidden head widths; the logit layer follows (1 output).
   bool dynamics_head = false;       ///< Adds dyn.0: Lin(head.back() → 3).
+  /// Object point j's copy of q carries the contact point relative to the point itself,
+  /// q[9..11] − x_j, instead of relative to the object's centroid (docs/inference.md). Needs
+  /// param_dim >= 12. Optional in the config JSON (absent = false).
+  bool contact_relative = false;
 };
 
 /// A named fp32 tensor, row-major. Weights are [out, in]; biases [out].
