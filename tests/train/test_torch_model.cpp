@@ -85,26 +85,41 @@ TEST(TorchModel, ExportedFileHasTheContractsNamesAndShapes) {
   for (std::size_t i = 0; i < want.size(); ++i) EXPECT_EQ(back.tensors[i].data, w.tensors[i].data);
 }
 
+// Randomizes net on its own inputs, exports it through a file and reads it back into *w; returns
+// torch's probabilities on the 1,000 inputs (checked to vary enough for a parity test).
+std::vector<float> export_random(PointNet& net, std::uint64_t seed, const std::string& name,
+                                 std::vector<NetInput>* inputs, inference::WeightFile* w) {
+  *inputs = prepared_inputs(net->config, 1000, seed + 1);
+  net->randomize(seed, make_batch(*inputs, 900, 100, net->config));
+  std::vector<float> reference = torch_probabilities(net, *inputs);
+  const auto [lo, hi] = std::minmax_element(reference.begin(), reference.end());
+  EXPECT_GT(*hi - *lo, 0.05f) << "probabilities barely vary; the comparison would be weak";
+  const std::string path = std::string(PIVOT_TEST_SCRATCH_DIR) + "/train/" + name + ".pvw";
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  EXPECT_TRUE(inference::save_weights(export_weights(net, name), path).is_ok());
+  EXPECT_TRUE(inference::load_weights(path, w).is_ok());
+  return reference;
+}
+
+// Every fp32 path of the engine within 1e-5 of torch; the scalar reference on the first n_ref.
+void expect_fp32_parity(const inference::WeightFile& w, const std::vector<NetInput>& inputs,
+                        const std::vector<float>& reference, std::size_t n_ref) {
+  for (inference::Isa isa : fp32_paths()) {
+    const std::size_t n = isa == inference::Isa::kReference ? n_ref : inputs.size();
+    const std::vector<float> got = engine_probabilities(w, isa, inputs, n);
+    const std::vector<float> want(reference.begin(), reference.begin() + static_cast<long>(n));
+    EXPECT_LT(max_abs_difference(got, want), 1e-5f) << inference::isa_name(isa);
+  }
+}
+
 TEST(TorchModel, EngineMatchesTorchOnRandomWeightsAtDefaultWidths) {
   torch::manual_seed(21);
   PointNet net(inference::ModelConfig{});
-  const std::vector<NetInput> inputs = prepared_inputs(net->config, 1000, 23);
-  net->randomize(22, make_batch(inputs, 900, 100, net->config));
-  const std::vector<float> reference = torch_probabilities(net, inputs);
-  const auto [lo, hi] = std::minmax_element(reference.begin(), reference.end());
-  EXPECT_GT(*hi - *lo, 0.05f) << "probabilities barely vary; the comparison would be weak";
-  const std::string path = std::string(PIVOT_TEST_SCRATCH_DIR) + "/train/random_default.pvw";
-  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
-  ASSERT_TRUE(inference::save_weights(export_weights(net, "random"), path).is_ok());
+  std::vector<NetInput> inputs;
   inference::WeightFile w;
-  ASSERT_TRUE(inference::load_weights(path, &w).is_ok());
-  for (inference::Isa isa : fp32_paths()) {
-    // The scalar reference path is slow at default widths: it checks the first 20.
-    const std::size_t n = isa == inference::Isa::kReference ? 20 : inputs.size();
-    const std::vector<float> got = engine_probabilities(w, isa, inputs, n);
-    const std::vector<float> want(reference.begin(), reference.begin() + n);
-    EXPECT_LT(max_abs_difference(got, want), 1e-5f) << inference::isa_name(isa);
-  }
+  const std::vector<float> reference = export_random(net, 22, "random_default", &inputs, &w);
+  // The scalar reference path is slow at default widths: it checks the first 20.
+  expect_fp32_parity(w, inputs, reference, 20);
 }
 
 // contact_relative: each object point's q carries the contact point relative to that point. The
@@ -114,23 +129,11 @@ TEST(TorchModel, EngineMatchesTorchWithTheContactRelativeToEachPoint) {
   inference::ModelConfig config = small_config(true);
   config.contact_relative = true;
   PointNet net(config);
-  const std::vector<NetInput> inputs = prepared_inputs(net->config, 1000, 33);
-  net->randomize(32, make_batch(inputs, 900, 100, net->config));
-  const std::vector<float> reference = torch_probabilities(net, inputs);
-  const auto [lo, hi] = std::minmax_element(reference.begin(), reference.end());
-  EXPECT_GT(*hi - *lo, 0.05f) << "probabilities barely vary; the comparison would be weak";
-  const std::string path = std::string(PIVOT_TEST_SCRATCH_DIR) + "/train/random_relative.pvw";
-  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
-  ASSERT_TRUE(inference::save_weights(export_weights(net, "relative"), path).is_ok());
+  std::vector<NetInput> inputs;
   inference::WeightFile w;
-  ASSERT_TRUE(inference::load_weights(path, &w).is_ok());
+  const std::vector<float> reference = export_random(net, 32, "random_relative", &inputs, &w);
   ASSERT_TRUE(w.config.contact_relative) << "the flag travels in the weight file";
-  for (inference::Isa isa : fp32_paths()) {
-    const std::size_t n = isa == inference::Isa::kReference ? 200 : inputs.size();
-    const std::vector<float> got = engine_probabilities(w, isa, inputs, n);
-    const std::vector<float> want(reference.begin(), reference.begin() + n);
-    EXPECT_LT(max_abs_difference(got, want), 1e-5f) << inference::isa_name(isa);
-  }
+  expect_fp32_parity(w, inputs, reference, 200);
   // One scene and many parameters (the scene's part computed once) equals sample by sample.
   {
     std::shared_ptr<const inference::Model> model;
