@@ -47,11 +47,11 @@ TEST(ServeParity, RepliesEqualTheInProcessEngine) {
     const double call_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - called)
             .count();
+    ASSERT_TRUE(st.is_ok()) << st.message() << "\n" << server.log();
+    ASSERT_EQ(reply.status, ReplyStatus::kOk) << reply.message;
     // The reply's round trip holds the server's queue and compute times and lies inside the call.
     EXPECT_GE(reply.round_trip_ms, reply.queue_ms + reply.compute_ms) << "size " << sizes[i];
     EXPECT_LE(reply.round_trip_ms, call_ms) << "size " << sizes[i];
-    ASSERT_TRUE(st.is_ok()) << st.message() << "\n" << server.log();
-    ASSERT_EQ(reply.status, ReplyStatus::kOk) << reply.message;
     const auto truth = engine_truth(*engine, q);
     EXPECT_EQ(reply.probabilities, truth.probabilities) << "size " << sizes[i];
     EXPECT_EQ(reply.dynamics, truth.dynamics) << "size " << sizes[i];

@@ -118,6 +118,7 @@ TEST(TorchModel, EngineMatchesTorchOnRandomWeightsAtDefaultWidths) {
   std::vector<NetInput> inputs;
   inference::WeightFile w;
   const std::vector<float> reference = export_random(net, 22, "random_default", &inputs, &w);
+  ASSERT_FALSE(HasFailure()) << "the export through a file failed";
   // The scalar reference path is slow at default widths: it checks the first 20.
   expect_fp32_parity(w, inputs, reference, 20);
 }
@@ -132,6 +133,7 @@ TEST(TorchModel, EngineMatchesTorchWithTheContactRelativeToEachPoint) {
   std::vector<NetInput> inputs;
   inference::WeightFile w;
   const std::vector<float> reference = export_random(net, 32, "random_relative", &inputs, &w);
+  ASSERT_FALSE(HasFailure()) << "the export through a file failed";
   ASSERT_TRUE(w.config.contact_relative) << "the flag travels in the weight file";
   expect_fp32_parity(w, inputs, reference, 200);
   // One scene and many parameters (the scene's part computed once) equals sample by sample.
