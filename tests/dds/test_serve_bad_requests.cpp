@@ -72,7 +72,7 @@ TEST(ServeBadRequests, ErrorRepliesNameTheProblemAndServingGoesOn) {
     ASSERT_EQ(r.status, ReplyStatus::kOk) << r.message;
     EXPECT_EQ(r.probabilities, testing::engine_truth(*engine, ok).probabilities);
   }
-  EXPECT_EQ(client->stray_replies(), 0u);
+  EXPECT_LE(client->stray_replies(), client->resent_requests());
 }
 
 // A client id the reply filter cannot hold (a quote) is refused by name, before any DDS entity.

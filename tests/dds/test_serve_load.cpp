@@ -41,7 +41,7 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
     std::string error;
   };
   std::vector<std::vector<Got>> got(kClients);
-  std::vector<std::uint64_t> strays(kClients), foreign(kClients);
+  std::vector<std::uint64_t> strays(kClients), foreign(kClients), resent(kClients);
   std::vector<std::thread> threads;
   // wait_for_server sees the client's side of the match; the server's reply writer can learn of a
   // client's reader a little later, and a reply written before that is lost (volatile
@@ -72,6 +72,7 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
       }
       while (!flying.empty()) drain_one();
       strays[static_cast<std::size_t>(c)] = client->stray_replies();
+      resent[static_cast<std::size_t>(c)] = client->resent_requests();
       foreign[static_cast<std::size_t>(c)] = client->foreign_replies();
     });
   }
@@ -81,7 +82,10 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
   for (int c = 0; c < kClients; ++c) {
     const auto& g = got[static_cast<std::size_t>(c)];
     ASSERT_EQ(static_cast<int>(g.size()), kRequestsPerClient) << "client " << c;
-    EXPECT_EQ(strays[static_cast<std::size_t>(c)], 0u) << "client " << c << " got duplicates";
+    // A request unanswered for resend_after_s is sent again; the server drops a copy of one it
+    // still holds, and answers one that came after its reply: at most one stray per copy.
+    EXPECT_LE(strays[static_cast<std::size_t>(c)], resent[static_cast<std::size_t>(c)])
+        << "client " << c << " got duplicates";
     // The reply filter keeps the other 7 clients' replies away from this one.
     EXPECT_EQ(foreign[static_cast<std::size_t>(c)], 0u) << "client " << c;
     for (int i = 0; i < kRequestsPerClient; ++i) {
@@ -96,11 +100,17 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
   server.kill(SIGTERM);
   const int status = server.wait();
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << server.log();
-  // The server's final metrics line counts every request and no errors.
-  EXPECT_NE(
-      server.log().find(std::to_string(kClients * kRequestsPerClient) + " requests (0 errors)"),
-      std::string::npos)
-      << server.log();
+  // The server's final metrics line counts every request (and any copy it answered) and no
+  // errors.
+  std::uint64_t copies = 0;
+  for (std::uint64_t r : resent) copies += r;
+  const std::string log = server.log();
+  const auto at = log.rfind(" requests (0 errors)");
+  ASSERT_NE(at, std::string::npos) << log;
+  const auto from = log.find_last_not_of("0123456789", at - 1) + 1;
+  const std::uint64_t answered = std::stoull(log.substr(from, at - from));
+  EXPECT_GE(answered, static_cast<std::uint64_t>(kClients * kRequestsPerClient)) << log;
+  EXPECT_LE(answered, kClients * kRequestsPerClient + copies) << log;
 }
 
 }  // namespace

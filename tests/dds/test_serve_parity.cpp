@@ -79,18 +79,25 @@ TEST(ServeParity, RepliesEqualTheInProcessEngine) {
     EXPECT_EQ(o.reply.probabilities, truth.probabilities) << "request " << i;
     EXPECT_EQ(o.reply.dynamics, truth.dynamics) << "request " << i;
   }
-  EXPECT_EQ(client->stray_replies(), 0u);
-  EXPECT_EQ(other->stray_replies(), 0u);
+  // At most one stray per copy sent again (a request unanswered for resend_after_s).
+  EXPECT_LE(client->stray_replies(), client->resent_requests());
+  EXPECT_LE(other->stray_replies(), other->resent_requests());
   // The metrics topic (1 s period) counts the 7 + 16 requests and the parameters scored.
   ServerMetrics m;
   for (int i = 0; i < 400 && !(client->server_metrics(&m) && m.requests >= 23); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  EXPECT_EQ(m.requests, 23u);
+  // A copy sent again after resend_after_s and answered after the first reply counts too.
+  const std::uint64_t copies = client->resent_requests() + other->resent_requests();
+  EXPECT_GE(m.requests, 23u);
+  EXPECT_LE(m.requests, 23u + copies);
   EXPECT_EQ(m.errors, 0u);
   long params = 0;
   for (int n : sizes) params += n;
   for (const SceneQuery& q : qs) params += static_cast<long>(q.params.size() / 12);
-  EXPECT_EQ(m.parameters, static_cast<std::uint64_t>(params));
+  if (copies == 0) {
+    EXPECT_EQ(m.parameters, static_cast<std::uint64_t>(params));
+  }
+  EXPECT_GE(m.parameters, static_cast<std::uint64_t>(params));
   EXPECT_GE(m.batches, 1u);
   EXPECT_GT(m.compute_p50_ms, 0.0);
 

@@ -8,11 +8,13 @@
 //
 //   bench_serve [--batches 1,16,256,1024] [--clients 1,2,4,8] [--seconds 1] [--workers 2]
 //               [--max-delay-ms 0] [--domain 97] [--transport loopback|shm|udp] [--rounds 5]
-//               [--poll-us 0]
+//               [--poll-us 0[,10000]] [--reliability best-effort[,reliable]]
 //
 // Each batch size is measured in --rounds rounds; a round runs the in-process engine, then each
 // client count, for seconds / rounds each, so that "over local" compares medians taken side by
-// side over the same stretch of machine load.
+// side over the same stretch of machine load. Several --poll-us values (ClientOptions::poll_us)
+// each get their own clients and rows, measured in the same rounds; so do several --reliability
+// values (TransportOptions::reliable), each with a server of its own on the next domain.
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
@@ -43,6 +45,13 @@ std::vector<int> parse_ints(const std::string& s) {
   std::vector<int> out;
   std::stringstream ss(s);
   for (std::string item; std::getline(ss, item, ',');) out.push_back(std::stoi(item));
+  return out;
+}
+
+std::vector<double> parse_doubles(const std::string& s) {
+  std::vector<double> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');) out.push_back(std::stod(item));
   return out;
 }
 
@@ -78,7 +87,8 @@ int main(int argc, char** argv) {
   double seconds = 1.0, max_delay_ms = 0.0;
   int workers = 2, domain = 97, rounds = 5;
   std::string transport = "loopback";
-  double poll_us = 0;
+  std::vector<double> polls = {0};
+  std::vector<bool> reliabilities = {false};
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--batches")
@@ -96,8 +106,16 @@ int main(int argc, char** argv) {
     else if (a == "--transport")
       transport = v;
     else if (a == "--poll-us")
-      poll_us = std::stod(v);
-    else if (a == "--rounds")
+      polls = parse_doubles(v);
+    else if (a == "--reliability") {
+      reliabilities.clear();
+      std::stringstream ss(v);
+      for (std::string item; std::getline(ss, item, ',');) {
+        if (item != "best-effort" && item != "reliable")
+          return std::fprintf(stderr, "bench_serve: --reliability: best-effort or reliable\n"), 2;
+        reliabilities.push_back(item == "reliable");
+      }
+    } else if (a == "--rounds")
       rounds = std::max(1, std::stoi(v));
     else
       return std::fprintf(stderr, "bench_serve: unknown option %s\n", a.c_str()), 2;
@@ -116,9 +134,9 @@ int main(int argc, char** argv) {
   if (!inference::Model::load(model_path, &model).is_ok()) return 1;
   std::printf(
       "model: small config (%.2f MFLOP/sample), engine ISA %s; server: %d workers, max "
-      "batch 1024, max delay %.2f ms, transport %s, domain %d; clients poll %.0f us\n",
+      "batch 1024, max delay %.2f ms, transport %s, domain %d\n",
       model->flops_per_sample() / 1e6, inference::isa_name(inference::best_isa()), workers,
-      max_delay_ms, dds::transport_name(kind), domain, poll_us);
+      max_delay_ms, dds::transport_name(kind), domain);
 
   // In-process: set_scene + score per call, as a server request costs the engine.
   const int max_b = *std::max_element(batches.begin(), batches.end());
@@ -143,43 +161,63 @@ int main(int argc, char** argv) {
   };
   std::fflush(stdout);
 
-  // The server process.
+  // The server processes, one per reliability, on domains domain, domain + 1, …
   const pid_t parent = getpid();
-  const pid_t pid = fork();
-  if (pid == 0) {
-    // The server dies with the benchmark, however it ends (a closed pipe, Ctrl-C).
-    prctl(PR_SET_PDEATHSIG, SIGKILL);
-    if (getppid() != parent) _exit(127);
-    // The server's own lines (ready, metrics) would cut through the table.
-    const int devnull = open("/dev/null", O_WRONLY);
-    dup2(devnull, STDOUT_FILENO);
-    dup2(devnull, STDERR_FILENO);
-    const std::string d = std::to_string(domain), w = std::to_string(workers),
-                      md = std::to_string(max_delay_ms);
-    execl(PIVOT_DDS_BINARY, PIVOT_DDS_BINARY, "serve", model_path.c_str(), "--domain", d.c_str(),
-          "--transport", transport.c_str(), "--workers", w.c_str(), "--max-batch", "1024",
-          "--max-delay-ms", md.c_str(), "--max-request-params", "4096",
-          static_cast<char*>(nullptr));
-    _exit(127);
+  std::vector<pid_t> servers;
+  for (std::size_t r = 0; r < reliabilities.size(); ++r) {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      // The server dies with the benchmark, however it ends (a closed pipe, Ctrl-C).
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (getppid() != parent) _exit(127);
+      // The server's own lines (ready, metrics) would cut through the table.
+      const int devnull = open("/dev/null", O_WRONLY);
+      dup2(devnull, STDOUT_FILENO);
+      dup2(devnull, STDERR_FILENO);
+      const std::string d = std::to_string(domain + static_cast<int>(r)),
+                        w = std::to_string(workers), md = std::to_string(max_delay_ms);
+      const char* reliable_flag = reliabilities[r] ? "--reliable" : static_cast<char*>(nullptr);
+      execl(PIVOT_DDS_BINARY, PIVOT_DDS_BINARY, "serve", model_path.c_str(), "--domain", d.c_str(),
+            "--transport", transport.c_str(), "--workers", w.c_str(), "--max-batch", "1024",
+            "--max-delay-ms", md.c_str(), "--max-request-params", "4096", reliable_flag,
+            static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    servers.push_back(pid);
   }
-  std::printf("%6s %7s | %9s %9s | %9s %11s | %9s | %7s %7s %9s\n", "batch", "clients", "p50 ms",
-              "p99 ms", "req/s", "params/s", "over local", "queue", "compute", "transport");
+  std::printf("%6s %7s %8s %7s | %9s %9s | %9s %11s | %9s | %7s %7s %9s\n", "batch", "clients",
+              "delivery", "poll us", "p50 ms", "p99 ms", "req/s", "params/s", "over local", "queue",
+              "compute", "transport");
   std::printf(
       "(over local: p50 minus the in-process engine's p50 (1 thread); queue, compute: p50 of "
       "the server's own times from the replies; transport: p50 of round trip minus both)\n");
   const int max_c = *std::max_element(clients.begin(), clients.end());
-  std::vector<std::unique_ptr<dds::Client>> cs;
-  for (int c = 0; c < max_c; ++c) {
-    dds::ClientOptions co;
-    co.transport.domain = domain;
-    co.transport.kind = kind;
-    co.poll_us = poll_us;
-    std::unique_ptr<dds::Client> client;
-    if (!dds::Client::create(co, &client).is_ok()) return 1;
-    if (auto st = client->wait_for_server(30); !st.is_ok())
-      return std::fprintf(stderr, "bench_serve: %s\n", st.message().c_str()), 1;
-    cs.push_back(std::move(client));
+  // cs[r * polls.size() + p][c]: client c of those with reliability r polling polls[p] us.
+  std::vector<std::vector<std::unique_ptr<dds::Client>>> cs(reliabilities.size() * polls.size());
+  for (std::size_t k = 0; k < cs.size(); ++k) {
+    const std::size_t r = k / polls.size(), p = k % polls.size();
+    for (int c = 0; c < max_c; ++c) {
+      dds::ClientOptions co;
+      co.transport.domain = domain + static_cast<int>(r);
+      co.transport.kind = kind;
+      co.transport.reliable = reliabilities[r];
+      co.poll_us = polls[p];
+      std::unique_ptr<dds::Client> client;
+      if (auto st = dds::Client::create(co, &client); !st.is_ok())
+        return std::fprintf(stderr, "bench_serve: %s\n", st.message().c_str()), 1;
+      if (auto st = client->wait_for_server(30); !st.is_ok())
+        return std::fprintf(stderr, "bench_serve: %s\n", st.message().c_str()), 1;
+      cs[k].push_back(std::move(client));
+    }
   }
+  // The measured cells: each client count with each reliability and polling budget.
+  struct Variant {
+    int clients;
+    std::size_t set;  // index into cs
+  };
+  std::vector<Variant> variants;
+  for (int n : clients)
+    for (std::size_t k = 0; k < cs.size(); ++k) variants.push_back({n, k});
   int failures = 0;
   const double block_s = seconds / rounds;
   for (std::size_t b = 0; b < batches.size(); ++b) {
@@ -189,19 +227,19 @@ int main(int argc, char** argv) {
     v.env_xyz = q.env_xyz;
     v.params = q.params;
     std::vector<double> local;
-    // cells[i][c]: client c of the i-th client count, over all rounds.
-    std::vector<std::vector<Cell>> cells(clients.size());
-    for (std::size_t i = 0; i < clients.size(); ++i)
-      cells[i].resize(static_cast<std::size_t>(clients[i]));
+    // cells[i][c]: client c of the i-th variant, over all rounds.
+    std::vector<std::vector<Cell>> cells(variants.size());
+    for (std::size_t i = 0; i < variants.size(); ++i)
+      cells[i].resize(static_cast<std::size_t>(variants[i].clients));
     for (int round = 0; round < rounds; ++round) {
       local_block(batches[b], q, block_s, &local);
-      for (std::size_t i = 0; i < clients.size(); ++i) {
+      for (std::size_t i = 0; i < variants.size(); ++i) {
         std::vector<std::thread> threads;
         std::atomic<int> failed{0};
-        for (int c = 0; c < clients[i]; ++c) {
+        for (int c = 0; c < variants[i].clients; ++c) {
           threads.emplace_back([&, i, c] {
             Cell& cell = cells[i][static_cast<std::size_t>(c)];
-            dds::Client& client = *cs[static_cast<std::size_t>(c)];
+            dds::Client& client = *cs[variants[i].set][static_cast<std::size_t>(c)];
             dds::ScoreReply reply;
             for (int warm = 0; warm < 2; ++warm) (void)client.score(v, 30, &reply);
             const auto start = Clock::now();
@@ -228,9 +266,9 @@ int main(int argc, char** argv) {
       }
     }
     const double local_p50 = pct(local, 0.5);
-    std::printf("%6d %7s | %9.3f %9.3f | %9.0f %11.0f |\n", batches[b], "local", local_p50,
-                pct(local, 0.99), 1e3 / local_p50, batches[b] / (local_p50 / 1e3));
-    for (std::size_t i = 0; i < clients.size(); ++i) {
+    std::printf("%6d %7s %8s %7s | %9.3f %9.3f | %9.0f %11.0f |\n", batches[b], "local", "", "",
+                local_p50, pct(local, 0.99), 1e3 / local_p50, batches[b] / (local_p50 / 1e3));
+    for (std::size_t i = 0; i < variants.size(); ++i) {
       std::vector<double> all, queue, compute, transport;
       double reqs_per_s = 0, params_per_s = 0;
       for (const Cell& cell : cells[i]) {
@@ -241,17 +279,28 @@ int main(int argc, char** argv) {
         reqs_per_s += static_cast<double>(cell.latency_ms.size()) / cell.wall_s;
         params_per_s += static_cast<double>(cell.params) / cell.wall_s;
       }
-      std::printf("%6d %7d | %9.3f %9.3f | %9.0f %11.0f | %+9.3f | %7.3f %7.3f %9.3f\n", batches[b],
-                  clients[i], pct(all, 0.5), pct(all, 0.99), reqs_per_s, params_per_s,
-                  pct(all, 0.5) - local_p50, pct(queue, 0.5), pct(compute, 0.5),
+      const std::size_t set = variants[i].set;
+      std::printf("%6d %7d %8s %7.0f | %9.3f %9.3f | %9.0f %11.0f | %+9.3f | %7.3f %7.3f %9.3f\n",
+                  batches[b], variants[i].clients,
+                  reliabilities[set / polls.size()] ? "reliable" : "b-effort",
+                  polls[set % polls.size()], pct(all, 0.5), pct(all, 0.99), reqs_per_s,
+                  params_per_s, pct(all, 0.5) - local_p50, pct(queue, 0.5), pct(compute, 0.5),
                   pct(transport, 0.5));
     }
     std::fflush(stdout);
   }
+  // Best effort recovers a lost request by sending it again; a reply to such a copy is a stray.
+  std::uint64_t resent = 0, strays = 0;
+  for (const auto& set : cs)
+    for (const auto& c : set) resent += c->resent_requests(), strays += c->stray_replies();
+  std::printf("requests sent again: %llu, stray replies: %llu\n",
+              static_cast<unsigned long long>(resent), static_cast<unsigned long long>(strays));
   cs.clear();
-  kill(pid, SIGTERM);
-  int status = 0;
-  waitpid(pid, &status, 0);
+  for (pid_t pid : servers) kill(pid, SIGTERM);
+  for (pid_t pid : servers) {
+    int status = 0;
+    waitpid(pid, &status, 0);
+  }
   std::filesystem::remove(model_path);
   if (failures) std::fprintf(stderr, "bench_serve: %d failed requests\n", failures);
   return failures ? 1 : 0;

@@ -21,16 +21,24 @@ namespace {
 struct TransportFlags {
   int domain = 0;
   std::string transport = "udp";
+  bool reliable = false;
+  int socket_buffer_bytes = dds::TransportOptions{}.socket_buffer_bytes;
 };
 
 void add_transport_flags(CLI::App* cmd, TransportFlags* f) {
   cmd->add_option("--domain", f->domain, "DDS domain id (0..232)");
   cmd->add_option("--transport", f->transport, "udp | shm | loopback (127.0.0.1 only)");
+  cmd->add_flag("--reliable", f->reliable,
+                "DDS-reliable reader (default: best effort, lost requests sent again)");
+  cmd->add_option("--socket-buffer-bytes", f->socket_buffer_bytes,
+                  "UDP send and receive buffers, bytes (>= 65500, the largest datagram)");
 }
 
 dds::TransportOptions transport_options(const TransportFlags& f) {
   dds::TransportOptions t;
   t.domain = f.domain;
+  t.reliable = f.reliable;
+  t.socket_buffer_bytes = f.socket_buffer_bytes;
   if (auto st = dds::parse_transport(f.transport, &t.kind); !st.is_ok())
     throw CommandError(st.message());
   return t;
@@ -39,11 +47,13 @@ dds::TransportOptions transport_options(const TransportFlags& f) {
 void print_metrics_line(const dds::ServerMetrics& m, bool final_line) {
   std::fprintf(stderr,
                "%s%llu requests (%llu errors), %.1f req/s, %.0f params/s, batch %.1f req / %.1f "
-               "params, queue p50 %.2f p99 %.2f ms, compute p50 %.2f p99 %.2f ms%s",
+               "params, queue p50 %.2f p99 %.2f ms, compute p50 %.2f p99 %.2f ms, %llu copies "
+               "dropped%s",
                final_line ? "" : "\r", static_cast<unsigned long long>(m.requests),
                static_cast<unsigned long long>(m.errors), m.requests_per_s, m.parameters_per_s,
                m.mean_batch_requests, m.mean_batch_parameters, m.queue_p50_ms, m.queue_p99_ms,
-               m.compute_p50_ms, m.compute_p99_ms, final_line ? "\n" : "   ");
+               m.compute_p50_ms, m.compute_p99_ms, static_cast<unsigned long long>(m.duplicates),
+               final_line ? "\n" : "   ");
   std::fflush(stderr);
 }
 
@@ -71,11 +81,11 @@ void run_serve(const std::string& model_path, const TransportFlags& tf, dds::Ser
   if (isatty(STDERR_FILENO))
     server->set_metrics_callback([](const auto& m) { print_metrics_line(m, false); });
   std::printf(
-      "serving %s (model %s, version '%s') on domain %d over %s: %d workers, max batch %d, "
-      "max delay %.2f ms; ready\n",
+      "serving %s (model %s, version '%s') on domain %d over %s (%s requests): %d workers, max "
+      "batch %d, max delay %.2f ms; ready\n",
       model_path.c_str(), model->config().model.c_str(), model->config().version.c_str(),
-      o.transport.domain, dds::transport_name(o.transport.kind), o.workers, o.max_batch,
-      o.max_delay_ms);
+      o.transport.domain, dds::transport_name(o.transport.kind),
+      o.transport.reliable ? "reliable" : "best-effort", o.workers, o.max_batch, o.max_delay_ms);
   std::fflush(stdout);
   int sig = 0;
   sigwait(&signals, &sig);
@@ -189,6 +199,8 @@ void add_serve_command(CLI::App& app) {
   cmd->add_option("--workers", o->workers, "worker threads, one engine each");
   cmd->add_option("--max-request-params", o->max_request_params,
                   "larger requests are refused as too large");
+  cmd->add_option("--metrics-period", o->metrics_period_s,
+                  "seconds between metrics samples (topic and terminal line)");
   cmd->callback([=] { run_serve(*model, *tf, *o); });
 }
 

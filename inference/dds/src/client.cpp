@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
@@ -56,6 +57,9 @@ struct Pending {
   Clock::time_point sent;          // last (re)sent
   Clock::time_point expires;
   double timeout_s = 0;
+  // When to send it again unanswered, and the wait after that (doubling).
+  Clock::time_point resend_at = Clock::time_point::max();
+  Clock::duration resend_every{};
 };
 
 }  // namespace
@@ -171,7 +175,8 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
                  m.compute_p50_ms(),
                  m.compute_p99_ms(),
                  m.requests_per_s(),
-                 m.parameters_per_s()};
+                 m.parameters_per_s(),
+                 m.duplicates()};
     }
   }
 
@@ -199,7 +204,7 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
     while (!closing) {
       const auto before = Clock::now();
       auto wake = before + kTimerPeriod;
-      for (const auto& [id, p] : pending) wake = std::min(wake, p.expires);
+      for (const auto& [id, p] : pending) wake = std::min({wake, p.expires, p.resend_at});
       // A resend past its time waits for the reply reader to match, which notifies.
       if (resend_due && resend_at > before) wake = std::min(wake, resend_at);
       timer_wake_at = wake;
@@ -218,6 +223,24 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
                           " s waiting for the reply to request " + std::to_string(it->first));
         it->second.promise.set_value(std::move(o));
         it = pending.erase(it);
+      }
+      // Unanswered requests whose resend time came. Not while no server is matched: the rematch
+      // below sends them all again.
+      if (writer_matched > 0 && !closing) {
+        std::vector<pivot_dds::ScoreRequest> again;
+        for (auto& [id, p] : pending) {
+          if (now < p.resend_at) continue;
+          p.sent = now;
+          p.resend_every *= 2;
+          p.resend_at = now + p.resend_every;
+          again.push_back(p.sample);
+        }
+        if (!again.empty()) {
+          lock.unlock();
+          for (auto& s : again)
+            if (write(&s)) ++resent;
+          lock.lock();
+        }
       }
       if (resend_due && now >= resend_at && writer_matched > 0 && reader_matched > 0) {
         resend_due = false;
@@ -266,6 +289,9 @@ logs::Status Client::create(const ClientOptions& o, std::unique_ptr<Client>* out
   if (!(o.poll_us >= 0) || o.poll_us > 1e6)
     return logs::Status::error("poll_us must be in 0..1e6 microseconds, not " +
                                std::to_string(o.poll_us));
+  if (!(o.resend_after_s > 0) || !std::isfinite(o.resend_after_s))
+    return logs::Status::error("resend_after_s must be a finite number of seconds > 0, not " +
+                               std::to_string(o.resend_after_s));
   static std::atomic<int> counter{0};
   std::unique_ptr<Client> c(new Client());
   c->impl_ = std::make_unique<Impl>();
@@ -287,8 +313,10 @@ logs::Status Client::create(const ClientOptions& o, std::unique_ptr<Client>* out
   auto* sub = s.participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (!pub || !sub) return logs::Status::error("could not create the DDS publisher and subscriber");
   s.writer = pub->create_datawriter(topics.request, internal::stream_writer_qos(1024), &s);
-  // Transient local, as the server's reply writer: see server.cpp.
+  // Transient local, as the server's reply writer: see server.cpp. (A best-effort reader gets no
+  // replies written before it matched; the request is sent again instead.)
   auto reply_qos = internal::stream_reader_qos(256);
+  if (!o.transport.reliable) reply_qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
   reply_qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   s.reader = sub->create_datareader(own_replies, reply_qos, &s);
   auto metrics_qos = internal::stream_reader_qos(1);
@@ -330,12 +358,15 @@ std::future<ScoreOutcome> Client::score_async(const ScoreRequestView& r, double 
   p.sent = Clock::now();
   p.expires = Clock::now() +
               std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(timeout_s));
+  p.resend_every = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(impl_->options.resend_after_s));
+  p.resend_at = p.sent + p.resend_every;
   std::future<ScoreOutcome> f = p.promise.get_future();
   pivot_dds::ScoreRequest to_send = s;
   bool wake_timer = false;
   {
     std::lock_guard lock(impl_->mutex);
-    wake_timer = p.expires < impl_->timer_wake_at;
+    wake_timer = std::min(p.expires, p.resend_at) < impl_->timer_wake_at;
     impl_->pending.emplace(id, std::move(p));
   }
   if (wake_timer) impl_->cv.notify_all();

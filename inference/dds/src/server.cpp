@@ -13,7 +13,9 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <mutex>
+#include <string>
 #include <thread>
+#include <unordered_set>
 #include <vector>
 
 #include "batcher.hpp"
@@ -86,6 +88,18 @@ struct Server::Impl : public fdds::DataReaderListener {
 
   // The listener's own reply sample (one listener thread).
   pivot_dds::ScoreReply listener_reply;
+
+  // Requests queued or computing, by held_key: a copy of one of them (a client resending over
+  // best effort) is dropped instead of computed twice.
+  std::mutex held_mutex;
+  std::unordered_set<std::string> held;
+  static std::string held_key(const std::string& client_id, std::uint64_t request_id) {
+    return std::to_string(request_id) + '/' + client_id;
+  }
+  void release(const Job& j) {
+    std::lock_guard lock(held_mutex);
+    held.erase(held_key(j.client_id, j.request_id));
+  }
 
   ~Impl() override = default;
 
@@ -241,6 +255,14 @@ void Server::Impl::on_data_available(fdds::DataReader* reader) {
       send_error(r.client_id(), r.request_id(), code, st.message(), &listener_reply);
       continue;
     }
+    {
+      std::lock_guard lock(held_mutex);
+      if (!held.insert(held_key(r.client_id(), r.request_id())).second) {
+        std::lock_guard stats(stats_mutex);
+        ++totals.duplicates;
+        continue;
+      }
+    }
     Job job;
     job.request_id = r.request_id();
     job.client_id = std::move(r.client_id());
@@ -284,6 +306,7 @@ void Server::Impl::worker_loop(int index) {
                          " ms before the request could be computed (queued " +
                          std::to_string(ms_between(batch[k].received, start)) + " ms)",
                      &sample);
+          release(batch[k]);
           continue;
         }
         group.push_back(&batch[k]);
@@ -318,6 +341,7 @@ void Server::Impl::run_group(inference::Engine& engine, const std::vector<Job*>&
   for (const Job* j : group) {
     if (!st.is_ok()) {
       send_error(j->client_id, j->request_id, ReplyStatus::kInternal, st.message(), s);
+      release(*j);
       continue;
     }
     s->request_id(j->request_id);
@@ -335,6 +359,7 @@ void Server::Impl::run_group(inference::Engine& engine, const std::vector<Job*>&
     s->queue_ns(queue_ns);
     s->compute_ns(compute_ns);
     (void)reply_writer->write(s);
+    release(*j);
     record(static_cast<double>(queue_ns) / 1e6, static_cast<double>(compute_ns) / 1e6, false, j->n);
     at += j->n;
   }
@@ -373,6 +398,7 @@ void Server::Impl::metrics_loop() {
     out.compute_p99_ms(m.compute_p99_ms);
     out.requests_per_s(m.requests_per_s);
     out.parameters_per_s(m.parameters_per_s);
+    out.duplicates(m.duplicates);
     (void)metrics_writer->write(&out);
     publish_health(true);
     std::function<void(const ServerMetrics&)> cb;
@@ -456,7 +482,8 @@ logs::Status Server::create(std::shared_ptr<const inference::Model> model, const
   if (!pub || !sub) return logs::Status::error("could not create the DDS publisher and subscriber");
   // Replies are kept for late-matching readers (transient local): a client's reader can match
   // this writer a moment after the client already sees the server, and a reply written in that
-  // moment would otherwise be lost (the client filters out the other clients' replies).
+  // moment would otherwise be lost (the client filters out the other clients' replies). That
+  // holds for reliable readers; a best-effort client sends such a request again.
   auto reply_qos = internal::stream_writer_qos(256);
   reply_qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   // Clients' readers filter on their client id; the writer applies up to this many filters
@@ -470,7 +497,9 @@ logs::Status Server::create(std::shared_ptr<const inference::Model> model, const
   if (!s.reply_writer || !s.health_writer || !s.metrics_writer)
     return logs::Status::error("could not create the DDS writers");
   for (int i = 0; i < o.workers; ++i) s.workers.emplace_back([&s, i] { s.worker_loop(i); });
-  s.request_reader = sub->create_datareader(topics.request, internal::stream_reader_qos(1024), &s);
+  auto request_qos = internal::stream_reader_qos(1024);
+  if (!o.transport.reliable) request_qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+  s.request_reader = sub->create_datareader(topics.request, request_qos, &s);
   if (!s.request_reader) return logs::Status::error("could not create the request reader");
   s.metrics_thread = std::thread([&s] { s.metrics_loop(); });
   s.publish_health(true);

@@ -55,7 +55,11 @@ logs::Status parse_transport(std::string_view name, TransportKind* out) {
 logs::Status validate_transport(const TransportOptions& o) {
   if (o.domain < 0 || o.domain > 232)
     return logs::Status::error("domain " + std::to_string(o.domain) + " is outside 0..232");
-  if (o.socket_buffer_bytes <= 0) return logs::Status::error("socket_buffer_bytes must be > 0");
+  // Fast DDS refuses UDP buffers smaller than its largest datagram (65,500 bytes).
+  if (o.socket_buffer_bytes < 65500)
+    return logs::Status::error("socket_buffer_bytes must be at least 65500 (the largest UDP "
+                               "datagram), not " +
+                               std::to_string(o.socket_buffer_bytes));
   if (o.shm_segment_bytes <= 0) return logs::Status::error("shm_segment_bytes must be > 0");
   if (!(o.announcement_period_s > 0) || !(o.lease_duration_s > o.announcement_period_s))
     return logs::Status::error(

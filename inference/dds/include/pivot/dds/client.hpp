@@ -27,6 +27,13 @@ struct ClientOptions {
   /// one latency-critical caller with a core to spare, not for many callers sharing few cores.
   /// Async calls never poll.
   double poll_us = 0.0;
+  /// A request still unanswered after this many seconds is sent again, and again after twice
+  /// that, four times that, … until its timeout; the server drops a copy of a request it still
+  /// holds, and a reply to a copy arriving after the first is counted in stray_replies(). This is
+  /// how a request lost by a best-effort server reader (TransportOptions::reliable) is recovered,
+  /// and, with any reader, one written before the server's reader had matched this client's
+  /// writer (the client may see the match first). Finite, > 0.
+  double resend_after_s = 0.1;
 };
 
 /// One request: spans must stay valid until score/score_async returns (they are copied into the
@@ -51,8 +58,9 @@ struct ScoreReply {
   std::vector<float> dynamics;       ///< N × 3 (dx, dy metres, dyaw radians) or empty
   std::string model_version;
   double queue_ms = 0, compute_ms = 0;
-  /// From writing the request to the reply's arrival in this client (the caller's own wake-up
-  /// not included); 0 for a reply that is not the server's.
+  /// From writing the request (its last sending, where it was sent again) to the reply's arrival
+  /// in this client (the caller's own wake-up not included); 0 for a reply that is not the
+  /// server's.
   double round_trip_ms = 0;
 };
 
@@ -91,7 +99,8 @@ class Client {
   [[nodiscard]] const std::string& client_id() const;
   /// Replies whose request was no longer pending (duplicates after a resend, or late ones).
   [[nodiscard]] std::uint64_t stray_replies() const;
-  /// Requests sent again because a server (re)matched while they were pending.
+  /// Requests sent again: because a server (re)matched while they were pending, or because they
+  /// were unanswered after resend_after_s (and each doubling after it).
   [[nodiscard]] std::uint64_t resent_requests() const;
   /// Replies to other clients that reached this one. The reply reader filters on the client id
   /// (the server applies the filter before sending), so this stays 0 unless a server or another

@@ -23,7 +23,8 @@ enum class TransportKind { kUdp, kShm, kLoopback };
 struct TransportOptions {
   int domain = 0;  ///< DDS domain id, 0..232 (tests use 0..101, one each).
   TransportKind kind = TransportKind::kUdp;
-  /// Socket send/receive buffers in bytes (the Linux default 208 KB drops samples above ~300 KB).
+  /// Socket send/receive buffers in bytes, >= 65500 (the largest UDP datagram); the Linux default
+  /// 208 KB drops samples above ~300 KB.
   int socket_buffer_bytes = 8 << 20;
   /// Shared-memory segment size in bytes (kShm); must exceed the largest sample.
   int shm_segment_bytes = 16 << 20;
@@ -31,6 +32,15 @@ struct TransportOptions {
   double announcement_period_s = 0.25;
   /// A peer silent this long is dropped (a killed server unmatches after it), seconds.
   double lease_duration_s = 2.0;
+  /// How this side's reader takes requests (server) or replies (client). false: best effort, and
+  /// pivot recovers a lost sample itself: a client sends an unanswered request again after
+  /// ClientOptions::resend_after_s (whatever its own reader), and a server drops a copy of a
+  /// request it still holds. true:
+  /// DDS reliable, the middleware acknowledging and retransmitting every sample. Best effort
+  /// saves the acknowledgement traffic and timer wake-ups of every sample, 0.1-0.2 ms per round
+  /// trip on a 2-vCPU VM (docs/benchmarks.md). Writers are always reliable, so either kind of
+  /// reader matches them and the two sides may choose differently.
+  bool reliable = false;
 };
 
 /// Checks domain range and positive sizes; errors name the field.
@@ -77,6 +87,9 @@ struct ServerMetrics {
   double mean_batch_requests = 0, mean_batch_parameters = 0;
   double queue_p50_ms = 0, queue_p99_ms = 0, compute_p50_ms = 0, compute_p99_ms = 0;
   double requests_per_s = 0, parameters_per_s = 0;
+  /// Requests dropped as copies of one the server still held (queued or computing): a client
+  /// resending over best effort (TransportOptions::reliable).
+  std::uint64_t duplicates = 0;
 };
 
 /// The health topic's content: what the server serves and whether it takes requests (false once
