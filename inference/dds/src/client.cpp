@@ -204,7 +204,10 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
     while (!closing) {
       const auto before = Clock::now();
       auto wake = before + kTimerPeriod;
-      for (const auto& [id, p] : pending) wake = std::min({wake, p.expires, p.resend_at});
+      // Resend times count only while a server is matched (the rematch resends the rest, and
+      // notifies): a past resend time with no server would spin this loop.
+      for (const auto& [id, p] : pending)
+        wake = std::min({wake, p.expires, writer_matched > 0 ? p.resend_at : wake});
       // A resend past its time waits for the reply reader to match, which notifies.
       if (resend_due && resend_at > before) wake = std::min(wake, resend_at);
       timer_wake_at = wake;
