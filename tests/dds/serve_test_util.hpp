@@ -160,13 +160,9 @@ inline ScoreRequestView view(const SceneQuery& q, int param_dim = 12) {
   return r;
 }
 
-inline std::unique_ptr<Client> connect(int domain,
-                                       TransportKind transport = TransportKind::kLoopback,
-                                       double poll_us = 0) {
-  ClientOptions o;
-  o.transport = loopback(domain);
-  o.transport.kind = transport;
-  o.poll_us = poll_us;
+// A client with options `o`, once a server has matched (null, with a failed expectation, when
+// creating it fails).
+inline std::unique_ptr<Client> connect(const ClientOptions& o) {
   std::unique_ptr<Client> c;
   logs::Status st = Client::create(o, &c);
   EXPECT_TRUE(st.is_ok()) << st.message();
@@ -174,6 +170,16 @@ inline std::unique_ptr<Client> connect(int domain,
   st = c->wait_for_server(20);
   EXPECT_TRUE(st.is_ok()) << st.message();
   return c;
+}
+
+inline std::unique_ptr<Client> connect(int domain,
+                                       TransportKind transport = TransportKind::kLoopback,
+                                       double poll_us = 0) {
+  ClientOptions o;
+  o.transport = loopback(domain);
+  o.transport.kind = transport;
+  o.poll_us = poll_us;
+  return connect(o);
 }
 
 }  // namespace pivot::dds::testing

@@ -22,16 +22,6 @@ constexpr int kBestEffortServerDomain = 70;
 constexpr int kCopiesDomain = 71;
 constexpr int kLossDomain = 72;
 
-std::unique_ptr<Client> connect_with(ClientOptions o) {
-  std::unique_ptr<Client> c;
-  logs::Status st = Client::create(o, &c);
-  EXPECT_TRUE(st.is_ok()) << st.message();
-  if (!c) return c;
-  st = c->wait_for_server(20);
-  EXPECT_TRUE(st.is_ok()) << st.message();
-  return c;
-}
-
 ClientOptions options(int domain, bool reliable) {
   ClientOptions o;
   o.transport = testing::loopback(domain);
@@ -58,8 +48,8 @@ TEST(ServeDelivery, BestEffortAndReliableReadersInterwork) {
     // A reliable server (its request reader) with a best-effort and a reliable client.
     testing::ServerProcess server(model, kReliableServerDomain, {"--reliable"},
                                   "delivery_reliable_server");
-    auto best_effort = connect_with(options(kReliableServerDomain, false));
-    auto reliable = connect_with(options(kReliableServerDomain, true));
+    auto best_effort = testing::connect(options(kReliableServerDomain, false));
+    auto reliable = testing::connect(options(kReliableServerDomain, true));
     ASSERT_TRUE(best_effort && reliable) << server.log();
     expect_engine_reply(*best_effort, *engine, q, "best-effort client, reliable server");
     expect_engine_reply(*reliable, *engine, q, "reliable client, reliable server");
@@ -68,7 +58,7 @@ TEST(ServeDelivery, BestEffortAndReliableReadersInterwork) {
     // The default, best-effort server with a reliable client.
     testing::ServerProcess server(model, kBestEffortServerDomain, {},
                                   "delivery_best_effort_server");
-    auto reliable = connect_with(options(kBestEffortServerDomain, true));
+    auto reliable = testing::connect(options(kBestEffortServerDomain, true));
     ASSERT_TRUE(reliable) << server.log();
     expect_engine_reply(*reliable, *engine, q, "reliable client, best-effort server");
   }
@@ -84,7 +74,7 @@ TEST(ServeDelivery, CopiesOfAHeldRequestAreDropped) {
   // copies that arrive while it still holds the request.
   ClientOptions o = options(kCopiesDomain, false);
   o.resend_after_s = 0.002;
-  auto client = connect_with(o);
+  auto client = testing::connect(o);
   ASSERT_TRUE(client) << server.log();
   constexpr int kCalls = 3;
   for (int i = 0; i < kCalls; ++i)
@@ -120,7 +110,7 @@ TEST(ServeDelivery, LostRequestsAreSentAgainUntilAnswered) {
   for (int c = 0; c < kClients; ++c) {
     ClientOptions o = options(kLossDomain, false);
     o.resend_after_s = 0.02;
-    clients.push_back(connect_with(o));
+    clients.push_back(testing::connect(o));
     ASSERT_TRUE(clients.back()) << server.log();
   }
   // Keep the queries alive: the views point into them until score_async returns.
