@@ -45,9 +45,8 @@ TEST(ServeDelivery, BestEffortAndReliableReadersInterwork) {
   auto engine = testing::make_engine(model, 256);
   const SceneQuery q = random_scene(config, 40, 3);
   {
-    // A reliable server (its request reader) with a best-effort and a reliable client.
-    testing::ServerProcess server(model, kReliableServerDomain, {"--reliable"},
-                                  "delivery_reliable_server");
+    // A reliable server (the default) with a best-effort and a reliable client.
+    testing::ServerProcess server(model, kReliableServerDomain, {}, "delivery_reliable_server");
     auto best_effort = testing::connect(options(kReliableServerDomain, false));
     auto reliable = testing::connect(options(kReliableServerDomain, true));
     ASSERT_TRUE(best_effort && reliable) << server.log();
@@ -55,8 +54,8 @@ TEST(ServeDelivery, BestEffortAndReliableReadersInterwork) {
     expect_engine_reply(*reliable, *engine, q, "reliable client, reliable server");
   }
   {
-    // The default, best-effort server with a reliable client.
-    testing::ServerProcess server(model, kBestEffortServerDomain, {},
+    // A best-effort server with a reliable client.
+    testing::ServerProcess server(model, kBestEffortServerDomain, {"--best-effort"},
                                   "delivery_best_effort_server");
     auto reliable = testing::connect(options(kBestEffortServerDomain, true));
     ASSERT_TRUE(reliable) << server.log();
@@ -68,7 +67,8 @@ TEST(ServeDelivery, CopiesOfAHeldRequestAreDropped) {
   const auto config = testing::small_config(false);
   const std::string model = testing::write_model("delivery_copies", config, 22);
   auto engine = testing::make_engine(model, 256);
-  testing::ServerProcess server(model, kCopiesDomain, {"--workers", "1", "--metrics-period", "0.2"},
+  testing::ServerProcess server(model, kCopiesDomain,
+                                {"--best-effort", "--workers", "1", "--metrics-period", "0.2"},
                                 "delivery_copies_server");
   // Resending every 2, 4, 8 … ms while the server computes 4,096 parameters (tens of ms) sends
   // copies that arrive while it still holds the request.
@@ -101,9 +101,10 @@ TEST(ServeDelivery, LostRequestsAreSentAgainUntilAnswered) {
   const std::string model = testing::write_model("delivery_loss", config, 23);
   // The smallest receive buffer Fast DDS accepts holds about two 1,024-parameter requests (55 KB
   // each); 8 clients sending 4 at once overflow it, and the kernel drops the rest.
-  testing::ServerProcess server(model, kLossDomain,
-                                {"--socket-buffer-bytes", "65536", "--metrics-period", "0.2"},
-                                "delivery_loss_server");
+  testing::ServerProcess server(
+      model, kLossDomain,
+      {"--best-effort", "--socket-buffer-bytes", "65536", "--metrics-period", "0.2"},
+      "delivery_loss_server");
   constexpr int kClients = 8, kEach = 4;
   auto query = [&](int c, int k) { return random_scene(config, 1024, 100 + c * kEach + k); };
   std::vector<std::unique_ptr<Client>> clients;

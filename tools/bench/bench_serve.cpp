@@ -8,7 +8,7 @@
 //
 //   bench_serve [--batches 1,16,256,1024] [--clients 1,2,4,8] [--seconds 1] [--workers 2]
 //               [--max-delay-ms 0] [--domain 97] [--transport loopback|shm|udp] [--rounds 5]
-//               [--poll-us 0[,10000]] [--reliability best-effort[,reliable]]
+//               [--poll-us 0[,10000]] [--reliability reliable[,best-effort]]
 //
 // Each batch size is measured in --rounds rounds; a round runs the in-process engine, then each
 // client count, for seconds / rounds each, so that "over local" compares medians taken side by
@@ -88,7 +88,7 @@ int main(int argc, char** argv) {
   int workers = 2, domain = 97, rounds = 5;
   std::string transport = "loopback";
   std::vector<double> polls = {0};
-  std::vector<bool> reliabilities = {false};
+  std::vector<bool> reliabilities = {true};
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--batches")
@@ -176,10 +176,11 @@ int main(int argc, char** argv) {
       dup2(devnull, STDERR_FILENO);
       const std::string d = std::to_string(domain + static_cast<int>(r)),
                         w = std::to_string(workers), md = std::to_string(max_delay_ms);
-      const char* reliable_flag = reliabilities[r] ? "--reliable" : static_cast<char*>(nullptr);
+      const char* best_effort_flag =
+          reliabilities[r] ? static_cast<char*>(nullptr) : "--best-effort";
       execl(PIVOT_DDS_BINARY, PIVOT_DDS_BINARY, "serve", model_path.c_str(), "--domain", d.c_str(),
             "--transport", transport.c_str(), "--workers", w.c_str(), "--max-batch", "1024",
-            "--max-delay-ms", md.c_str(), "--max-request-params", "4096", reliable_flag,
+            "--max-delay-ms", md.c_str(), "--max-request-params", "4096", best_effort_flag,
             static_cast<char*>(nullptr));
       _exit(127);
     }

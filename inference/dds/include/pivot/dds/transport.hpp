@@ -32,15 +32,15 @@ struct TransportOptions {
   double announcement_period_s = 0.25;
   /// A peer silent this long is dropped (a killed server unmatches after it), seconds.
   double lease_duration_s = 2.0;
-  /// How this side's reader takes requests (server) or replies (client). false: best effort, and
-  /// pivot recovers a lost sample itself: a client sends an unanswered request again after
+  /// How this side's reader takes requests (server) or replies (client). true: DDS reliable, the
+  /// middleware acknowledging and retransmitting every sample. false: best effort, and pivot
+  /// recovers a lost sample itself: a client sends an unanswered request again after
   /// ClientOptions::resend_after_s (whatever its own reader), and a server drops a copy of a
-  /// request it still holds. true:
-  /// DDS reliable, the middleware acknowledging and retransmitting every sample. Best effort
-  /// saves the acknowledgement traffic and timer wake-ups of every sample, 0.1-0.2 ms per round
-  /// trip on a 2-vCPU VM (docs/benchmarks.md). Writers are always reliable, so either kind of
+  /// request it still holds. Best effort saves the acknowledgement traffic and timer wake-ups of
+  /// every sample, 0.07-0.2 ms per round trip on a 2-vCPU VM (docs/benchmarks.md), but is not
+  /// the default yet (docs/serve.md, Delivery). Writers are always reliable, so either kind of
   /// reader matches them and the two sides may choose differently.
-  bool reliable = false;
+  bool reliable = true;
 };
 
 /// Checks domain range and positive sizes; errors name the field.
