@@ -28,6 +28,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
@@ -41,17 +42,17 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using namespace pivot;
 
-std::vector<int> parse_ints(const std::string& s) {
-  std::vector<int> out;
+// "1,2,4" → {1, 2, 4}, each item read as a T.
+template <typename T>
+std::vector<T> parse_list(const std::string& s) {
+  std::vector<T> out;
   std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');) out.push_back(std::stoi(item));
-  return out;
-}
-
-std::vector<double> parse_doubles(const std::string& s) {
-  std::vector<double> out;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');) out.push_back(std::stod(item));
+  for (std::string item; std::getline(ss, item, ',');) {
+    std::stringstream is(item);
+    T v{};
+    if (!(is >> v)) throw std::invalid_argument("not a number: " + item);
+    out.push_back(v);
+  }
   return out;
 }
 
@@ -89,37 +90,39 @@ int main(int argc, char** argv) {
   std::string transport = "loopback";
   std::vector<double> polls = {0};
   std::vector<bool> reliabilities = {true};
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i], v = argv[i + 1];
-    if (a == "--batches")
-      batches = parse_ints(v);
-    else if (a == "--clients")
-      clients = parse_ints(v);
-    else if (a == "--seconds")
-      seconds = std::stod(v);
-    else if (a == "--workers")
-      workers = std::stoi(v);
-    else if (a == "--max-delay-ms")
-      max_delay_ms = std::stod(v);
-    else if (a == "--domain")
-      domain = std::stoi(v);
-    else if (a == "--transport")
-      transport = v;
-    else if (a == "--poll-us")
-      polls = parse_doubles(v);
-    else if (a == "--reliability") {
-      reliabilities.clear();
-      std::stringstream ss(v);
-      for (std::string item; std::getline(ss, item, ',');) {
-        if (item != "best-effort" && item != "reliable")
-          return std::fprintf(stderr, "bench_serve: --reliability: best-effort or reliable\n"), 2;
-        reliabilities.push_back(item == "reliable");
-      }
-    } else if (a == "--rounds")
-      rounds = std::max(1, std::stoi(v));
-    else
-      return std::fprintf(stderr, "bench_serve: unknown option %s\n", a.c_str()), 2;
-  }
+  for (int i = 1; i + 1 < argc; i += 2) try {
+      const std::string a = argv[i], v = argv[i + 1];
+      if (a == "--batches")
+        batches = parse_list<int>(v);
+      else if (a == "--clients")
+        clients = parse_list<int>(v);
+      else if (a == "--seconds")
+        seconds = std::stod(v);
+      else if (a == "--workers")
+        workers = std::stoi(v);
+      else if (a == "--max-delay-ms")
+        max_delay_ms = std::stod(v);
+      else if (a == "--domain")
+        domain = std::stoi(v);
+      else if (a == "--transport")
+        transport = v;
+      else if (a == "--poll-us")
+        polls = parse_list<double>(v);
+      else if (a == "--reliability") {
+        reliabilities.clear();
+        std::stringstream ss(v);
+        for (std::string item; std::getline(ss, item, ',');) {
+          if (item != "best-effort" && item != "reliable")
+            return std::fprintf(stderr, "bench_serve: --reliability: best-effort or reliable\n"), 2;
+          reliabilities.push_back(item == "reliable");
+        }
+      } else if (a == "--rounds")
+        rounds = std::max(1, std::stoi(v));
+      else
+        return std::fprintf(stderr, "bench_serve: unknown option %s\n", a.c_str()), 2;
+    } catch (const std::exception& e) {
+      return std::fprintf(stderr, "bench_serve: %s %s: %s\n", argv[i], argv[i + 1], e.what()), 2;
+    }
   dds::TransportKind kind = dds::TransportKind::kLoopback;
   if (auto st = dds::parse_transport(transport, &kind); !st.is_ok())
     return std::fprintf(stderr, "bench_serve: --transport: %s\n", st.message().c_str()), 2;

@@ -89,8 +89,8 @@ struct Server::Impl : public fdds::DataReaderListener {
   // The listener's own reply sample (one listener thread).
   pivot_dds::ScoreReply listener_reply;
 
-  // Requests queued or computing, by held_key: a copy of one of them (a client resending over
-  // best effort) is dropped instead of computed twice.
+  // Requests queued or computing, by held_key: a copy of one of them (a client sending an
+  // unanswered request again) is dropped instead of computed twice.
   std::mutex held_mutex;
   std::unordered_set<std::string> held;
   static std::string held_key(const std::string& client_id, std::uint64_t request_id) {

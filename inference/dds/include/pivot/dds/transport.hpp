@@ -88,7 +88,7 @@ struct ServerMetrics {
   double queue_p50_ms = 0, queue_p99_ms = 0, compute_p50_ms = 0, compute_p99_ms = 0;
   double requests_per_s = 0, parameters_per_s = 0;
   /// Requests dropped as copies of one the server still held (queued or computing): a client
-  /// resending over best effort (TransportOptions::reliable).
+  /// sending an unanswered request again (ClientOptions::resend_after_s).
   std::uint64_t duplicates = 0;
 };
 
