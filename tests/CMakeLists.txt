@@ -104,7 +104,7 @@ set_tests_properties(cli_train_bad_shard PROPERTIES PASS_REGULAR_EXPRESSION "piv
 # The precondition server over Fast DDS (issue 8): `pivot-dds serve` in its own process, one DDS
 # domain per test; loopback UDP except test_serve_transports (shared memory, UDP on every
 # interface).
-foreach(t parity load restart bad_requests transports delivery)
+foreach(t parity load restart bad_requests transports delivery stall)
   pivot_test(test_serve_${t} SOURCES dds/test_serve_${t}.cpp LIBS pivot_serve LABELS dds)
   target_compile_definitions(test_serve_${t} PRIVATE PIVOT_DDS_BINARY="$<TARGET_FILE:pivot_dds>")
   add_dependencies(test_serve_${t} pivot_dds)

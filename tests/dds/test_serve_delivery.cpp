@@ -167,6 +167,11 @@ TEST(ServeDelivery, BadResendIntervalsAndBuffersAreRefused) {
     const logs::Status st = Client::create(o, &c);
     EXPECT_FALSE(st.is_ok()) << bad;
     EXPECT_NE(st.message().find("resend_after_s"), std::string::npos) << st.message();
+    o = options(kLossDomain, false);
+    o.max_resend_interval_s = bad;
+    EXPECT_FALSE(Client::create(o, &c).is_ok()) << bad;
+    EXPECT_NE(Client::create(o, &c).message().find("max_resend_interval_s must be a finite"),
+              std::string::npos);
   }
   ClientOptions o = options(kLossDomain, false);
   o.transport.socket_buffer_bytes = 65499;

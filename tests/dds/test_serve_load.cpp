@@ -79,6 +79,9 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
   for (auto& t : threads) t.join();
 
   auto engine = testing::make_engine(model, 64);
+  // Every failed call of every client is reported (not only the first), with what each client
+  // sent again, and the server's log once it stopped: what a rare failure needs to be understood.
+  int failed = 0;
   for (int c = 0; c < kClients; ++c) {
     const auto& g = got[static_cast<std::size_t>(c)];
     ASSERT_EQ(static_cast<int>(g.size()), kRequestsPerClient) << "client " << c;
@@ -90,7 +93,11 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
     EXPECT_EQ(foreign[static_cast<std::size_t>(c)], 0u) << "client " << c;
     for (int i = 0; i < kRequestsPerClient; ++i) {
       const Got& r = g[static_cast<std::size_t>(i)];
-      ASSERT_TRUE(r.ok) << "client " << c << " request " << i << ": " << r.error;
+      EXPECT_TRUE(r.ok) << "client " << c << " request " << i << ": " << r.error;
+      if (!r.ok) {
+        ++failed;
+        continue;
+      }
       // The client numbers its requests 1, 2, … in order; futures resolve in that order here.
       EXPECT_EQ(r.request_id, static_cast<std::uint64_t>(i + 1));
       EXPECT_EQ(r.probabilities, testing::engine_truth(*engine, request_query(c, i)).probabilities)
@@ -100,6 +107,13 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
   server.kill(SIGTERM);
   const int status = server.wait();
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << server.log();
+  if (failed > 0) {
+    for (int c = 0; c < kClients; ++c)
+      std::printf("client %d: %llu requests sent again, %llu strays\n", c,
+                  static_cast<unsigned long long>(resent[static_cast<std::size_t>(c)]),
+                  static_cast<unsigned long long>(strays[static_cast<std::size_t>(c)]));
+    FAIL() << failed << " calls failed; the server's log:\n" << server.log();
+  }
   // The server's final metrics line counts every request (and any copy it answered) and no
   // errors.
   std::uint64_t copies = 0;

@@ -29,7 +29,9 @@ target_link_libraries(bench_libtorch PRIVATE pivot_train)
 pivot_target_defaults(bench_libtorch)
 
 add_executable(bench_serve bench_serve.cpp)  # the precondition server over DDS vs in-process
-target_link_libraries(bench_serve PRIVATE pivot_serve)
+# The echo service (--servers echo) uses the server's internal participant and QoS set-up.
+target_link_libraries(bench_serve PRIVATE pivot_serve pivot_dds_types)
+target_include_directories(bench_serve PRIVATE ${CMAKE_SOURCE_DIR}/inference/dds/src)
 target_compile_definitions(bench_serve PRIVATE PIVOT_DDS_BINARY="$<TARGET_FILE:pivot_dds>")
 add_dependencies(bench_serve pivot_dds)
 pivot_target_defaults(bench_serve)

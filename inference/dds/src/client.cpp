@@ -198,6 +198,7 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
   // expires sooner (timer_wake_at), so a client that is not timing out wakes 10 times a second.
   static constexpr auto kTimerPeriod = std::chrono::milliseconds(100);
   Clock::time_point timer_wake_at;  // under mutex
+  Clock::duration max_resend_every{};
 
   void timer_loop() {
     std::unique_lock lock(mutex);
@@ -234,7 +235,7 @@ struct Client::Impl : public fdds::DataReaderListener, public fdds::DataWriterLi
         for (auto& [id, p] : pending) {
           if (now < p.resend_at) continue;
           p.sent = now;
-          p.resend_every *= 2;
+          p.resend_every = std::min(p.resend_every * 2, max_resend_every);
           p.resend_at = now + p.resend_every;
           again.push_back(p.sample);
         }
@@ -295,11 +296,17 @@ logs::Status Client::create(const ClientOptions& o, std::unique_ptr<Client>* out
   if (!(o.resend_after_s > 0) || !std::isfinite(o.resend_after_s))
     return logs::Status::error("resend_after_s must be a finite number of seconds > 0, not " +
                                std::to_string(o.resend_after_s));
+  if (!(o.max_resend_interval_s > 0) || !std::isfinite(o.max_resend_interval_s))
+    return logs::Status::error(
+        "max_resend_interval_s must be a finite number of seconds > 0, not " +
+        std::to_string(o.max_resend_interval_s));
   static std::atomic<int> counter{0};
   std::unique_ptr<Client> c(new Client());
   c->impl_ = std::make_unique<Impl>();
   Impl& s = *c->impl_;
   s.options = o;
+  s.max_resend_every = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(std::max(o.max_resend_interval_s, o.resend_after_s)));
   if (s.options.client_id.empty())
     s.options.client_id = internal::host_pid() + "-" + std::to_string(counter++);
   PIVOT_RETURN_IF_ERROR(internal::check_client_id(s.options.client_id));

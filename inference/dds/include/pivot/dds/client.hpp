@@ -28,12 +28,17 @@ struct ClientOptions {
   /// Async calls never poll.
   double poll_us = 0.0;
   /// A request still unanswered after this many seconds is sent again, and again after twice
-  /// that, four times that, … until its timeout; the server drops a copy of a request it still
+  /// that, four times that, … (at most max_resend_interval_s apart) until its timeout; the
+  /// server drops a copy of a request it still
   /// holds, and a reply to a copy arriving after the first is counted in stray_replies(). This is
   /// how a request lost by a best-effort server reader (TransportOptions::reliable) is recovered,
   /// and, with any reader, one written before the server's reader had matched this client's
   /// writer (the client may see the match first). Finite, > 0.
   double resend_after_s = 0.1;
+  /// The longest wait between two sends of an unanswered request, seconds (finite, > 0; a value
+  /// below resend_after_s means resend_after_s): a request whose copies were lost for a while (a
+  /// server stopped, a link down) reaches the server at most this long after it can hear again.
+  double max_resend_interval_s = 1.0;
 };
 
 /// One request: spans must stay valid until score/score_async returns (they are copied into the

@@ -1,0 +1,144 @@
+// A process stopped (SIGSTOP: a debugger, a starved or swapping host) longer than its DDS lease,
+// then continued: the other side has dropped it, and the two must find each other again and
+// carry on; a request made while the server could not hear is sent again, at most
+// max_resend_interval_s apart.
+#include <chrono>
+#include <thread>
+
+#include "serve_test_util.hpp"
+
+namespace pivot::dds {
+namespace {
+
+constexpr int kServerStopDomain = 73;
+constexpr int kClientStopDomain = 74;
+constexpr int kResendDomain = 75;
+// Longer than the 2 s lease (TransportOptions::lease_duration_s) that each side grants the other.
+constexpr auto kStop = std::chrono::milliseconds(3000);
+
+TEST(ServeStall, ServerStoppedLongerThanItsLeaseAnswersOnceContinued) {
+  const auto config = testing::small_config(false);
+  const std::string model = testing::write_model("stall_server", config, 13);
+  auto engine = testing::make_engine(model, 64);
+  const SceneQuery q = random_scene(config, 20, 77);
+  const auto truth = testing::engine_truth(*engine, q);
+  testing::ServerProcess server(model, kServerStopDomain, {}, "stall_server");
+  auto client = testing::connect(kServerStopDomain);
+  ASSERT_TRUE(client);
+  ScoreReply r;
+  ASSERT_TRUE(client->score(testing::view(q), 10, &r).is_ok());
+  server.kill(SIGSTOP);
+  // Made while the server is stopped; the client drops the server when its lease runs out.
+  auto waiting = client->score_async(testing::view(q), 20);
+  std::this_thread::sleep_for(kStop);
+  server.kill(SIGCONT);
+  ScoreOutcome o = waiting.get();
+  ASSERT_TRUE(o.status.is_ok()) << o.status.message() << "\n" << server.log();
+  EXPECT_EQ(o.reply.probabilities, truth.probabilities);
+  for (int i = 0; i < 20; ++i) {
+    const logs::Status st = client->score(testing::view(q), 10, &r);
+    ASSERT_TRUE(st.is_ok()) << "call " << i << ": " << st.message() << "\n" << server.log();
+    EXPECT_EQ(r.probabilities, truth.probabilities);
+  }
+}
+
+// The client in a child process (forked before any DDS participant exists), stopped by the test.
+TEST(ServeStall, ClientStoppedLongerThanItsLeaseCarriesOn) {
+  const auto config = testing::small_config(false);
+  const std::string model = testing::write_model("stall_client", config, 14);
+  auto engine = testing::make_engine(model, 64);
+  const SceneQuery q = random_scene(config, 20, 78);
+  const auto truth = testing::engine_truth(*engine, q);
+  testing::ServerProcess server(model, kClientStopDomain, {}, "stall_client_server");
+  // ready: the child's first call was answered; continued: the test has continued the child.
+  int ready[2], continued[2];
+  ASSERT_EQ(pipe(ready), 0);
+  ASSERT_EQ(pipe2(continued, O_NONBLOCK), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    // Calls every 20 ms until 4 s after it was continued; exits 0 if every call was answered
+    // with the engine's results.
+    prctl(PR_SET_PDEATHSIG, SIGKILL);
+    close(ready[0]);
+    close(continued[1]);
+    ClientOptions o;
+    o.transport = testing::loopback(kClientStopDomain);
+    std::unique_ptr<Client> c;
+    if (!Client::create(o, &c).is_ok() || !c->wait_for_server(20).is_ok()) _exit(3);
+    ScoreReply r;
+    bool told = false;
+    const auto start = std::chrono::steady_clock::now();
+    auto until = std::chrono::steady_clock::time_point::max();
+    while (std::chrono::steady_clock::now() < until) {
+      const logs::Status st = c->score(testing::view(q), 10, &r);
+      if (!st.is_ok()) {
+        std::fprintf(stderr, "child: %s\n", st.message().c_str());
+        _exit(1);
+      }
+      if (r.probabilities != truth.probabilities) _exit(2);
+      if (!told) {
+        told = write(ready[1], "x", 1) == 1;
+        close(ready[1]);
+      }
+      char byte = 0;
+      if (until == std::chrono::steady_clock::time_point::max() &&
+          read(continued[0], &byte, 1) == 1)
+        until = std::chrono::steady_clock::now() + std::chrono::seconds(4);
+      if (std::chrono::steady_clock::now() - start > std::chrono::seconds(60)) _exit(4);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    _exit(0);
+  }
+  close(ready[1]);
+  close(continued[0]);
+  char byte = 0;
+  ASSERT_EQ(read(ready[0], &byte, 1), 1) << "the child's client never got a reply";
+  close(ready[0]);
+  ::kill(child, SIGSTOP);
+  std::this_thread::sleep_for(kStop);
+  ::kill(child, SIGCONT);
+  ASSERT_EQ(write(continued[1], "x", 1), 1);
+  close(continued[1]);
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "child status " << status << "\n"
+                                                             << server.log();
+}
+
+// While the server is stopped (within its lease, so it stays matched), a request is sent again
+// every max_resend_interval_s, not at ever longer intervals.
+TEST(ServeStall, ResendIntervalIsCapped) {
+  const auto config = testing::small_config(false);
+  const std::string model = testing::write_model("stall_resend", config, 15);
+  auto engine = testing::make_engine(model, 64);
+  const SceneQuery q = random_scene(config, 20, 79);
+  const auto truth = testing::engine_truth(*engine, q);
+  testing::ServerProcess server(model, kResendDomain, {}, "stall_resend_server");
+  ClientOptions o;
+  o.transport = testing::loopback(kResendDomain);
+  o.resend_after_s = 0.02;
+  o.max_resend_interval_s = 0.05;
+  auto client = testing::connect(o);
+  ASSERT_TRUE(client);
+  ScoreReply r;
+  ASSERT_TRUE(client->score(testing::view(q), 10, &r).is_ok());
+  const std::uint64_t before = client->resent_requests();
+  server.kill(SIGSTOP);
+  auto waiting = client->score_async(testing::view(q), 20);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const std::uint64_t during = client->resent_requests() - before;
+  server.kill(SIGCONT);
+  ScoreOutcome out = waiting.get();
+  ASSERT_TRUE(out.status.is_ok()) << out.status.message() << "\n" << server.log();
+  EXPECT_EQ(out.reply.probabilities, truth.probabilities);
+  // Sends at 0.02, 0.06, 0.11, 0.16, … s: 20 in the second (doubling without a cap: 5, the last
+  // at 0.62 s). A loaded machine's timer can oversleep; 12 leaves room.
+  EXPECT_GE(during, 12u);
+  EXPECT_LE(during, 21u);
+  // The copies the server received once continued were dropped or answered as strays.
+  EXPECT_LE(client->stray_replies(), client->resent_requests());
+}
+
+}  // namespace
+}  // namespace pivot::dds
