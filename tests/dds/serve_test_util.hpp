@@ -161,7 +161,7 @@ inline ScoreRequestView view(const SceneQuery& q, int param_dim = 12) {
 }
 
 // A client with options `o`, once a server has matched (null, with a failed expectation, when
-// creating it fails).
+// creating it fails or no server matches within 20 s).
 inline std::unique_ptr<Client> connect(const ClientOptions& o) {
   std::unique_ptr<Client> c;
   logs::Status st = Client::create(o, &c);
@@ -169,6 +169,7 @@ inline std::unique_ptr<Client> connect(const ClientOptions& o) {
   if (!c) return c;
   st = c->wait_for_server(20);
   EXPECT_TRUE(st.is_ok()) << st.message();
+  if (!st.is_ok()) c.reset();
   return c;
 }
 

@@ -3,7 +3,9 @@
 // - best-effort and reliable readers interwork on either side, replies bit for bit the engine's;
 // - copies of a request the server still holds are dropped, not computed twice;
 // - requests lost for real (a server socket buffer too small for the burst) are sent again until
-//   every call has its own reply.
+//   every call has its own reply;
+// - a copy of a request answered lately is answered from the server's last replies; a request
+//   reusing its ids with other content is computed.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -21,6 +23,7 @@ constexpr int kReliableServerDomain = 69;
 constexpr int kBestEffortServerDomain = 70;
 constexpr int kCopiesDomain = 71;
 constexpr int kLossDomain = 72;
+constexpr int kReuseDomain = 76;
 
 ClientOptions options(int domain, bool reliable) {
   ClientOptions o;
@@ -80,19 +83,23 @@ TEST(ServeDelivery, CopiesOfAHeldRequestAreDropped) {
   for (int i = 0; i < kCalls; ++i)
     expect_engine_reply(*client, *engine, random_scene(config, 4096, 30 + i), "large request");
   EXPECT_GE(client->resent_requests(), 1u);
-  // A copy arriving after its reply was written is computed again; its reply is a stray.
+  // A copy arriving after its reply was written is answered again from the server's last
+  // replies; that reply is a stray.
   EXPECT_LE(client->stray_replies(), client->resent_requests());
-  // Metrics are periodic snapshots: wait for one taken after the last reply.
+  // Metrics are periodic snapshots: wait for one taken after the last reply and, for up to 3 s,
+  // after the last copy arrived.
   ServerMetrics m;
-  bool dropped = false;
-  for (int i = 0; i < 300 && !dropped; ++i) {
+  bool dropped = false, all_copies = false;
+  for (int i = 0; i < 300 && !all_copies; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     dropped = client->server_metrics(&m) && m.duplicates >= 1 && m.requests >= kCalls;
+    all_copies = dropped && m.duplicates >= client->resent_requests();
   }
   EXPECT_TRUE(dropped) << "server metrics: " << m.duplicates << " duplicates, " << m.requests
                        << " requests; client resent " << client->resent_requests();
-  EXPECT_GE(m.requests, static_cast<std::uint64_t>(kCalls));
-  EXPECT_LE(m.requests, kCalls + client->resent_requests());
+  // Each request computed once: every copy was dropped or answered from the last replies.
+  EXPECT_EQ(m.requests, static_cast<std::uint64_t>(kCalls));
+  EXPECT_LE(m.duplicates, client->resent_requests());
   EXPECT_EQ(m.errors, 0u);
 }
 
@@ -142,21 +149,80 @@ TEST(ServeDelivery, LostRequestsAreSentAgainUntilAnswered) {
     resent += c->resent_requests();
     EXPECT_LE(c->stray_replies(), c->resent_requests());
   }
-  // Every request the server received it answered (`requests`) or dropped as a copy
-  // (`duplicates`); what the clients sent beyond that was lost. Copies still in flight settle
+  // Every request the server received it computed (`requests`) or took for a copy (`duplicates`:
+  // dropped while held, answered again from its last replies); what the clients sent beyond that
+  // was lost. Copies still in flight settle
   // within a few metrics periods.
   std::this_thread::sleep_for(std::chrono::milliseconds(800));
   ServerMetrics m;
   ASSERT_TRUE(clients[0]->server_metrics(&m));
   const std::uint64_t sent = queries.size() + resent, received = m.requests + m.duplicates;
-  std::printf("%zu calls, %llu sent again; server answered %llu, dropped %llu copies: %lld lost\n",
+  std::printf("%zu calls, %llu sent again; server computed %llu, took %llu for copies: %lld lost\n",
               queries.size(), static_cast<unsigned long long>(resent),
               static_cast<unsigned long long>(m.requests),
               static_cast<unsigned long long>(m.duplicates),
               static_cast<long long>(sent) - static_cast<long long>(received));
   EXPECT_EQ(m.errors, 0u);
+  // Each call computed once: a copy never finds its request neither held nor answered.
+  EXPECT_EQ(m.requests, queries.size());
   // The burst did overflow the buffer: without resending, some call would have timed out.
   EXPECT_GT(sent, received);
+}
+
+// Three Client instances with the same client id and first request id, one after the other (as a
+// restarted process configured with a fixed id and ids would be), then one with a random first id.
+TEST(ServeDelivery, RequestIdsReusedWithOtherContentAreComputed) {
+  const auto config = testing::small_config(false);
+  const std::string model = testing::write_model("delivery_reuse", config, 24);
+  auto engine = testing::make_engine(model, 256);
+  testing::ServerProcess server(model, kReuseDomain, {"--metrics-period", "0.2"},
+                                "delivery_reuse_server");
+  const SceneQuery q1 = random_scene(config, 64, 40), q2 = random_scene(config, 64, 41);
+  ClientOptions o = options(kReuseDomain, true);
+  o.client_id = "planner";
+  o.first_request_id = 1000;
+  auto fixed_id_reply = [&](const SceneQuery& q) {
+    auto c = testing::connect(o);
+    EXPECT_TRUE(c);
+    if (!c) return std::make_pair(ScoreReply{}, std::uint64_t{0});
+    // The transient-local reply history offers a new reader the last replies with its client
+    // id: those of the instances before it, to request 1000 too. Nothing is pending yet, so
+    // they are strays.
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    const std::uint64_t history = c->stray_replies();
+    ScoreReply r;
+    const logs::Status st = c->score(testing::view(q), 20, &r);
+    EXPECT_TRUE(st.is_ok()) << st.message();
+    return std::make_pair(r, history);
+  };
+  const auto [a, a_history] = fixed_id_reply(q1);
+  EXPECT_EQ(a.request_id, 1000u);
+  EXPECT_EQ(a.probabilities, engine_truth(*engine, q1).probabilities);
+  // The same request again: a copy, answered from the server's last replies.
+  const auto [b, b_history] = fixed_id_reply(q1);
+  EXPECT_EQ(b.probabilities, engine_truth(*engine, q1).probabilities);
+  EXPECT_GE(b_history, 1u);
+  // The same ids, other content: computed, not mistaken for a copy.
+  const auto [c, c_history] = fixed_id_reply(q2);
+  EXPECT_EQ(c.request_id, 1000u);
+  EXPECT_EQ(c.probabilities, engine_truth(*engine, q2).probabilities);
+  EXPECT_GE(c_history, 1u);
+  // A random first id, as every Client has by default.
+  o.first_request_id = 0;
+  auto d = testing::connect(o);
+  ASSERT_TRUE(d);
+  ScoreReply r;
+  ASSERT_TRUE(d->score(testing::view(q1), 20, &r).is_ok());
+  EXPECT_NE(r.request_id, 1000u);
+  EXPECT_EQ(r.probabilities, engine_truth(*engine, q1).probabilities);
+  // Computed: a (q1), c (q2), d (q1 under another id); b's was answered from the last replies.
+  ServerMetrics m;
+  for (int i = 0; i < 300; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (d->server_metrics(&m) && m.requests >= 3 && m.duplicates >= 1) break;
+  }
+  EXPECT_EQ(m.requests, 3u);
+  EXPECT_EQ(m.duplicates, 1u);
 }
 
 TEST(ServeDelivery, BadResendIntervalsAndBuffersAreRefused) {

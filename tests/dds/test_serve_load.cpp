@@ -2,9 +2,11 @@
 // server process: every request is answered exactly once, with its own results (each request has
 // its own parameters, so a reply matched to the wrong request would differ from the truth).
 #include <atomic>
+#include <cstdlib>
 #include <deque>
 #include <future>
 #include <map>
+#include <string>
 #include <thread>
 
 #include "serve_test_util.hpp"
@@ -20,9 +22,14 @@ constexpr int kWindow = 4;  // requests in flight per client
 TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
   const auto config = testing::small_config(false);
   const std::string model = testing::write_model("load", config, 12);
-  testing::ServerProcess server(model, kDomain,
-                                {"--workers", "2", "--max-batch", "128", "--max-delay-ms", "1"},
-                                "load_server");
+  // PIVOT_SERVE_TEST_BEST_EFFORT=1 runs the same load over best-effort readers on both sides
+  // (TransportOptions::reliable = false), for investigating docs/serve.md's Delivery note.
+  const bool best_effort = std::getenv("PIVOT_SERVE_TEST_BEST_EFFORT") != nullptr &&
+                           std::string(std::getenv("PIVOT_SERVE_TEST_BEST_EFFORT")) == "1";
+  std::vector<std::string> server_args = {"--workers",      "2", "--max-batch", "128",
+                                          "--max-delay-ms", "1"};
+  if (best_effort) server_args.push_back("--best-effort");
+  testing::ServerProcess server(model, kDomain, server_args, "load_server");
   // A few shared scenes (so requests batch together), parameters of mixed sizes per request.
   std::vector<SceneQuery> scenes;
   for (int s = 0; s < 3; ++s) scenes.push_back(random_scene(config, 0, 40 + s));
@@ -49,7 +56,10 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
   std::atomic<int> connected{0};
   for (int c = 0; c < kClients; ++c) {
     threads.emplace_back([&, c] {
-      auto client = testing::connect(kDomain);
+      ClientOptions o;
+      o.transport = testing::loopback(kDomain);
+      o.transport.reliable = !best_effort;
+      auto client = testing::connect(o);
       ++connected;
       while (connected.load() < kClients) std::this_thread::sleep_for(std::chrono::milliseconds(5));
       std::this_thread::sleep_for(std::chrono::seconds(1));
@@ -65,7 +75,13 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
         g.probabilities = std::move(o.reply.probabilities);
         got[static_cast<std::size_t>(c)].push_back(std::move(g));
       };
-      for (int i = 0; i < kRequestsPerClient; ++i) {
+      // A client stops sending after its first failed call (a dead server would otherwise cost
+      // every remaining call its 30 s timeout), and collects those in flight.
+      auto all_ok = [&] {
+        return got[static_cast<std::size_t>(c)].empty() ||
+               got[static_cast<std::size_t>(c)].back().ok;
+      };
+      for (int i = 0; i < kRequestsPerClient && all_ok(); ++i) {
         const SceneQuery q = request_query(c, i);
         flying.push_back(client->score_async(testing::view(q), 30));
         if (static_cast<int>(flying.size()) >= kWindow) drain_one();
@@ -84,22 +100,24 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
   int failed = 0;
   for (int c = 0; c < kClients; ++c) {
     const auto& g = got[static_cast<std::size_t>(c)];
-    ASSERT_EQ(static_cast<int>(g.size()), kRequestsPerClient) << "client " << c;
+    EXPECT_EQ(static_cast<int>(g.size()), kRequestsPerClient)
+        << "client " << c << " stopped after a failed call";
+    if (static_cast<int>(g.size()) != kRequestsPerClient) ++failed;
     // A request unanswered for resend_after_s is sent again; the server drops a copy of one it
-    // still holds, and answers one that came after its reply: at most one stray per copy.
+    // still holds, and answers one that came after its reply again: at most one stray per copy.
     EXPECT_LE(strays[static_cast<std::size_t>(c)], resent[static_cast<std::size_t>(c)])
         << "client " << c << " got duplicates";
     // The reply filter keeps the other 7 clients' replies away from this one.
     EXPECT_EQ(foreign[static_cast<std::size_t>(c)], 0u) << "client " << c;
-    for (int i = 0; i < kRequestsPerClient; ++i) {
+    for (int i = 0; i < static_cast<int>(g.size()); ++i) {
       const Got& r = g[static_cast<std::size_t>(i)];
       EXPECT_TRUE(r.ok) << "client " << c << " request " << i << ": " << r.error;
       if (!r.ok) {
         ++failed;
         continue;
       }
-      // The client numbers its requests 1, 2, … in order; futures resolve in that order here.
-      EXPECT_EQ(r.request_id, static_cast<std::uint64_t>(i + 1));
+      // The client numbers its requests up from a random first id; futures resolve in order.
+      EXPECT_EQ(r.request_id, g[0].request_id + static_cast<std::uint64_t>(i));
       EXPECT_EQ(r.probabilities, testing::engine_truth(*engine, request_query(c, i)).probabilities)
           << "client " << c << " request " << i;
     }

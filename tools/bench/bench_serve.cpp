@@ -304,6 +304,9 @@ int main(int argc, char** argv) {
       co.transport.kind = kind;
       co.transport.reliable = kinds[r].reliable;
       co.poll_us = polls[p];
+      // The echo service computes every copy it gets (it keeps no held set), so a copy sent
+      // while a request queues behind others' would add to the queue: its clients do not resend.
+      if (kinds[r].echo) co.resend_after_s = co.max_resend_interval_s = 60;
       std::unique_ptr<pd::Client> client;
       if (auto st = pd::Client::create(co, &client); !st.is_ok())
         return std::fprintf(stderr, "bench_serve: %s\n", st.message().c_str()), 1;

@@ -16,6 +16,23 @@ std::uint64_t scene_hash(const std::vector<float>& object_xyz, const std::vector
   return h;
 }
 
+std::uint64_t content_hash(std::uint64_t scene_hash, std::uint32_t param_dim,
+                           const std::vector<float>& params) {
+  constexpr std::uint64_t kPrime = 1099511628211ull;
+  std::uint64_t h = (scene_hash ^ param_dim) * kPrime;
+  const auto* bytes = reinterpret_cast<const unsigned char*>(params.data());
+  const std::size_t n = params.size() * sizeof(float);
+  std::size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    std::uint64_t w = 0;
+    std::memcpy(&w, bytes + i, 8);
+    h = (h ^ w) * kPrime;
+    h ^= h >> 29;
+  }
+  for (; i < n; ++i) h = (h ^ bytes[i]) * kPrime;
+  return (h ^ n) * kPrime;
+}
+
 bool same_scene(const Job& a, const Job& b) {
   return a.scene_hash == b.scene_hash && a.object_xyz == b.object_xyz && a.env_xyz == b.env_xyz;
 }

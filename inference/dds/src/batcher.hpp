@@ -22,11 +22,17 @@ struct Job {
   int n = 0;                     ///< parameter vectors
   std::int64_t deadline_ns = 0;  ///< CLOCK_REALTIME, 0 = none
   SteadyTime received;
-  std::uint64_t scene_hash = 0;  ///< of object_xyz and env_xyz bytes
+  std::uint64_t scene_hash = 0;    ///< of object_xyz and env_xyz bytes
+  std::uint64_t content_hash = 0;  ///< of the scene hash, param_dim and params
 };
 
 /// FNV-1a over both clouds' bytes.
 std::uint64_t scene_hash(const std::vector<float>& object_xyz, const std::vector<float>& env_xyz);
+/// A request's whole content: its scene hash, param_dim and the params' bytes (64-bit words:
+/// cheap beside the compute, 2 µs for 256 parameter vectors). Tells a copy of a request from
+/// another one that reuses its request id.
+std::uint64_t content_hash(std::uint64_t scene_hash, std::uint32_t param_dim,
+                           const std::vector<float>& params);
 /// Same scene: equal hash and equal bytes.
 bool same_scene(const Job& a, const Job& b);
 

@@ -18,6 +18,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <map>
 #include <mutex>
+#include <random>
 #include <thread>
 
 #include "participant.hpp"
@@ -305,6 +306,13 @@ logs::Status Client::create(const ClientOptions& o, std::unique_ptr<Client>* out
   c->impl_ = std::make_unique<Impl>();
   Impl& s = *c->impl_;
   s.options = o;
+  if (o.first_request_id != 0) {
+    s.next_id = o.first_request_id;
+  } else {
+    std::random_device rd;
+    const std::uint64_t r = (static_cast<std::uint64_t>(rd()) << 32) ^ rd();
+    s.next_id = (r & ((std::uint64_t{1} << 62) - 1)) | 1;
+  }
   s.max_resend_every = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(std::max(o.max_resend_interval_s, o.resend_after_s)));
   if (s.options.client_id.empty())

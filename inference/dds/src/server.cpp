@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <condition_variable>
+#include <deque>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -15,6 +16,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <unordered_map>
 #include <unordered_set>
 #include <vector>
 
@@ -90,15 +92,41 @@ struct Server::Impl : public fdds::DataReaderListener {
   pivot_dds::ScoreReply listener_reply;
 
   // Requests queued or computing, by held_key: a copy of one of them (a client sending an
-  // unanswered request again) is dropped instead of computed twice.
+  // unanswered request again) is dropped instead of computed twice. The replies of the last
+  // kAnsweredReplies requests answered (at most kAnsweredFloats floats together) are kept too: a
+  // copy of one of those (its reply lost, or the copy sent before the reply arrived) is answered
+  // again from here. Under held_mutex, both: a request goes from held to answered in one step, so
+  // a copy finds it in one or the other.
+  static constexpr std::size_t kAnsweredReplies = 1024, kAnsweredFloats = std::size_t{4} << 20;
   std::mutex held_mutex;
   std::unordered_set<std::string> held;
-  static std::string held_key(const std::string& client_id, std::uint64_t request_id) {
-    return std::to_string(request_id) + '/' + client_id;
+  std::deque<std::pair<std::string, pivot_dds::ScoreReply>> answered;  // oldest first
+  std::unordered_map<std::string, const pivot_dds::ScoreReply*> answered_by_key;
+  std::size_t answered_floats = 0;
+  // A copy has the same request id, client id and content; a request that reuses the ids with
+  // other content (a restarted client numbering from the same id) is not one.
+  static std::string held_key(const std::string& client_id, std::uint64_t request_id,
+                              std::uint64_t content_hash) {
+    return std::to_string(request_id) + '/' + std::to_string(content_hash) + '/' + client_id;
   }
-  void release(const Job& j) {
+  // No longer held; its reply, when given, kept for copies.
+  void release(const Job& j, const pivot_dds::ScoreReply* reply = nullptr) {
+    std::string key = held_key(j.client_id, j.request_id, j.content_hash);
     std::lock_guard lock(held_mutex);
-    held.erase(held_key(j.client_id, j.request_id));
+    held.erase(key);
+    if (reply == nullptr) return;
+    auto floats = [](const pivot_dds::ScoreReply& r) {
+      return r.probabilities().size() + r.dynamics().size();
+    };
+    answered_floats += floats(*reply);
+    answered.emplace_back(key, *reply);
+    answered_by_key[std::move(key)] = &answered.back().second;
+    while (answered.size() > kAnsweredReplies ||
+           (answered_floats > kAnsweredFloats && answered.size() > 1)) {
+      answered_floats -= floats(answered.front().second);
+      answered_by_key.erase(answered.front().first);
+      answered.pop_front();
+    }
   }
 
   ~Impl() override = default;
@@ -250,18 +278,37 @@ void Server::Impl::on_data_available(fdds::DataReader* reader) {
                  "the server is shutting down", &listener_reply);
       continue;
     }
+    // A copy of a request held (dropped) or answered lately (answered again, not computed).
+    const std::uint64_t scene = internal::scene_hash(r.object_xyz(), r.env_xyz());
+    const std::uint64_t content = internal::content_hash(scene, r.param_dim(), r.params());
+    const std::string key = held_key(r.client_id(), r.request_id(), content);
+    bool copy = false, again = false;
+    {
+      std::lock_guard lock(held_mutex);
+      copy = held.count(key) > 0;
+      if (!copy) {
+        auto it = answered_by_key.find(key);
+        if (it != answered_by_key.end()) {
+          copy = again = true;
+          listener_reply = *it->second;
+        }
+      }
+    }
+    if (copy) {
+      if (again) (void)reply_writer->write(&listener_reply);
+      std::lock_guard stats(stats_mutex);
+      ++totals.duplicates;
+      continue;
+    }
     ReplyStatus code = ReplyStatus::kOk;
     if (logs::Status st = validate(r, &code); !st.is_ok()) {
       send_error(r.client_id(), r.request_id(), code, st.message(), &listener_reply);
       continue;
     }
     {
+      // Only this thread makes a request held, so it is not held yet.
       std::lock_guard lock(held_mutex);
-      if (!held.insert(held_key(r.client_id(), r.request_id())).second) {
-        std::lock_guard stats(stats_mutex);
-        ++totals.duplicates;
-        continue;
-      }
+      held.insert(key);
     }
     Job job;
     job.request_id = r.request_id();
@@ -272,7 +319,8 @@ void Server::Impl::on_data_available(fdds::DataReader* reader) {
     job.params = std::move(r.params());
     job.deadline_ns = r.deadline_ns();
     job.received = received;
-    job.scene_hash = internal::scene_hash(job.object_xyz, job.env_xyz);
+    job.scene_hash = scene;
+    job.content_hash = content;
     batcher->push(std::move(job));
   }
 }
@@ -359,7 +407,7 @@ void Server::Impl::run_group(inference::Engine& engine, const std::vector<Job*>&
     s->queue_ns(queue_ns);
     s->compute_ns(compute_ns);
     (void)reply_writer->write(s);
-    release(*j);
+    release(*j, s);
     record(static_cast<double>(queue_ns) / 1e6, static_cast<double>(compute_ns) / 1e6, false, j->n);
     at += j->n;
   }

@@ -39,6 +39,13 @@ struct ClientOptions {
   /// below resend_after_s means resend_after_s): a request whose copies were lost for a while (a
   /// server stopped, a link down) reaches the server at most this long after it can hear again.
   double max_resend_interval_s = 1.0;
+  /// The id of this client's first request; the next ones count up from it. 0 = drawn at random
+  /// for each Client (below 2^62), so that a client restarted with the same client_id is not
+  /// answered with replies meant for the one before it (the server's transient-local reply
+  /// history offers a new reader the last replies with its client id, and the server answers a
+  /// copy of a request it answered lately from its last replies). Set it only where ids must be
+  /// the same from run to run and client ids are never reused.
+  std::uint64_t first_request_id = 0;
 };
 
 /// One request: spans must stay valid until score/score_async returns (they are copied into the

@@ -87,8 +87,9 @@ struct ServerMetrics {
   double mean_batch_requests = 0, mean_batch_parameters = 0;
   double queue_p50_ms = 0, queue_p99_ms = 0, compute_p50_ms = 0, compute_p99_ms = 0;
   double requests_per_s = 0, parameters_per_s = 0;
-  /// Requests dropped as copies of one the server still held (queued or computing): a client
-  /// sending an unanswered request again (ClientOptions::resend_after_s).
+  /// Copies of a request (a client sending an unanswered request again,
+  /// ClientOptions::resend_after_s) that were not computed: dropped while the server held the
+  /// request (queued or computing), or answered again from its last 1,024 replies.
   std::uint64_t duplicates = 0;
 };
 
