@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -113,6 +114,15 @@ class ServerProcess {
   std::string log_;
   pid_t pid_ = -1;
 };
+
+// "exited with status N" or "was killed by signal N (name)", for a waitpid status.
+inline std::string describe_wait_status(int status) {
+  if (WIFEXITED(status)) return "exited with status " + std::to_string(WEXITSTATUS(status));
+  if (WIFSIGNALED(status))
+    return "was killed by signal " + std::to_string(WTERMSIG(status)) + " (" +
+           strsignal(WTERMSIG(status)) + ")";
+  return "ended with wait status " + std::to_string(status);
+}
 
 // What the in-process engine gives for a scene and its parameters (probabilities, dynamics).
 struct Truth {

@@ -124,7 +124,9 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
   }
   server.kill(SIGTERM);
   const int status = server.wait();
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << server.log();
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << "the server " << testing::describe_wait_status(status) << "; its log:\n"
+      << server.log();
   if (failed > 0) {
     for (int c = 0; c < kClients; ++c)
       std::printf("client %d: %llu requests sent again, %llu strays\n", c,

@@ -2,7 +2,10 @@
 // then continued: the other side has dropped it, and the two must find each other again and
 // carry on; a request made while the server could not hear is sent again, at most
 // max_resend_interval_s apart.
+#include <atomic>
 #include <chrono>
+#include <deque>
+#include <future>
 #include <thread>
 
 #include "serve_test_util.hpp"
@@ -13,6 +16,7 @@ namespace {
 constexpr int kServerStopDomain = 73;
 constexpr int kClientStopDomain = 74;
 constexpr int kResendDomain = 75;
+constexpr int kChurnDomain = 77;
 // Longer than the 2 s lease (TransportOptions::lease_duration_s) that each side grants the other.
 constexpr auto kStop = std::chrono::milliseconds(3000);
 
@@ -138,6 +142,60 @@ TEST(ServeStall, ResendIntervalIsCapped) {
   EXPECT_LE(during, 21u);
   // The copies the server received once continued were dropped or answered as strays.
   EXPECT_LE(client->stray_replies(), client->resent_requests());
+}
+
+// Clients leaving (their reply readers unmatching) while the server writes replies to others.
+// Fast DDS 2.9 removes a leaving reader's writer-side filter without the writer's lock; a reply
+// written at that moment evaluated freed filters, and the server died of SIGSEGV in 2 of about
+// 260 best-effort load tests (server.cpp, kMaxWriterFilters). This test makes that moment often
+// but hits the race itself rarely; it checks that the others are answered throughout and that
+// the server shuts down cleanly.
+TEST(ServeStall, ClientsComingAndGoingWhileOthersAreAnswered) {
+  const auto config = testing::small_config(false);
+  const std::string model = testing::write_model("stall_churn", config, 16);
+  auto engine = testing::make_engine(model, 64);
+  const SceneQuery q = random_scene(config, 1, 80);
+  const auto truth = testing::engine_truth(*engine, q);
+  testing::ServerProcess server(model, kChurnDomain, {"--workers", "2"}, "stall_churn_server");
+  std::atomic<bool> done{false};
+  std::atomic<int> failed{0}, calls{0};
+  std::vector<std::thread> loaders;
+  // Each loader keeps 8 calls in flight, so that replies are being written most of the time.
+  for (int l = 0; l < 3; ++l)
+    loaders.emplace_back([&] {
+      auto c = testing::connect(kChurnDomain);
+      if (!c) return (void)++failed;
+      std::deque<std::future<ScoreOutcome>> flying;
+      while (!done.load() || !flying.empty()) {
+        if (!done.load() && flying.size() < 8) {
+          flying.push_back(c->score_async(testing::view(q), 10));
+          continue;
+        }
+        ScoreOutcome o = flying.front().get();
+        flying.pop_front();
+        if (!o.status.is_ok() || o.reply.probabilities != truth.probabilities) ++failed;
+        ++calls;
+      }
+    });
+  // Clients that connect, make one call and leave, one after the other.
+  int churned = 0;
+  bool churn_ok = true;
+  for (; churned < 40 && churn_ok && failed.load() == 0; ++churned) {
+    auto c = testing::connect(kChurnDomain);
+    ScoreReply r;
+    churn_ok = c && c->score(testing::view(q), 10, &r).is_ok();
+  }
+  done = true;
+  for (auto& t : loaders) t.join();
+  EXPECT_TRUE(churn_ok) << "client " << churned << " of those coming and going failed";
+  EXPECT_EQ(failed.load(), 0) << server.log();
+  EXPECT_GT(calls.load(), 100);
+  server.kill(SIGTERM);
+  const int status = server.wait();
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+      << "the server " << testing::describe_wait_status(status) << " after " << churned
+      << " clients came and went; its log:\n"
+      << server.log();
 }
 
 }  // namespace

@@ -8,14 +8,16 @@
 //
 //   bench_serve [--batches 1,16,256,1024] [--clients 1,2,4,8] [--seconds 1] [--workers 2]
 //               [--max-delay-ms 0] [--domain 97] [--transport loopback|shm|udp] [--rounds 5]
-//               [--poll-us 0[,10000]] [--reliability reliable[,best-effort]]
+//               [--poll-us 0[,10000]] [--reliability reliable[,best-effort][,mixed]]
 //               [--servers pivot[,echo]]
 //
 // Each batch size is measured in --rounds rounds; a round runs the in-process engine, then each
 // client count, for seconds / rounds each, so that "over local" compares medians taken side by
 // side over the same stretch of machine load. Several --poll-us values (ClientOptions::poll_us)
 // each get their own clients and rows, measured in the same rounds; so do several --reliability
-// values (TransportOptions::reliable), each with a server of its own on the next domain.
+// values (TransportOptions::reliable), each with a server of its own on the next domain:
+// reliable (both sides' readers), best-effort (neither), mixed (the server's request reader
+// reliable, the clients' reply readers best effort).
 // `--servers pivot,echo` adds, per reliability, an echo service (run_echo below) measured in the
 // same rounds: the floor of Fast DDS itself, with a reply delayed by the in-process engine's p50.
 #include <fcntl.h>
@@ -140,7 +142,7 @@ struct EchoListener : fdds::DataReaderListener {
   auto* sub = participant->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   auto reply_qos = in::stream_writer_qos(256);  // as server.cpp's reply writer
   reply_qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  reply_qos.writer_resource_limits().reader_filters_allocation.maximum = 128;
+  reply_qos.writer_resource_limits().reader_filters_allocation.maximum = 0;  // server.cpp: none
   EchoListener listener;
   listener.writer = pub->create_datawriter(topics.reply, reply_qos);
   // Clients wait for the request reader and the reply writer only: no health or metrics here.
@@ -163,7 +165,12 @@ int main(int argc, char** argv) {
   int workers = 2, domain = 97, rounds = 5;
   std::string transport = "loopback";
   std::vector<double> polls = {0};
-  std::vector<bool> reliabilities = {true};
+  // Whose readers are reliable: both (reliable), neither (best-effort), or the server's request
+  // reader only (mixed: reliable requests, best-effort replies).
+  struct Reliability {
+    bool server, client;
+  };
+  std::vector<Reliability> reliabilities = {{true, true}};
   std::vector<bool> echoes = {false};  // --servers pivot[,echo]
   for (int i = 1; i + 1 < argc; i += 2) try {
       const std::string a = argv[i], v = argv[i + 1];
@@ -187,9 +194,11 @@ int main(int argc, char** argv) {
         reliabilities.clear();
         std::stringstream ss(v);
         for (std::string item; std::getline(ss, item, ',');) {
-          if (item != "best-effort" && item != "reliable")
-            return std::fprintf(stderr, "bench_serve: --reliability: best-effort or reliable\n"), 2;
-          reliabilities.push_back(item == "reliable");
+          if (item != "best-effort" && item != "reliable" && item != "mixed")
+            return std::fprintf(stderr,
+                                "bench_serve: --reliability: best-effort, reliable or mixed\n"),
+                   2;
+          reliabilities.push_back({item != "best-effort", item == "reliable"});
         }
       } else if (a == "--servers") {
         echoes.clear();
@@ -251,11 +260,11 @@ int main(int argc, char** argv) {
   // domain + 1, …
   struct ServerKind {
     bool echo;
-    bool reliable;
+    Reliability reliable;
   };
   std::vector<ServerKind> kinds;
   for (bool e : echoes)
-    for (bool r : reliabilities) kinds.push_back({e, r});
+    for (const Reliability& r : reliabilities) kinds.push_back({e, r});
   const pid_t parent = getpid();
   std::vector<pid_t> servers;
   for (std::size_t r = 0; r < kinds.size(); ++r) {
@@ -272,13 +281,13 @@ int main(int argc, char** argv) {
         pd::TransportOptions t;
         t.domain = domain + static_cast<int>(r);
         t.kind = kind;
-        t.reliable = kinds[r].reliable;
+        t.reliable = kinds[r].reliable.server;
         run_echo(t);
       }
       const std::string d = std::to_string(domain + static_cast<int>(r)),
                         w = std::to_string(workers), md = std::to_string(max_delay_ms);
       const char* best_effort_flag =
-          kinds[r].reliable ? static_cast<char*>(nullptr) : "--best-effort";
+          kinds[r].reliable.server ? static_cast<char*>(nullptr) : "--best-effort";
       execl(PIVOT_DDS_BINARY, PIVOT_DDS_BINARY, "serve", model_path.c_str(), "--domain", d.c_str(),
             "--transport", transport.c_str(), "--workers", w.c_str(), "--max-batch", "1024",
             "--max-delay-ms", md.c_str(), "--max-request-params", "4096", best_effort_flag,
@@ -302,7 +311,7 @@ int main(int argc, char** argv) {
       pd::ClientOptions co;
       co.transport.domain = domain + static_cast<int>(r);
       co.transport.kind = kind;
-      co.transport.reliable = kinds[r].reliable;
+      co.transport.reliable = kinds[r].reliable.client;
       co.poll_us = polls[p];
       // The echo service computes every copy it gets (it keeps no held set), so a copy sent
       // while a request queues behind others' would add to the queue: its clients do not resend.
@@ -397,9 +406,11 @@ int main(int argc, char** argv) {
       std::printf(
           "%6d %7d %5s %8s %7.0f | %9.3f %9.3f | %9.0f %11.0f | %+9.3f | %7.3f %7.3f %9.3f\n",
           batches[b], variants[i].clients, sk.echo ? "echo" : "pivot",
-          sk.reliable ? "reliable" : "b-effort", polls[set % polls.size()], pct(all, 0.5),
-          pct(all, 0.99), reqs_per_s, params_per_s, pct(all, 0.5) - local_p50, pct(queue, 0.5),
-          pct(compute, 0.5), pct(transport, 0.5));
+          sk.reliable.client   ? "reliable"
+          : sk.reliable.server ? "mixed"
+                               : "b-effort",
+          polls[set % polls.size()], pct(all, 0.5), pct(all, 0.99), reqs_per_s, params_per_s,
+          pct(all, 0.5) - local_p50, pct(queue, 0.5), pct(compute, 0.5), pct(transport, 0.5));
     }
     std::fflush(stdout);
   }

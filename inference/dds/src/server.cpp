@@ -44,8 +44,13 @@ double percentile(std::vector<double> v, double q) {
   return v[k];
 }
 
-// Clients whose reply filter the reply writer evaluates itself.
-constexpr std::uint32_t kMaxWriterFilters = 128;
+// Clients whose reply filter the reply writer evaluates itself: none. Fast DDS 2.9 removes a
+// leaving reader's writer-side filter without taking the writer's lock, so a reply written while
+// a client left could evaluate a freed filter: the server crashed (SIGSEGV in
+// ReaderFilterCollection::update_filter_info) or its discovery hung, in about one load test in a
+// hundred and within a few runs of test_serve_stall's clients coming and going. Later Fast DDS
+// versions take the lock there. Each client's reader applies the filter instead (docs/serve.md).
+constexpr std::uint32_t kMaxWriterFilters = 0;
 
 // The first non-finite value of v, or -1.
 long first_non_finite(const std::vector<float>& v) {
@@ -534,8 +539,7 @@ logs::Status Server::create(std::shared_ptr<const inference::Model> model, const
   // holds for reliable readers; a best-effort client sends such a request again.
   auto reply_qos = internal::stream_writer_qos(256);
   reply_qos.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  // Clients' readers filter on their client id; the writer applies up to this many filters
-  // itself, so each reply goes to its client only (beyond it, readers filter what they get).
+  // Clients' readers filter on their client id; the writer does not (kMaxWriterFilters).
   reply_qos.writer_resource_limits().reader_filters_allocation.maximum = kMaxWriterFilters;
   s.reply_writer = pub->create_datawriter(topics.reply, reply_qos);
   s.health_writer = pub->create_datawriter(topics.health, internal::latched_writer_qos());

@@ -57,9 +57,10 @@ logs::Status validate_transport(const TransportOptions& o) {
     return logs::Status::error("domain " + std::to_string(o.domain) + " is outside 0..232");
   // Fast DDS refuses UDP buffers smaller than its largest datagram (65,500 bytes).
   if (o.socket_buffer_bytes < 65500)
-    return logs::Status::error("socket_buffer_bytes must be at least 65500 (the largest UDP "
-                               "datagram), not " +
-                               std::to_string(o.socket_buffer_bytes));
+    return logs::Status::error(
+        "socket_buffer_bytes must be at least 65500 (the largest UDP "
+        "datagram), not " +
+        std::to_string(o.socket_buffer_bytes));
   if (o.shm_segment_bytes <= 0) return logs::Status::error("shm_segment_bytes must be > 0");
   if (!(o.announcement_period_s > 0) || !(o.lease_duration_s > o.announcement_period_s))
     return logs::Status::error(
@@ -247,8 +248,8 @@ namespace {
 // client id straight from the serialized sample, where ScoreReply's layout puts it: after the
 // 4-byte encapsulation header, request_id (8 bytes at offset 0), then client_id as a 4-byte
 // length (with the terminating NUL) and its characters at offset 8. That holds for plain CDR
-// and XCDR2 alike, either byte order. The server registers the class too, so its reply writer
-// evaluates each reader's filter before sending (Fast DDS's writer-side filtering). Fast DDS's
+// and XCDR2 alike, either byte order. The server registers the class too, but does not filter on
+// its writer's side (server.cpp, kMaxWriterFilters: a Fast DDS 2.9 race). Fast DDS's
 // DDS-SQL filter would select the same replies but deserialises every sample into dynamic data
 // first: it made a 256-probability round trip 9-12 ms slower with 8 clients (2026-12-13).
 constexpr const char* kClientIdFilterClass = "PIVOT_CLIENT_ID";

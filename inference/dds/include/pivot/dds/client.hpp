@@ -115,7 +115,7 @@ class Client {
   /// were unanswered after resend_after_s (and each doubling after it).
   [[nodiscard]] std::uint64_t resent_requests() const;
   /// Replies to other clients that reached this one. The reply reader filters on the client id
-  /// (the server applies the filter before sending), so this stays 0 unless a server or another
+  /// (Fast DDS applies it as replies arrive), so this stays 0 unless a server or another
   /// DDS implementation ignores the filter; such replies are dropped.
   [[nodiscard]] std::uint64_t foreign_replies() const;
 
