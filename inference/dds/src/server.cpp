@@ -47,9 +47,9 @@ double percentile(std::vector<double> v, double q) {
 // Clients whose reply filter the reply writer evaluates itself: none. Fast DDS 2.9 removes a
 // leaving reader's writer-side filter without taking the writer's lock, so a reply written while
 // a client left could evaluate a freed filter: the server crashed (SIGSEGV in
-// ReaderFilterCollection::update_filter_info) or its discovery hung, in about one load test in a
-// hundred and within a few runs of test_serve_stall's clients coming and going. Later Fast DDS
-// versions take the lock there. Each client's reader applies the filter instead (docs/serve.md).
+// ReaderFilterCollection::update_filter_info) in 2 of about 260 best-effort load tests run beside
+// the rest of the suite. Later Fast DDS versions take the lock there. Each client's reader
+// applies the filter instead (docs/serve.md).
 constexpr std::uint32_t kMaxWriterFilters = 0;
 
 // The first non-finite value of v, or -1.
