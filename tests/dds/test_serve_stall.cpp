@@ -20,40 +20,49 @@ constexpr int kChurnDomain = 77;
 // Longer than the 2 s lease (TransportOptions::lease_duration_s) that each side grants the other.
 constexpr auto kStop = std::chrono::milliseconds(3000);
 
-TEST(ServeStall, ServerStoppedLongerThanItsLeaseAnswersOnceContinued) {
+// A model on disk, a scene of `params` parameter vectors, and the in-process engine's results.
+struct Served {
+  std::string model;
+  SceneQuery q;
+  testing::Truth truth;
+};
+Served served(const std::string& name, std::uint64_t model_seed, int params,
+              std::uint64_t scene_seed) {
   const auto config = testing::small_config(false);
-  const std::string model = testing::write_model("stall_server", config, 13);
-  auto engine = testing::make_engine(model, 64);
-  const SceneQuery q = random_scene(config, 20, 77);
-  const auto truth = testing::engine_truth(*engine, q);
-  testing::ServerProcess server(model, kServerStopDomain, {}, "stall_server");
+  Served s;
+  s.model = testing::write_model(name, config, model_seed);
+  auto engine = testing::make_engine(s.model, 64);
+  s.q = random_scene(config, params, scene_seed);
+  s.truth = testing::engine_truth(*engine, s.q);
+  return s;
+}
+
+TEST(ServeStall, ServerStoppedLongerThanItsLeaseAnswersOnceContinued) {
+  const Served s = served("stall_server", 13, 20, 77);
+  testing::ServerProcess server(s.model, kServerStopDomain, {}, "stall_server");
   auto client = testing::connect(kServerStopDomain);
   ASSERT_TRUE(client);
   ScoreReply r;
-  ASSERT_TRUE(client->score(testing::view(q), 10, &r).is_ok());
+  ASSERT_TRUE(client->score(testing::view(s.q), 10, &r).is_ok());
   server.kill(SIGSTOP);
   // Made while the server is stopped; the client drops the server when its lease runs out.
-  auto waiting = client->score_async(testing::view(q), 20);
+  auto waiting = client->score_async(testing::view(s.q), 20);
   std::this_thread::sleep_for(kStop);
   server.kill(SIGCONT);
   ScoreOutcome o = waiting.get();
   ASSERT_TRUE(o.status.is_ok()) << o.status.message() << "\n" << server.log();
-  EXPECT_EQ(o.reply.probabilities, truth.probabilities);
+  EXPECT_EQ(o.reply.probabilities, s.truth.probabilities);
   for (int i = 0; i < 20; ++i) {
-    const logs::Status st = client->score(testing::view(q), 10, &r);
+    const logs::Status st = client->score(testing::view(s.q), 10, &r);
     ASSERT_TRUE(st.is_ok()) << "call " << i << ": " << st.message() << "\n" << server.log();
-    EXPECT_EQ(r.probabilities, truth.probabilities);
+    EXPECT_EQ(r.probabilities, s.truth.probabilities);
   }
 }
 
 // The client in a child process (forked before any DDS participant exists), stopped by the test.
 TEST(ServeStall, ClientStoppedLongerThanItsLeaseCarriesOn) {
-  const auto config = testing::small_config(false);
-  const std::string model = testing::write_model("stall_client", config, 14);
-  auto engine = testing::make_engine(model, 64);
-  const SceneQuery q = random_scene(config, 20, 78);
-  const auto truth = testing::engine_truth(*engine, q);
-  testing::ServerProcess server(model, kClientStopDomain, {}, "stall_client_server");
+  const Served s = served("stall_client", 14, 20, 78);
+  testing::ServerProcess server(s.model, kClientStopDomain, {}, "stall_client_server");
   // ready: the child's first call was answered; continued: the test has continued the child.
   int ready[2], continued[2];
   ASSERT_EQ(pipe(ready), 0);
@@ -75,12 +84,12 @@ TEST(ServeStall, ClientStoppedLongerThanItsLeaseCarriesOn) {
     const auto start = std::chrono::steady_clock::now();
     auto until = std::chrono::steady_clock::time_point::max();
     while (std::chrono::steady_clock::now() < until) {
-      const logs::Status st = c->score(testing::view(q), 10, &r);
+      const logs::Status st = c->score(testing::view(s.q), 10, &r);
       if (!st.is_ok()) {
         std::fprintf(stderr, "child: %s\n", st.message().c_str());
         _exit(1);
       }
-      if (r.probabilities != truth.probabilities) _exit(2);
+      if (r.probabilities != s.truth.probabilities) _exit(2);
       if (!told) {
         told = write(ready[1], "x", 1) == 1;
         close(ready[1]);
@@ -113,12 +122,8 @@ TEST(ServeStall, ClientStoppedLongerThanItsLeaseCarriesOn) {
 // While the server is stopped (within its lease, so it stays matched), a request is sent again
 // every max_resend_interval_s, not at ever longer intervals.
 TEST(ServeStall, ResendIntervalIsCapped) {
-  const auto config = testing::small_config(false);
-  const std::string model = testing::write_model("stall_resend", config, 15);
-  auto engine = testing::make_engine(model, 64);
-  const SceneQuery q = random_scene(config, 20, 79);
-  const auto truth = testing::engine_truth(*engine, q);
-  testing::ServerProcess server(model, kResendDomain, {}, "stall_resend_server");
+  const Served s = served("stall_resend", 15, 20, 79);
+  testing::ServerProcess server(s.model, kResendDomain, {}, "stall_resend_server");
   ClientOptions o;
   o.transport = testing::loopback(kResendDomain);
   o.resend_after_s = 0.02;
@@ -126,16 +131,16 @@ TEST(ServeStall, ResendIntervalIsCapped) {
   auto client = testing::connect(o);
   ASSERT_TRUE(client);
   ScoreReply r;
-  ASSERT_TRUE(client->score(testing::view(q), 10, &r).is_ok());
+  ASSERT_TRUE(client->score(testing::view(s.q), 10, &r).is_ok());
   const std::uint64_t before = client->resent_requests();
   server.kill(SIGSTOP);
-  auto waiting = client->score_async(testing::view(q), 20);
+  auto waiting = client->score_async(testing::view(s.q), 20);
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   const std::uint64_t during = client->resent_requests() - before;
   server.kill(SIGCONT);
   ScoreOutcome out = waiting.get();
   ASSERT_TRUE(out.status.is_ok()) << out.status.message() << "\n" << server.log();
-  EXPECT_EQ(out.reply.probabilities, truth.probabilities);
+  EXPECT_EQ(out.reply.probabilities, s.truth.probabilities);
   // Sends at 0.02, 0.06, 0.11, 0.16, … s: 20 in the second (doubling without a cap: 5, the last
   // at 0.62 s). A loaded machine's timer can oversleep; 12 leaves room.
   EXPECT_GE(during, 12u);
@@ -151,12 +156,8 @@ TEST(ServeStall, ResendIntervalIsCapped) {
 // but hits the race itself rarely; it checks that the others are answered throughout and that
 // the server shuts down cleanly.
 TEST(ServeStall, ClientsComingAndGoingWhileOthersAreAnswered) {
-  const auto config = testing::small_config(false);
-  const std::string model = testing::write_model("stall_churn", config, 16);
-  auto engine = testing::make_engine(model, 64);
-  const SceneQuery q = random_scene(config, 1, 80);
-  const auto truth = testing::engine_truth(*engine, q);
-  testing::ServerProcess server(model, kChurnDomain, {"--workers", "2"}, "stall_churn_server");
+  const Served s = served("stall_churn", 16, 1, 80);
+  testing::ServerProcess server(s.model, kChurnDomain, {"--workers", "2"}, "stall_churn_server");
   std::atomic<bool> done{false};
   std::atomic<int> failed{0}, calls{0};
   std::vector<std::thread> loaders;
@@ -168,12 +169,12 @@ TEST(ServeStall, ClientsComingAndGoingWhileOthersAreAnswered) {
       std::deque<std::future<ScoreOutcome>> flying;
       while (!done.load() || !flying.empty()) {
         if (!done.load() && flying.size() < 8) {
-          flying.push_back(c->score_async(testing::view(q), 10));
+          flying.push_back(c->score_async(testing::view(s.q), 10));
           continue;
         }
         ScoreOutcome o = flying.front().get();
         flying.pop_front();
-        if (!o.status.is_ok() || o.reply.probabilities != truth.probabilities) ++failed;
+        if (!o.status.is_ok() || o.reply.probabilities != s.truth.probabilities) ++failed;
         ++calls;
       }
     });
@@ -183,7 +184,7 @@ TEST(ServeStall, ClientsComingAndGoingWhileOthersAreAnswered) {
   for (; churned < 40 && churn_ok && failed.load() == 0; ++churned) {
     auto c = testing::connect(kChurnDomain);
     ScoreReply r;
-    churn_ok = c && c->score(testing::view(q), 10, &r).is_ok();
+    churn_ok = c && c->score(testing::view(s.q), 10, &r).is_ok();
   }
   done = true;
   for (auto& t : loaders) t.join();
