@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -58,6 +59,19 @@ inline TransportOptions loopback(int domain) {
   return t;
 }
 
+// Sends SIGSTOP to child `pid` and waits until all its threads have stopped (waitpid reports a
+// stopped child only then). Returns the milliseconds that took, or -1 if it exited instead.
+inline double stop_and_wait(pid_t pid) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ::kill(pid, SIGSTOP);
+  int status = 0;
+  while (waitpid(pid, &status, WUNTRACED) == pid)
+    if (WIFSTOPPED(status))
+      return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+          .count();
+  return -1;
+}
+
 // `pivot-dds serve` in a child process, its output in a scratch file. Neither copies nor moves;
 // the destructor SIGKILLs a child still running.
 class ServerProcess {
@@ -96,6 +110,13 @@ class ServerProcess {
   ServerProcess& operator=(const ServerProcess&) = delete;
 
   void kill(int sig) const { ::kill(pid_, sig); }
+  // SIGSTOP, returning once every thread of the server has stopped. kill() returns before that:
+  // the kernel hands a process's signal to one of its threads, and the others run on until that
+  // thread is scheduled and stops them all; on a busy machine the server answered a request
+  // sent right after kill() (test_serve_stall failed 1 run in 6 beside the load test). Returns
+  // the milliseconds that took, or -1 if the server exited instead.
+  double stop() const { return stop_and_wait(pid_); }
+  void resume() const { ::kill(pid_, SIGCONT); }
   // Waits for the child; returns its wait status.
   int wait() {
     int status = 0;

@@ -48,21 +48,27 @@ TEST(ServeDelivery, BestEffortAndReliableReadersInterwork) {
   auto engine = testing::make_engine(model, 256);
   const SceneQuery q = random_scene(config, 40, 3);
   {
-    // A reliable server (the default) with a best-effort and a reliable client.
-    testing::ServerProcess server(model, kReliableServerDomain, {}, "delivery_reliable_server");
+    // A reliable server (--reliable) with a best-effort and a reliable client.
+    testing::ServerProcess server(model, kReliableServerDomain, {"--reliable"},
+                                  "delivery_reliable_server");
     auto best_effort = testing::connect(options(kReliableServerDomain, false));
     auto reliable = testing::connect(options(kReliableServerDomain, true));
     ASSERT_TRUE(best_effort && reliable) << server.log();
+    EXPECT_NE(server.log().find("(reliable requests)"), std::string::npos) << server.log();
     expect_engine_reply(*best_effort, *engine, q, "best-effort client, reliable server");
     expect_engine_reply(*reliable, *engine, q, "reliable client, reliable server");
   }
   {
-    // A best-effort server with a reliable client.
-    testing::ServerProcess server(model, kBestEffortServerDomain, {"--best-effort"},
-                                  "delivery_best_effort_server");
+    // A server with the default reader (best effort) with a reliable client and a default one.
+    testing::ServerProcess server(model, kBestEffortServerDomain, {}, "delivery_default_server");
+    ClientOptions defaults;
+    defaults.transport = testing::loopback(kBestEffortServerDomain);
     auto reliable = testing::connect(options(kBestEffortServerDomain, true));
-    ASSERT_TRUE(reliable) << server.log();
+    auto default_client = testing::connect(defaults);
+    ASSERT_TRUE(reliable && default_client) << server.log();
+    EXPECT_NE(server.log().find("(best-effort requests)"), std::string::npos) << server.log();
     expect_engine_reply(*reliable, *engine, q, "reliable client, best-effort server");
+    expect_engine_reply(*default_client, *engine, q, "default client, best-effort server");
   }
 }
 

@@ -1,8 +1,9 @@
 // 8 concurrent clients (each its own DDS participant) × many requests of mixed sizes against one
 // server process: every request is answered exactly once, with its own results (each request has
-// its own parameters, so a reply matched to the wrong request would differ from the truth).
+// its own parameters, so a reply matched to the wrong request would differ from the truth). Over
+// the default best-effort readers, where pivot's resending recovers what is lost, and over
+// DDS-reliable readers (--reliable).
 #include <atomic>
-#include <cstdlib>
 #include <deque>
 #include <future>
 #include <map>
@@ -14,22 +15,21 @@
 namespace pivot::dds {
 namespace {
 
-constexpr int kDomain = 62;
+constexpr int kBestEffortDomain = 62;
+constexpr int kReliableDomain = 78;
 constexpr int kClients = 8;
 constexpr int kRequestsPerClient = 1000;
 constexpr int kWindow = 4;  // requests in flight per client
 
-TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
+// `reliable`: DDS-reliable readers on both sides (TransportOptions::reliable), else the default.
+void run_load(int domain, bool reliable) {
   const auto config = testing::small_config(false);
-  const std::string model = testing::write_model("load", config, 12);
-  // PIVOT_SERVE_TEST_BEST_EFFORT=1 runs the same load over best-effort readers on both sides
-  // (TransportOptions::reliable = false), for investigating docs/serve.md's Delivery note.
-  const bool best_effort = std::getenv("PIVOT_SERVE_TEST_BEST_EFFORT") != nullptr &&
-                           std::string(std::getenv("PIVOT_SERVE_TEST_BEST_EFFORT")) == "1";
+  const std::string name = reliable ? "load_reliable" : "load";
+  const std::string model = testing::write_model(name, config, 12);
   std::vector<std::string> server_args = {"--workers",      "2", "--max-batch", "128",
                                           "--max-delay-ms", "1"};
-  if (best_effort) server_args.push_back("--best-effort");
-  testing::ServerProcess server(model, kDomain, server_args, "load_server");
+  if (reliable) server_args.push_back("--reliable");
+  testing::ServerProcess server(model, domain, server_args, name + "_server");
   // A few shared scenes (so requests batch together), parameters of mixed sizes per request.
   std::vector<SceneQuery> scenes;
   for (int s = 0; s < 3; ++s) scenes.push_back(random_scene(config, 0, 40 + s));
@@ -57,8 +57,8 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
   for (int c = 0; c < kClients; ++c) {
     threads.emplace_back([&, c] {
       ClientOptions o;
-      o.transport = testing::loopback(kDomain);
-      o.transport.reliable = !best_effort;
+      o.transport = testing::loopback(domain);
+      o.transport.reliable = reliable;
       auto client = testing::connect(o);
       ++connected;
       while (connected.load() < kClients) std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -146,6 +146,10 @@ TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) {
   EXPECT_GE(answered, static_cast<std::uint64_t>(kClients * kRequestsPerClient)) << log;
   EXPECT_LE(answered, kClients * kRequestsPerClient + copies) << log;
 }
+
+TEST(ServeLoad, EveryRequestAnsweredOnceWithItsOwnResults) { run_load(kBestEffortDomain, false); }
+
+TEST(ServeLoad, EveryRequestAnsweredOnceOverReliableReaders) { run_load(kReliableDomain, true); }
 
 }  // namespace
 }  // namespace pivot::dds

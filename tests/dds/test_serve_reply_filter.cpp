@@ -1,6 +1,8 @@
 // The reply filter reads the client id in place from serialized replies: checked against replies
 // serialized by the generated type support (the independent truth of the wire layout), for ids of
 // every length class, both byte orders of the length, and data too short or malformed to tell.
+// Also: pivot's participants turn Fast DDS's intraprocess delivery off (transport.cpp).
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <gtest/gtest.h>
 
 #include <string>
@@ -67,6 +69,21 @@ TEST(ReplyFilter, UnreadableDataIsLeftToTheReader) {
   auto zero = bytes;
   zero[12] = zero[13] = zero[14] = zero[15] = 0;
   EXPECT_TRUE(reply_may_be_for(zero.data(), static_cast<std::uint32_t>(zero.size()), "vm-8"));
+}
+
+// Fast DDS 2.9 crashed deleting one of two participants of a process that it had connected
+// intraprocess; pivot's first participant turns that delivery off for the process (unless the
+// application chose a setting itself, which this test process does not).
+TEST(Participants, TurnIntraprocessDeliveryOff) {
+  namespace xml = eprosima::fastrtps::xmlparser;
+  TransportOptions o;
+  o.domain = 79;
+  o.kind = TransportKind::kLoopback;
+  auto* participant = create_participant(o, "intraprocess-test");
+  ASSERT_NE(participant, nullptr);
+  EXPECT_EQ(xml::XMLProfileManager::library_settings().intraprocess_delivery,
+            eprosima::fastrtps::INTRAPROCESS_OFF);
+  destroy_participant(participant);
 }
 
 }  // namespace

@@ -44,11 +44,13 @@ TEST(ServeStall, ServerStoppedLongerThanItsLeaseAnswersOnceContinued) {
   ASSERT_TRUE(client);
   ScoreReply r;
   ASSERT_TRUE(client->score(testing::view(s.q), 10, &r).is_ok());
-  server.kill(SIGSTOP);
+  ASSERT_GE(server.stop(), 0) << server.log();
   // Made while the server is stopped; the client drops the server when its lease runs out.
   auto waiting = client->score_async(testing::view(s.q), 20);
   std::this_thread::sleep_for(kStop);
-  server.kill(SIGCONT);
+  EXPECT_NE(waiting.wait_for(std::chrono::seconds(0)), std::future_status::ready)
+      << "answered while the server was stopped";
+  server.resume();
   ScoreOutcome o = waiting.get();
   ASSERT_TRUE(o.status.is_ok()) << o.status.message() << "\n" << server.log();
   EXPECT_EQ(o.reply.probabilities, s.truth.probabilities);
@@ -108,7 +110,7 @@ TEST(ServeStall, ClientStoppedLongerThanItsLeaseCarriesOn) {
   char byte = 0;
   ASSERT_EQ(read(ready[0], &byte, 1), 1) << "the child's client never got a reply";
   close(ready[0]);
-  ::kill(child, SIGSTOP);
+  ASSERT_GE(testing::stop_and_wait(child), 0) << "the child client exited";
   std::this_thread::sleep_for(kStop);
   ::kill(child, SIGCONT);
   ASSERT_EQ(write(continued[1], "x", 1), 1);
@@ -133,11 +135,14 @@ TEST(ServeStall, ResendIntervalIsCapped) {
   ScoreReply r;
   ASSERT_TRUE(client->score(testing::view(s.q), 10, &r).is_ok());
   const std::uint64_t before = client->resent_requests();
-  server.kill(SIGSTOP);
+  // Stopped for sure before the call: SIGSTOP alone let a busy server answer it at once.
+  ASSERT_GE(server.stop(), 0) << server.log();
   auto waiting = client->score_async(testing::view(s.q), 20);
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   const std::uint64_t during = client->resent_requests() - before;
-  server.kill(SIGCONT);
+  ASSERT_NE(waiting.wait_for(std::chrono::seconds(0)), std::future_status::ready)
+      << "answered while the server was stopped";
+  server.resume();
   ScoreOutcome out = waiting.get();
   ASSERT_TRUE(out.status.is_ok()) << out.status.message() << "\n" << server.log();
   EXPECT_EQ(out.reply.probabilities, s.truth.probabilities);

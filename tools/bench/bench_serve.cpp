@@ -8,7 +8,7 @@
 //
 //   bench_serve [--batches 1,16,256,1024] [--clients 1,2,4,8] [--seconds 1] [--workers 2]
 //               [--max-delay-ms 0] [--domain 97] [--transport loopback|shm|udp] [--rounds 5]
-//               [--poll-us 0[,10000]] [--reliability reliable[,best-effort][,mixed]]
+//               [--poll-us 0[,10000]] [--reliability best-effort[,reliable][,mixed]]
 //               [--servers pivot[,echo]]
 //
 // Each batch size is measured in --rounds rounds; a round runs the in-process engine, then each
@@ -170,8 +170,8 @@ int main(int argc, char** argv) {
   struct Reliability {
     bool server, client;
   };
-  std::vector<Reliability> reliabilities = {{true, true}};
-  std::vector<bool> echoes = {false};  // --servers pivot[,echo]
+  std::vector<Reliability> reliabilities = {{false, false}};  // best effort, the default
+  std::vector<bool> echoes = {false};                         // --servers pivot[,echo]
   for (int i = 1; i + 1 < argc; i += 2) try {
       const std::string a = argv[i], v = argv[i + 1];
       if (a == "--batches")
@@ -286,11 +286,10 @@ int main(int argc, char** argv) {
       }
       const std::string d = std::to_string(domain + static_cast<int>(r)),
                         w = std::to_string(workers), md = std::to_string(max_delay_ms);
-      const char* best_effort_flag =
-          kinds[r].reliable.server ? static_cast<char*>(nullptr) : "--best-effort";
+      const char* reliable_flag = kinds[r].reliable.server ? "--reliable" : "--best-effort";
       execl(PIVOT_DDS_BINARY, PIVOT_DDS_BINARY, "serve", model_path.c_str(), "--domain", d.c_str(),
             "--transport", transport.c_str(), "--workers", w.c_str(), "--max-batch", "1024",
-            "--max-delay-ms", md.c_str(), "--max-request-params", "4096", best_effort_flag,
+            "--max-delay-ms", md.c_str(), "--max-request-params", "4096", reliable_flag,
             static_cast<char*>(nullptr));
       _exit(127);
     }

@@ -21,6 +21,7 @@ namespace {
 struct TransportFlags {
   int domain = 0;
   std::string transport = "udp";
+  bool reliable = false;
   bool best_effort = false;
   int socket_buffer_bytes = dds::TransportOptions{}.socket_buffer_bytes;
 };
@@ -28,8 +29,12 @@ struct TransportFlags {
 void add_transport_flags(CLI::App* cmd, TransportFlags* f) {
   cmd->add_option("--domain", f->domain, "DDS domain id (0..232)");
   cmd->add_option("--transport", f->transport, "udp | shm | loopback (127.0.0.1 only)");
+  auto* reliable = cmd->add_flag(
+      "--reliable", f->reliable,
+      "DDS-reliable reader: the middleware acknowledges and retransmits every sample");
   cmd->add_flag("--best-effort", f->best_effort,
-                "best-effort reader (default: DDS-reliable); lost requests are sent again");
+                "best-effort reader (the default); pivot sends lost requests again")
+      ->excludes(reliable);
   cmd->add_option("--socket-buffer-bytes", f->socket_buffer_bytes,
                   "UDP send and receive buffers, bytes (>= 65500, the largest datagram)");
 }
@@ -37,7 +42,7 @@ void add_transport_flags(CLI::App* cmd, TransportFlags* f) {
 dds::TransportOptions transport_options(const TransportFlags& f) {
   dds::TransportOptions t;
   t.domain = f.domain;
-  t.reliable = !f.best_effort;
+  t.reliable = f.reliable;
   t.socket_buffer_bytes = f.socket_buffer_bytes;
   if (auto st = dds::parse_transport(f.transport, &t.kind); !st.is_ok())
     throw CommandError(st.message());

@@ -2,6 +2,7 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
@@ -17,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <set>
 #include <system_error>
 #include <vector>
@@ -218,7 +220,28 @@ fdds::DomainParticipantQos participant_qos(const TransportOptions& o, const std:
   return qos;
 }
 
+namespace {
+// Fast DDS delivers between participants of one process without the transport ("intraprocess")
+// by default. Its 2.9 release crashed tearing that down: a test process holding two clients
+// died of SIGSEGV in StatefulWriter::intraprocess_gap while deleting one of them (the other's
+// discovery writer still listed the deleted reader). pivot's participants use the transport they
+// were given, also within one process, unless the application chose an intraprocess setting
+// itself (XML profile or XMLProfileManager::library_settings) before pivot's first participant.
+void turn_intraprocess_delivery_off() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    // The XML profiles (if any) are read first: they may set the library settings themselves.
+    (void)fdds::DomainParticipantFactory::get_instance()->load_profiles();
+    auto settings = eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings();
+    if (settings.intraprocess_delivery != eprosima::fastrtps::INTRAPROCESS_FULL) return;
+    settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+    eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
+  });
+}
+}  // namespace
+
 fdds::DomainParticipant* create_participant(const TransportOptions& o, const std::string& name) {
+  turn_intraprocess_delivery_off();
   const auto qos = participant_qos(o, name);
   return fdds::DomainParticipantFactory::get_instance()->create_participant(
       static_cast<fdds::DomainId_t>(o.domain), qos);

@@ -32,15 +32,17 @@ struct TransportOptions {
   double announcement_period_s = 0.25;
   /// A peer silent this long is dropped (a killed server unmatches after it), seconds.
   double lease_duration_s = 2.0;
-  /// How this side's reader takes requests (server) or replies (client). true: DDS reliable, the
-  /// middleware acknowledging and retransmitting every sample. false: best effort, and pivot
-  /// recovers a lost sample itself: a client sends an unanswered request again after
-  /// ClientOptions::resend_after_s (whatever its own reader), and a server drops a copy of a
-  /// request it still holds. Best effort saves the acknowledgement traffic and timer wake-ups of
-  /// every sample, 0.07-0.2 ms per round trip on a 2-vCPU VM (docs/benchmarks.md), but is not
-  /// the default yet (docs/serve.md, Delivery). Writers are always reliable, so either kind of
-  /// reader matches them and the two sides may choose differently.
-  bool reliable = true;
+  /// How this side's reader takes requests (server) or replies (client). false (the default):
+  /// best effort, DDS's own default for readers, and pivot recovers a lost sample itself: a
+  /// client sends an unanswered request again after ClientOptions::resend_after_s (whatever its
+  /// own reader), and a server drops a copy of a request it holds or answers it again from its
+  /// last replies. true: DDS reliable, the middleware acknowledging and retransmitting every
+  /// sample; that costs acknowledgement traffic and timer wake-ups on every sample, 0.07-0.2 ms
+  /// per round trip on a 2-vCPU VM (docs/benchmarks.md), and repairs a loss within a heartbeat
+  /// period rather than resend_after_s, which matters over a lossy network. Writers are always
+  /// reliable, so either kind of reader matches them and the two sides may choose differently
+  /// (docs/serve.md, Delivery).
+  bool reliable = false;
 };
 
 /// Checks domain range and positive sizes; errors name the field.
