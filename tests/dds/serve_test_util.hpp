@@ -113,8 +113,8 @@ class ServerProcess {
   // SIGSTOP, returning once every thread of the server has stopped. kill() returns before that:
   // the kernel hands a process's signal to one of its threads, and the others run on until that
   // thread is scheduled and stops them all; on a busy machine the server answered a request
-  // sent right after kill() (test_serve_stall failed 1 run in 6 beside the load test). Returns
-  // the milliseconds that took, or -1 if the server exited instead.
+  // sent right after kill() (test_serve_stall failed 2 of 18 runs beside the load test).
+  // Returns the milliseconds that took, or -1 if the server exited instead.
   double stop() const { return stop_and_wait(pid_); }
   void resume() const { ::kill(pid_, SIGCONT); }
   // Waits for the child; returns its wait status.
