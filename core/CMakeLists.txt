@@ -12,6 +12,7 @@ add_library(pivot_core
   src/ipopt_qp.cpp
   src/hfvc_generic.cpp
   src/hfvc_shelf.cpp
+  src/hfvc_force_qp.cpp
   src/hfvc_execution.cpp
 )
 target_include_directories(pivot_core PUBLIC include PRIVATE src)

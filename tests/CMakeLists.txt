@@ -40,8 +40,10 @@ pivot_test(test_perception_workspace SOURCES core/test_perception_workspace.cpp 
 pivot_test(test_skill_parameters SOURCES core/test_skill_parameters.cpp LIBS pivot_core pivot_sim LABELS core)
 pivot_test(test_hfvc SOURCES core/test_hfvc.cpp LIBS pivot_core pivot_ipopt_clock LABELS core)
 pivot_test(test_hfvc_shelf SOURCES core/test_hfvc_shelf.cpp core/test_hfvc_execution.cpp
+  core/test_hfvc_force_qp.cpp
   LIBS pivot_core pivot_ipopt_clock
   LABELS core)
+target_include_directories(test_hfvc_shelf PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 # pivot's dense LDLᵀ, Ipopt through it against Ipopt through MUMPS, and the coarse Ipopt clock.
 pivot_test(test_ipopt SOURCES core/test_dense_ldlt.cpp core/test_ipopt_clock.cpp
   LIBS pivot_core pivot_ipopt_clock PkgConfig::IPOPT LABELS core)

@@ -6,6 +6,7 @@
 #include <limits>
 #include <string>
 
+#include "hfvc_force_qp.hpp"
 #include "ipopt_qp.hpp"
 
 namespace pivot {
@@ -17,7 +18,6 @@ using Eigen::Vector3d;
 using Eigen::VectorXd;
 using logs::Status;
 
-constexpr double kSlackWeight = 1e7;        // per (N or N·m)² of balance residual
 constexpr double kBalanceTolerance = 1e-3;  // N or N·m
 
 Matrix3d skew(const Vector3d& p) {
@@ -145,7 +145,8 @@ HfvcSynthesizer::HfvcSynthesizer(HfvcOptions options)
     : options_(options),
       velocity_qp_(
           std::make_unique<internal::IpoptQp>(internal::qp_options(options.linear_solver))),
-      force_qp_(std::make_unique<internal::IpoptQp>(internal::qp_options(options.linear_solver))) {}
+      force_qp_(std::make_unique<internal::IpoptQp>(internal::qp_options(options.linear_solver))),
+      force_workspace_(std::make_unique<internal::ForceQpWorkspace>()) {}
 HfvcSynthesizer::~HfvcSynthesizer() = default;
 HfvcSynthesizer::HfvcSynthesizer(HfvcSynthesizer&&) noexcept = default;
 HfvcSynthesizer& HfvcSynthesizer::operator=(HfvcSynthesizer&&) noexcept = default;
@@ -265,132 +266,79 @@ Status HfvcSynthesizer::velocity_step(const Eigen::Isometry3d& X_WO, HfvcStepRep
 }
 
 // Step 3: min Σ‖λ_i − f_des n_i‖² + ‖λ_h‖² + w‖α‖² under friction pyramids, the object's
-// quasi-dynamic balance with acceleration Σ α_k d_k, and the hand's normal-force floor.
+// quasi-dynamic balance with acceleration Σ α_k d_k, and the hand's normal-force floor
+// (hfvc_force_qp.hpp).
 Status HfvcSynthesizer::force_step(const Eigen::Isometry3d& X_WO, HfvcStepReport& report) {
   const Vector3d p_WO = X_WO.translation();
   const Matrix3d R = X_WO.linear();
-  const int P = options_.pyramid_sides;
-  std::vector<const EnvironmentContact*> active;
-  for (const EnvironmentContact& c : contacts_)
-    if (c.mode != ContactMode::kSeparating) active.push_back(&c);
-  const int k = static_cast<int>(active.size());
-
+  internal::ForceQpInput& in = force_workspace_->input;
+  in.environment.clear();
+  in.hand_r_W.clear();
+  in.generators.clear();
+  for (const EnvironmentContact& c : contacts_) {
+    if (c.mode == ContactMode::kSeparating) continue;
+    internal::ForceQpContact q;
+    q.r_W = contact_position(c, X_WO) - p_WO;
+    q.n_W = c.n_W;
+    q.mu = c.mu;
+    q.sliding = c.mode == ContactMode::kSliding;
+    if (q.sliding) {
+      // The slip direction under the chosen twist, or the planned one when it barely moves.
+      Vector3d slip = report.V_WO.head<3>() + report.V_WO.tail<3>().cross(q.r_W);
+      slip -= c.n_W * c.n_W.dot(slip);
+      q.slip_W = slip.norm() > 1e-6 ? slip.normalized() : c.slide_W;
+    }
+    in.environment.push_back(q);
+  }
   // Acceleration generators: a cone around the object's twist, in the metric that weighs
   // rotation by the object's size.
-  std::vector<Vector6d> generators;
   Vector6d scale;
   scale << 1, 1, 1, length_, length_, length_;
   const Vector6d y = report.V_WO.cwiseProduct(scale);
   if (y.norm() > 1e-9) {
     const Vector6d u = y.normalized();
     const MatrixXd B = complement_basis(u);
-    generators.push_back(u.cwiseQuotient(scale));
+    in.generators.push_back(u.cwiseQuotient(scale));
     const double t = std::tan(options_.acceleration_cone);
     for (int j = 0; j < 5; ++j)
       for (double sign : {1.0, -1.0})
-        generators.push_back((u + sign * t * B.col(j)).normalized().cwiseQuotient(scale));
+        in.generators.push_back((u + sign * t * B.col(j)).normalized().cwiseQuotient(scale));
   }
-  const int G = static_cast<int>(generators.size());
   // The hand's contact points: the point itself, or the patch's four corners.
-  const Vector3d r_h = R * p_OH_, n_h = R * n_OH_;
-  std::vector<Vector3d> hand_points{r_h};
+  const Vector3d r_h = R * p_OH_;
+  in.hand_n_W = R * n_OH_;
   if (patch_ > 0) {
-    const Eigen::Matrix<double, 3, 2> T = complement_basis(n_h);
-    hand_points.clear();
+    const Eigen::Matrix<double, 3, 2> T = complement_basis(in.hand_n_W);
     for (double a : {-patch_, patch_})
-      for (double b : {-patch_, patch_}) hand_points.push_back(r_h + a * T.col(0) + b * T.col(1));
+      for (double b : {-patch_, patch_}) in.hand_r_W.push_back(r_h + a * T.col(0) + b * T.col(1));
+  } else {
+    in.hand_r_W.push_back(r_h);
   }
-  const int np = static_cast<int>(hand_points.size());
-  // Variables: forces, acceleration weights, and six slacks on the balance (elastic mode), so
-  // that Ipopt answers quickly also when no force balances the object; a slack left above
-  // kBalanceTolerance is reported as an infeasible step.
-  const int n = 3 * (k + np) + G + 6;
-  int m = 6;
-  for (const EnvironmentContact* c : active) m += c->mode == ContactMode::kSticking ? P : 3;
-  m += np * P + 1;
+  in.mass = mass_;
+  in.inertia_W = R * inertia_O_ * R.transpose();
+  in.gravity = options_.gravity;
+  in.pyramid_sides = options_.pyramid_sides;
+  in.hand_friction = options_.hand_friction;
+  in.min_hand_normal_force = options_.min_hand_normal_force;
+  in.desired_normal_force = options_.desired_normal_force;
+  in.max_acceleration = options_.max_acceleration;
 
-  internal::QpProblem qp;
-  qp.resize(n, m);
-  qp.H.diagonal().head(3 * (k + np)).setConstant(2.0);
-  qp.H.diagonal().segment(3 * (k + np), G).setConstant(2e-3);
-  qp.H.diagonal().tail(6).setConstant(2.0 * kSlackWeight);
-  qp.C.block(0, n - 6, 6, 6).setIdentity();
-  const int h = 3 * k;  // the hand's force columns
-  // Balance rows 0..5.
-  const Matrix3d I_W = R * inertia_O_ * R.transpose();
-  for (int i = 0; i < k; ++i) {
-    qp.C.block(0, 3 * i, 3, 3).setIdentity();
-    qp.C.block(3, 3 * i, 3, 3) = skew(contact_position(*active[i], X_WO) - p_WO);
-    qp.g.segment<3>(3 * i) = -2.0 * options_.desired_normal_force * active[i]->n_W;
-  }
-  for (int j = 0; j < np; ++j) {
-    qp.C.block(0, h + 3 * j, 3, 3).setIdentity();
-    qp.C.block(3, h + 3 * j, 3, 3) = skew(hand_points[j]);
-  }
-  const int a0 = h + 3 * np;  // the acceleration generators' columns
-  for (int j = 0; j < G; ++j) {
-    qp.C.block(0, a0 + j, 3, 1) = -mass_ * generators[j].head<3>();
-    qp.C.block(3, a0 + j, 3, 1) = -I_W * generators[j].tail<3>();
-  }
-  qp.c_lower.head<3>() = Vector3d(0, 0, mass_ * options_.gravity);
-  qp.c_upper.head<3>() = qp.c_lower.head<3>();
-  qp.c_lower.segment<3>(3).setZero();
-  qp.c_upper.segment<3>(3).setZero();
-
-  // Friction: a pyramid inscribed in each sticking cone; sliding forces oppose the slip.
-  int row = 6;
-  auto pyramid = [&](int col, const Vector3d& n_W, double mu) {
-    const Eigen::Matrix<double, 3, 2> T = complement_basis(n_W);
-    for (int j = 0; j < P; ++j) {
-      const double a = 2 * M_PI * j / P;
-      const Vector3d d = T.col(0) * std::cos(a) + T.col(1) * std::sin(a);
-      qp.C.block(row, col, 1, 3) = (d - mu * std::cos(M_PI / P) * n_W).transpose();
-      qp.c_upper(row++) = 0.0;
-    }
-  };
-  for (int i = 0; i < k; ++i) {
-    const EnvironmentContact& c = *active[i];
-    if (c.mode == ContactMode::kSticking) {
-      pyramid(3 * i, c.n_W, c.mu);
-      continue;
-    }
-    // The slip direction under the chosen twist, or the planned one when it barely moves.
-    Vector3d slip =
-        report.V_WO.head<3>() + report.V_WO.tail<3>().cross(contact_position(c, X_WO) - p_WO);
-    slip -= c.n_W * c.n_W.dot(slip);
-    const Vector3d s = slip.norm() > 1e-6 ? slip.normalized() : c.slide_W;
-    const Eigen::Matrix<double, 3, 2> T = complement_basis(c.n_W);
-    for (int j = 0; j < 2; ++j) {
-      qp.C.block(row, 3 * i, 1, 3) = (T.col(j) + c.mu * T.col(j).dot(s) * c.n_W).transpose();
-      qp.c_lower(row) = 0.0;
-      qp.c_upper(row++) = 0.0;
-    }
-    qp.C.block(row, 3 * i, 1, 3) = c.n_W.transpose();
-    qp.c_lower(row++) = 0.0;
-  }
-  for (int j = 0; j < np; ++j) {
-    pyramid(h + 3 * j, n_h, options_.hand_friction);
-    qp.C.block(row, h + 3 * j, 1, 3) = n_h.transpose();  // the total normal force's floor
-  }
-  qp.c_lower(row++) = options_.min_hand_normal_force;
-  qp.x_lower.segment(a0, G).setZero();
-  qp.x_upper.segment(a0, G).setConstant(options_.max_acceleration);
-  qp.C = qp.C.unaryExpr([](double v) { return std::abs(v) < 1e-14 ? 0.0 : v; });
-
+  internal::QpProblem& qp = force_workspace_->problem;
+  const internal::ForceQpLayout L = internal::build_force_qp(in, qp);
   internal::QpResult result;
   force_qp_->solve(qp, result);
   report.iterations += result.iterations;
   report.solver_status = result.status;
-  if (result.x.size() == n) {
-    report.lambda = result.x.head(3 * (k + np));
+  if (result.x.size() == L.variables) {
+    report.lambda = result.x.head(L.generator_column);
     report.kkt_stationarity = internal::qp_stationarity(qp, result);
     report.max_violation = internal::qp_violation(qp, result.x);
     // The hand's wrench about its contact point, along the force direction.
     Vector6d w = Vector6d::Zero();
-    for (int j = 0; j < np; ++j) {
-      const Vector3d f = result.x.segment<3>(h + 3 * j);
+    for (int j = 0; j < L.hand_points; ++j) {
+      const Vector3d f = result.x.segment<3>(L.hand_column + 3 * j);
       w.head<3>() += f;
-      w.tail<3>() += (hand_points[j] - r_h).cross(f);
+      w.tail<3>() += (in.hand_r_W[j] - r_h).cross(f);
     }
     report.force_magnitude = report.force_direction.dot(w);
   }

@@ -112,7 +112,8 @@ struct HfvcStepReport {
 
 namespace internal {
 class IpoptQp;
-}
+struct ForceQpWorkspace;
+}  // namespace internal
 
 // One skill's fixed data: the object (mass kg; inertia from its primitive at uniform density),
 // its environment contacts with their modes, the hand's contact point p_OH and the contact normal
@@ -165,6 +166,7 @@ class HfvcSynthesizer {
 
   HfvcOptions options_;
   std::unique_ptr<internal::IpoptQp> velocity_qp_, force_qp_;
+  std::unique_ptr<internal::ForceQpWorkspace> force_workspace_;
   bool has_task_ = false;
   double mass_ = 0.0;
   Eigen::Matrix3d inertia_O_ = Eigen::Matrix3d::Zero();
