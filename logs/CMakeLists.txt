@@ -4,6 +4,7 @@ set(PIVOT_LOGS_SOURCES
   src/crc32.cpp
   src/compression.cpp
   src/mcap_codec.cpp
+  src/mcap_chunk.cpp
   src/mcap_writer.cpp
   src/mcap_stream_reader.cpp
   src/mcap_reader.cpp

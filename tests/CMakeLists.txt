@@ -26,6 +26,7 @@ pivot_test(test_mcap_roundtrip SOURCES logs/test_mcap_roundtrip.cpp LIBS pivot_l
 pivot_test(test_mcap_malformed SOURCES logs/test_mcap_malformed.cpp LIBS pivot_logs_asan nlohmann_json::nlohmann_json LABELS logs)
 pivot_test(test_mcap_conformance SOURCES logs/test_mcap_conformance.cpp LIBS pivot_logs_asan nlohmann_json::nlohmann_json LABELS logs)
 pivot_test(test_mcap_tools SOURCES logs/test_mcap_tools.cpp LIBS pivot_logs_asan nlohmann_json::nlohmann_json LABELS logs)
+pivot_test(test_mcap_regressions SOURCES logs/test_mcap_regressions.cpp LIBS pivot_logs_asan nlohmann_json::nlohmann_json LABELS logs)
 pivot_test(test_mcap_kill SOURCES logs/test_mcap_kill.cpp LIBS pivot_logs nlohmann_json::nlohmann_json LABELS logs)
 pivot_test(test_recorder SOURCES logs/test_recorder.cpp LIBS pivot_schemas nlohmann_json::nlohmann_json LABELS logs)
 add_dependencies(test_mcap_kill pivot)

@@ -7,6 +7,8 @@
 #include <cstring>
 #include <memory>
 #include <new>
+#include <stdexcept>
+#include <string>
 #include <string_view>
 
 namespace pivot::logs::internal {
@@ -28,6 +30,8 @@ class ByteBuffer {
 
   void reserve(std::size_t n) {
     if (n <= capacity_) return;
+    // Callers bound sizes read from files; this keeps the doubling below from wrapping.
+    if (n > (SIZE_MAX >> 2)) throw std::length_error("ByteBuffer: " + std::to_string(n) + " bytes");
     std::size_t grown = capacity_ ? capacity_ : 256;
     while (grown < n) grown *= 2;
     std::unique_ptr<std::uint8_t[]> fresh(new std::uint8_t[grown]);

@@ -13,7 +13,7 @@
 #include <tuple>
 
 #include "byte_buffer.hpp"
-#include "compression.hpp"
+#include "mcap_chunk.hpp"
 #include "mcap_codec.hpp"
 #include "pivot/logs/crc32.hpp"
 
@@ -79,6 +79,7 @@ std::string hex(std::uint32_t v) {
 // Reads one whole record at `offset` whose end must not pass `limit`; checks its opcode.
 Status read_record_at(const ByteSource& src, std::uint64_t offset, std::uint64_t limit,
                       const ReaderOptions& opt, Opcode want, ByteBuffer& body) {
+  limit = std::min(limit, src.size());
   if (offset > limit || limit - offset < kRecordPrefix) {
     return Status::error("index points" + at(offset) + " past the end of the data");
   }
@@ -109,18 +110,27 @@ Status parse_body(Opcode op, const ByteBuffer& body, std::uint64_t offset, T& ou
   return Status::ok();
 }
 
-// One decompressed chunk's matching messages (views into its records), in log-time order; a cursor
-// for the merge.
+// One loaded chunk's matching messages (views into `records` or the raw buffer it kept), in
+// log-time order for the merge; a cursor.
 struct LoadedChunk {
   ByteBuffer records;
   std::vector<MessageView> messages;
   std::size_t next = 0;
-  std::size_t order = 0;  // position of the chunk in file order, for ties
+  std::uint64_t bytes = 0;  // held in memory, counted against max_merge_bytes
 };
 
 }  // namespace
 
-// --- McapReader -------------------------------------------------------------------------------
+// What read_messages delivers: the wanted channels, the chunks that may hold wanted messages and
+// the wanted messages outside chunks.
+struct McapReader::Selection {
+  const ReadMessagesOptions& filter;
+  std::set<std::uint16_t> wanted;
+  std::vector<const ChunkIndex*> chunks;
+  std::vector<const LooseMessage*> loose;
+};
+
+// --- McapReader: opening ----------------------------------------------------------------------
 
 McapReader::~McapReader() = default;
 
@@ -133,8 +143,10 @@ Status McapReader::open(const std::string& path, ReaderOptions options) {
 
 Status McapReader::add_schema(Schema schema, std::uint64_t offset) {
   if (schema.id == 0) return Status::error("Schema" + at(offset) + " has the reserved id 0");
-  auto [it, fresh] = schemas_.emplace(schema.id, schema);
-  if (!fresh && !(it->second == schema)) {
+  const auto it = schemas_.find(schema.id);
+  if (it == schemas_.end()) {
+    schemas_.emplace(schema.id, std::move(schema));
+  } else if (!(it->second == schema)) {
     return Status::error("duplicate schema id " + std::to_string(schema.id) + at(offset) +
                          " differs from the earlier one");
   }
@@ -142,14 +154,22 @@ Status McapReader::add_schema(Schema schema, std::uint64_t offset) {
 }
 
 Status McapReader::add_channel(Channel channel, std::uint64_t offset) {
-  if (channel.schema_id != 0 && !schemas_.count(channel.schema_id)) {
-    return Status::error("Channel " + std::to_string(channel.id) + at(offset) +
-                         " names unknown schema " + std::to_string(channel.schema_id));
-  }
-  auto [it, fresh] = channels_.emplace(channel.id, channel);
-  if (!fresh && !(it->second == channel)) {
+  const auto it = channels_.find(channel.id);
+  if (it == channels_.end()) {
+    channels_.emplace(channel.id, std::move(channel));
+  } else if (!(it->second == channel)) {
     return Status::error("duplicate channel id " + std::to_string(channel.id) + at(offset) +
                          " differs from the earlier one");
+  }
+  return Status::ok();
+}
+
+Status McapReader::check_channel_schemas() const {
+  for (const auto& [id, ch] : channels_) {
+    if (ch.schema_id != 0 && !schemas_.count(ch.schema_id)) {
+      return Status::error("Channel " + std::to_string(id) + " (" + ch.topic + ") names schema " +
+                           std::to_string(ch.schema_id) + ", which the file does not define");
+    }
   }
   return Status::ok();
 }
@@ -173,7 +193,8 @@ Status McapReader::open(const ByteSource& source, ReaderOptions options) {
   PIVOT_RETURN_IF_ERROR(
       read_record_at(source, 8, size, options_, Opcode::kHeader, body).with_context("header"));
   PIVOT_RETURN_IF_ERROR(parse_body(Opcode::kHeader, body, 8, header_));
-  return load_summary();
+  PIVOT_RETURN_IF_ERROR(load_summary());
+  return check_channel_schemas();
 }
 
 Status McapReader::load_summary() {
@@ -185,7 +206,7 @@ Status McapReader::load_summary() {
           .with_context("footer"));
   Footer footer;
   PIVOT_RETURN_IF_ERROR(parse_body(Opcode::kFooter, body, footer_at, footer));
-  if (footer.summary_start == 0) return scan_without_summary();
+  if (footer.summary_start == 0) return scan(/*keep_messages=*/true);
   if (footer.summary_start < 8 || footer.summary_start > footer_at) {
     return Status::error("footer" + at(footer_at) + " puts the summary at byte " +
                          std::to_string(footer.summary_start) + ", outside the file");
@@ -232,7 +253,8 @@ Status McapReader::load_summary() {
   }
   // Without chunk indexes, or without the channels they refer to, only a scan finds the messages.
   const bool messages_possible = !statistics_ || statistics_->message_count > 0;
-  if (messages_possible && (chunk_indexes_.empty() || !saw_channels)) return scan_without_summary();
+  if (messages_possible && (chunk_indexes_.empty() || !saw_channels))
+    return scan(/*keep_messages=*/true);
   for (const ChunkIndex& ci : chunk_indexes_) {
     if (ci.chunk_start_offset > footer.summary_start ||
         ci.chunk_length > footer.summary_start - ci.chunk_start_offset) {
@@ -241,14 +263,66 @@ Status McapReader::load_summary() {
     }
   }
   has_summary_ = true;
+  // Channels repeated in the summary without their schemas: the schemas are in the data section.
+  if (check_channel_schemas().is_ok()) return Status::ok();
+  return scan(/*keep_messages=*/false);
+}
+
+// Collects schemas and channels from a chunk and, to read from the scan, where its messages are.
+Status McapReader::scan_chunk(const Chunk& chunk, std::uint64_t offset, std::uint64_t length,
+                              bool keep_messages, ByteBuffer& scratch) {
+  ByteView records;
+  const internal::ChunkView view = internal::chunk_view(chunk);
+  PIVOT_RETURN_IF_ERROR(internal::open_chunk(view, offset, options_, scratch, records));
+  internal::ChunkWalker walker(records, offset);
+  ChunkIndex ci{UINT64_MAX,
+                0,
+                offset,
+                length,
+                {},
+                0,
+                chunk.compression,
+                chunk.records.size(),
+                chunk.uncompressed_size};
+  while (true) {
+    std::uint8_t op = 0;
+    ByteView body;
+    std::uint64_t pos = 0;
+    bool done = false;
+    PIVOT_RETURN_IF_ERROR(walker.next(op, body, pos, done));
+    if (done) break;
+    if (op == static_cast<std::uint8_t>(Opcode::kMessage)) {
+      MessageView m;
+      PIVOT_RETURN_IF_ERROR(internal::parse_message_view(body, offset, m));
+      if (!channels_.count(m.channel_id)) {
+        return Status::error("message at offset " + std::to_string(pos) + " of chunk" + at(offset) +
+                             " is on unknown channel " + std::to_string(m.channel_id));
+      }
+      ci.message_start_time = std::min(ci.message_start_time, m.log_time);
+      ci.message_end_time = std::max(ci.message_end_time, m.log_time);
+      ci.message_index_offsets[m.channel_id] = 0;  // the channels it holds, for skipping
+      continue;
+    }
+    Record r;
+    PIVOT_RETURN_IF_ERROR(internal::parse_record(op, body, offset, r)
+                              .with_context("in chunk at byte " + std::to_string(offset)));
+    if (auto* s = std::get_if<Schema>(&r)) PIVOT_RETURN_IF_ERROR(add_schema(std::move(*s), offset));
+    if (auto* c = std::get_if<Channel>(&r))
+      PIVOT_RETURN_IF_ERROR(add_channel(std::move(*c), offset));
+  }
+  if (keep_messages && !ci.message_index_offsets.empty()) scanned_chunks_.push_back(std::move(ci));
   return Status::ok();
 }
 
-Status McapReader::scan_without_summary() {
-  McapStreamReader stream(*source_, options_);
+// One pass over the file, one chunk in memory at a time. With `keep_messages`, messages are later
+// read from what the scan found instead of from the summary.
+Status McapReader::scan(bool keep_messages) {
+  McapStreamReader stream(*source_, options_, /*expand_chunks=*/false);
   Record r;
   bool done = false;
-  chunk_indexes_.clear();
+  scanned_chunks_.clear();
+  loose_messages_.clear();
+  ByteBuffer scratch;
   while (true) {
     PIVOT_RETURN_IF_ERROR(stream.next(r, done));
     if (done) break;
@@ -257,183 +331,258 @@ Status McapReader::scan_without_summary() {
       PIVOT_RETURN_IF_ERROR(add_schema(std::move(*s), off));
     else if (auto* c = std::get_if<Channel>(&r))
       PIVOT_RETURN_IF_ERROR(add_channel(std::move(*c), off));
-    else if (auto* m = std::get_if<Message>(&r)) {
+    else if (const auto* chunk = std::get_if<Chunk>(&r)) {
+      PIVOT_RETURN_IF_ERROR(
+          scan_chunk(*chunk, off, stream.good_offset() - off, keep_messages, scratch));
+    } else if (const auto* m = std::get_if<Message>(&r)) {
       if (!channels_.count(m->channel_id)) {
         return Status::error("message" + at(off) + " is on unknown channel " +
                              std::to_string(m->channel_id));
       }
-      scanned_messages_.push_back(std::move(*m));
-    } else if (auto* st = std::get_if<Statistics>(&r))
+      if (keep_messages) {
+        loose_messages_.push_back(
+            {m->log_time, off, stream.good_offset() - off - kRecordPrefix, m->channel_id});
+      }
+    } else if (auto* st = std::get_if<Statistics>(&r); st && !statistics_) {
       statistics_ = std::move(*st);
+    }
   }
-  std::stable_sort(scanned_messages_.begin(), scanned_messages_.end(),
-                   [](const Message& a, const Message& b) { return a.log_time < b.log_time; });
+  if (keep_messages) read_from_scan_ = true;
   return Status::ok();
 }
 
-Status McapReader::read_messages(const ReadMessagesOptions& options,
-                                 const std::function<bool(const MessageEvent&)>& on_message) const {
-  if (!source_) return Status::error("read_messages: reader is not open");
-  std::set<std::uint16_t> wanted;
-  for (const auto& [id, ch] : channels_) {
-    if (options.topics.empty() ||
-        std::find(options.topics.begin(), options.topics.end(), ch.topic) != options.topics.end()) {
-      wanted.insert(id);
-    }
-  }
-  if (!has_summary_) {
-    for (const Message& m : scanned_messages_) {
-      if (!wanted.count(m.channel_id) || m.log_time < options.start_time ||
-          m.log_time >= options.end_time)
-        continue;
-      const Channel& ch = channels_.at(m.channel_id);
-      const auto s = schemas_.find(ch.schema_id);
-      const MessageView view{m.channel_id, m.sequence, m.log_time, m.publish_time, m.data};
-      if (!on_message({view, ch, s == schemas_.end() ? nullptr : &s->second})) break;
-    }
-    return Status::ok();
-  }
-  return read_indexed(options, on_message);
-}
+// --- McapReader: reading ----------------------------------------------------------------------
 
 namespace {
 
-// Reads, checks and decompresses the chunk at `ci`, keeping views of the messages that match.
+// Reads, checks and opens the chunk at `ci`, keeping views of the messages that match; when they
+// are a small part of the chunk they are copied out and the chunk's buffer is released.
 Status load_chunk(const ByteSource& src, const ReaderOptions& opt, const ChunkIndex& ci,
+                  const std::map<std::uint16_t, Channel>& channels,
                   const std::set<std::uint16_t>& wanted, const ReadMessagesOptions& filter,
                   ByteBuffer& raw, LoadedChunk& out) {
   const std::uint64_t off = ci.chunk_start_offset;
+  if (ci.uncompressed_size > opt.max_chunk_uncompressed_size ||
+      ci.chunk_length >
+          opt.max_chunk_uncompressed_size + (opt.max_chunk_uncompressed_size >> 4) + (1u << 16)) {
+    return Status::error("absurd chunk size in the chunk index for the chunk" + at(off) +
+                         ": uncompressed_size " + std::to_string(ci.uncompressed_size) +
+                         ", chunk_length " + std::to_string(ci.chunk_length) + " (limit " +
+                         std::to_string(opt.max_chunk_uncompressed_size) +
+                         ", ReaderOptions::max_chunk_uncompressed_size)");
+  }
+  if (ci.chunk_length > UINT64_MAX - off)
+    return Status::error("chunk index for the chunk" + at(off) + " has an absurd chunk_length");
   PIVOT_RETURN_IF_ERROR(read_record_at(src, off, off + ci.chunk_length, opt, Opcode::kChunk, raw));
-  internal::Cursor c({raw.data(), raw.size()}, off + kRecordPrefix, "Chunk");
-  std::uint64_t start = 0, end = 0, usize = 0, csize = 0;
-  std::uint32_t crc = 0;
-  std::string compression;
-  PIVOT_RETURN_IF_ERROR(c.u64(start, "message_start_time"));
-  PIVOT_RETURN_IF_ERROR(c.u64(end, "message_end_time"));
-  PIVOT_RETURN_IF_ERROR(c.u64(usize, "uncompressed_size"));
-  PIVOT_RETURN_IF_ERROR(c.u32(crc, "uncompressed_crc"));
-  PIVOT_RETURN_IF_ERROR(c.string(compression, "compression"));
-  PIVOT_RETURN_IF_ERROR(c.u64(csize, "records"));
-  if (csize > c.remaining())
-    return c.fail("records", "length " + std::to_string(csize) + " runs past the record");
-  if (usize > opt.max_chunk_uncompressed_size) {
-    return Status::error("absurd uncompressed_size " + std::to_string(usize) + " in chunk" +
-                         at(off));
-  }
-  const ByteView compressed(raw.data() + (raw.size() - c.remaining()),
-                            static_cast<std::size_t>(csize));
-  // Uncompressed records are used where they lie in the raw buffer, which the chunk then keeps.
+  internal::ChunkView view;
+  PIVOT_RETURN_IF_ERROR(internal::parse_chunk_view({raw.data(), raw.size()}, off, view));
   ByteView records;
-  if (compression.empty()) {
-    if (usize != csize)
-      return Status::error("uncompressed chunk" + at(off) + " holds " + std::to_string(csize) +
-                           " bytes but says " + std::to_string(usize));
-    records = compressed;
-  } else {
-    PIVOT_RETURN_IF_ERROR(internal::decompress(compression, compressed, usize, out.records, off));
-    records = {out.records.data(), out.records.size()};
-  }
-  if (opt.check_crcs && crc != 0 && crc32(records.data(), records.size()) != crc) {
-    return Status::error("chunk CRC mismatch in chunk" + at(off));
-  }
-  // Walk the records; only messages are kept (schemas and channels came from the summary).
-  for (std::size_t pos = 0; pos < records.size();) {
-    if (records.size() - pos < kRecordPrefix)
-      return Status::error("truncated record inside chunk" + at(off));
-    std::uint64_t len = 0;
-    std::memcpy(&len, records.data() + pos + 1, 8);
-    if (len > records.size() - pos - kRecordPrefix)
-      return Status::error("record inside chunk" + at(off) + " runs past the chunk");
-    if (records[pos] == static_cast<std::uint8_t>(Opcode::kMessage)) {
-      if (len < 22)
-        return Status::error("message inside chunk" + at(off) +
-                             " is shorter than its fixed fields");
-      const std::uint8_t* p = records.data() + pos + kRecordPrefix;
-      MessageView m;
-      std::memcpy(&m.channel_id, p, 2);
-      std::memcpy(&m.sequence, p + 2, 4);
-      std::memcpy(&m.log_time, p + 6, 8);
-      std::memcpy(&m.publish_time, p + 14, 8);
-      m.data = ByteView(p + 22, static_cast<std::size_t>(len - 22));
-      if (wanted.count(m.channel_id) && m.log_time >= filter.start_time &&
-          m.log_time < filter.end_time) {
-        out.messages.push_back(m);
-      }
+  PIVOT_RETURN_IF_ERROR(internal::open_chunk(view, off, opt, out.records, records));
+  internal::ChunkWalker walker(records, off);
+  std::uint64_t wanted_bytes = 0;
+  while (true) {
+    std::uint8_t op = 0;
+    ByteView body;
+    std::uint64_t pos = 0;
+    bool done = false;
+    PIVOT_RETURN_IF_ERROR(walker.next(op, body, pos, done));
+    if (done) break;
+    if (op != static_cast<std::uint8_t>(Opcode::kMessage)) continue;
+    MessageView m;
+    PIVOT_RETURN_IF_ERROR(internal::parse_message_view(body, off, m));
+    if (!channels.count(m.channel_id)) {
+      return Status::error("message at offset " + std::to_string(pos) + " of chunk" + at(off) +
+                           " is on unknown channel " + std::to_string(m.channel_id));
     }
-    pos += kRecordPrefix + static_cast<std::size_t>(len);
+    if (wanted.count(m.channel_id) && m.log_time >= filter.start_time &&
+        m.log_time < filter.end_time) {
+      out.messages.push_back(m);
+      wanted_bytes += m.data.size();
+    }
   }
-  if (compression.empty()) std::swap(out.records, raw);  // keep the bytes the views point into
-  std::stable_sort(
-      out.messages.begin(), out.messages.end(),
-      [](const MessageView& a, const MessageView& b) { return a.log_time < b.log_time; });
+  if (wanted_bytes < records.size() / 2) {
+    // Copy the few wanted messages out; the chunk's buffer goes.
+    ByteBuffer kept;
+    kept.reserve(static_cast<std::size_t>(wanted_bytes));
+    for (MessageView& m : out.messages) {
+      const std::size_t at_byte = kept.size();
+      kept.put_bytes(m.data.data(), m.data.size());
+      m.data = ByteView(kept.data() + at_byte, m.data.size());
+    }
+    out.records = std::move(kept);
+  } else if (view.compression.empty()) {
+    std::swap(out.records, raw);  // keep the bytes the views point into
+  }
+  out.bytes = out.records.capacity();
+  if (filter.order == MessageOrder::kLogTime) {
+    std::stable_sort(
+        out.messages.begin(), out.messages.end(),
+        [](const MessageView& a, const MessageView& b) { return a.log_time < b.log_time; });
+  }
   return Status::ok();
 }
 
 }  // namespace
 
-Status McapReader::read_indexed(const ReadMessagesOptions& options,
-                                const std::function<bool(const MessageEvent&)>& on_message) const {
-  std::set<std::uint16_t> wanted;
+Status McapReader::read_messages(const ReadMessagesOptions& options,
+                                 const std::function<bool(const MessageEvent&)>& on_message) const {
+  if (!source_) return Status::error("read_messages: reader is not open");
+  Selection sel{options, {}, {}, {}};
   for (const auto& [id, ch] : channels_) {
     if (options.topics.empty() ||
         std::find(options.topics.begin(), options.topics.end(), ch.topic) != options.topics.end()) {
-      wanted.insert(id);
+      sel.wanted.insert(id);
     }
   }
-  // Chunks that can hold a wanted message in the time range, by start time (then file order).
-  std::vector<const ChunkIndex*> chunks;
-  for (const ChunkIndex& ci : chunk_indexes_) {
+  for (const ChunkIndex& ci : read_from_scan_ ? scanned_chunks_ : chunk_indexes_) {
     if (ci.message_end_time < options.start_time || ci.message_start_time >= options.end_time)
       continue;
     const auto& mio = ci.message_index_offsets;
     const bool skippable =
-        !mio.empty() && std::none_of(mio.begin(), mio.end(),
-                                     [&](const auto& kv) { return wanted.count(kv.first) > 0; });
-    if (!skippable) chunks.push_back(&ci);
+        !mio.empty() && std::none_of(mio.begin(), mio.end(), [&](const auto& kv) {
+          return sel.wanted.count(kv.first) > 0;
+        });
+    if (!skippable) sel.chunks.push_back(&ci);
   }
+  for (const LooseMessage& m : loose_messages_) {
+    if (sel.wanted.count(m.channel_id) && m.log_time >= options.start_time &&
+        m.log_time < options.end_time)
+      sel.loose.push_back(&m);
+  }
+  if (options.order == MessageOrder::kFile) return read_in_file_order(sel, on_message);
+  return read_in_log_time_order(sel, on_message);
+}
+
+namespace {
+
+// Reads one message record outside a chunk.
+Status read_loose(const ByteSource& src, std::uint64_t offset, std::uint64_t length,
+                  ByteBuffer& buf, MessageView& m) {
+  buf.resize(static_cast<std::size_t>(length));
+  PIVOT_RETURN_IF_ERROR(src.read(offset + kRecordPrefix, buf.size(), buf.data()));
+  return internal::parse_message_view({buf.data(), buf.size()}, offset, m);
+}
+
+}  // namespace
+
+Status McapReader::read_in_file_order(
+    const Selection& sel, const std::function<bool(const MessageEvent&)>& on_message) const {
+  std::vector<const ChunkIndex*> chunks = sel.chunks;
+  std::stable_sort(chunks.begin(), chunks.end(), [](const ChunkIndex* a, const ChunkIndex* b) {
+    return a->chunk_start_offset < b->chunk_start_offset;
+  });
+  auto deliver = [&](const MessageView& m) {
+    const Channel& ch = channels_.at(m.channel_id);
+    const auto s = schemas_.find(ch.schema_id);
+    return on_message({m, ch, s == schemas_.end() ? nullptr : &s->second});
+  };
+  ByteBuffer raw, buf;
+  LoadedChunk lc;  // one chunk at a time, its buffers reused
+  std::size_t next_loose = 0;
+  for (const ChunkIndex* ci : chunks) {
+    for (; next_loose < sel.loose.size() && sel.loose[next_loose]->offset < ci->chunk_start_offset;
+         ++next_loose) {
+      MessageView m;
+      const LooseMessage& lm = *sel.loose[next_loose];
+      PIVOT_RETURN_IF_ERROR(read_loose(*source_, lm.offset, lm.length, buf, m));
+      if (!deliver(m)) return Status::ok();
+    }
+    lc.messages.clear();
+    PIVOT_RETURN_IF_ERROR(
+        load_chunk(*source_, options_, *ci, channels_, sel.wanted, sel.filter, raw, lc));
+    for (const MessageView& m : lc.messages)
+      if (!deliver(m)) return Status::ok();
+  }
+  for (; next_loose < sel.loose.size(); ++next_loose) {
+    MessageView m;
+    const LooseMessage& lm = *sel.loose[next_loose];
+    PIVOT_RETURN_IF_ERROR(read_loose(*source_, lm.offset, lm.length, buf, m));
+    if (!deliver(m)) return Status::ok();
+  }
+  return Status::ok();
+}
+
+Status McapReader::read_in_log_time_order(
+    const Selection& sel, const std::function<bool(const MessageEvent&)>& on_message) const {
+  // Chunks by start time, then file order; messages outside chunks by log time, then file order.
+  std::vector<const ChunkIndex*> chunks = sel.chunks;
   std::stable_sort(chunks.begin(), chunks.end(), [](const ChunkIndex* a, const ChunkIndex* b) {
     return std::tie(a->message_start_time, a->chunk_start_offset) <
            std::tie(b->message_start_time, b->chunk_start_offset);
   });
+  std::vector<const LooseMessage*> loose = sel.loose;
+  std::stable_sort(loose.begin(), loose.end(), [](const LooseMessage* a, const LooseMessage* b) {
+    return a->log_time < b->log_time;
+  });
 
-  // k-way merge: a chunk is loaded once the merge reaches its start time.
+  // k-way merge over the loaded chunks (sources 0..n-1) and the loose messages (source n). A
+  // message's key is (log time, offset of its chunk or record): file order breaks ties.
+  const std::size_t loose_source = chunks.size();
   std::vector<LoadedChunk> loaded(chunks.size());
-  auto later = [&](std::size_t a, std::size_t b) {
-    const MessageView& ma = loaded[a].messages[loaded[a].next];
-    const MessageView& mb = loaded[b].messages[loaded[b].next];
-    if (ma.log_time != mb.log_time) return ma.log_time > mb.log_time;
-    return chunks[a]->chunk_start_offset > chunks[b]->chunk_start_offset;
+  std::size_t next_loose = 0;
+  using Key = std::pair<std::uint64_t, std::uint64_t>;
+  auto key = [&](std::size_t source) -> Key {
+    if (source == loose_source) return {loose[next_loose]->log_time, loose[next_loose]->offset};
+    return {loaded[source].messages[loaded[source].next].log_time,
+            chunks[source]->chunk_start_offset};
   };
+  auto later = [&](std::size_t a, std::size_t b) { return key(a) > key(b); };
   std::priority_queue<std::size_t, std::vector<std::size_t>, decltype(later)> heap(later);
-  ByteBuffer raw;
+  if (!loose.empty()) heap.push(loose_source);
+  ByteBuffer raw, buf, spare;
+  std::uint64_t held = 0;
   std::size_t next_chunk = 0;
   while (true) {
+    // Load the next chunk while its earliest possible key comes before the earliest waiting one.
     while (next_chunk < chunks.size() &&
-           (heap.empty() || chunks[next_chunk]->message_start_time <=
-                                loaded[heap.top()].messages[loaded[heap.top()].next].log_time)) {
+           (heap.empty() || Key{chunks[next_chunk]->message_start_time,
+                                chunks[next_chunk]->chunk_start_offset} < key(heap.top()))) {
+      const ChunkIndex& ci = *chunks[next_chunk];
+      if (held > 0 && held + ci.uncompressed_size > options_.max_merge_bytes) {
+        return Status::error(
+            "chunks that overlap in log time would hold more than " +
+            std::to_string(options_.max_merge_bytes) +
+            " bytes in memory at once to deliver messages in log-time order (the chunk" +
+            at(ci.chunk_start_offset) +
+            " starts before the messages already loaded end; limit "
+            "ReaderOptions::max_merge_bytes); read in file order instead");
+      }
       LoadedChunk& lc = loaded[next_chunk];
+      std::swap(lc.records, spare);  // reuse the last released chunk's memory
       PIVOT_RETURN_IF_ERROR(
-          load_chunk(*source_, options_, *chunks[next_chunk], wanted, options, raw, lc));
-      if (!lc.messages.empty()) heap.push(next_chunk);
+          load_chunk(*source_, options_, ci, channels_, sel.wanted, sel.filter, raw, lc));
+      if (!lc.messages.empty()) {
+        heap.push(next_chunk);
+        held += lc.bytes;
+      } else {
+        std::swap(lc.records, spare);
+        lc = LoadedChunk{};
+      }
       ++next_chunk;
     }
     if (heap.empty()) break;
     const std::size_t top = heap.top();
     heap.pop();
-    LoadedChunk& lc = loaded[top];
-    const MessageView& m = lc.messages[lc.next];
-    const auto ch = channels_.find(m.channel_id);
-    if (ch == channels_.end()) {
-      return Status::error("message in chunk" + at(chunks[top]->chunk_start_offset) +
-                           " is on unknown channel " + std::to_string(m.channel_id));
+    MessageView loose_view;
+    const MessageView* m = nullptr;
+    if (top == loose_source) {
+      const LooseMessage& lm = *loose[next_loose];
+      PIVOT_RETURN_IF_ERROR(read_loose(*source_, lm.offset, lm.length, buf, loose_view));
+      m = &loose_view;
+    } else {
+      m = &loaded[top].messages[loaded[top].next];
     }
-    const auto s = schemas_.find(ch->second.schema_id);
-    if (!on_message({m, ch->second, s == schemas_.end() ? nullptr : &s->second}))
-      return Status::ok();
-    if (++lc.next < lc.messages.size()) {
+    const Channel& ch = channels_.at(m->channel_id);
+    const auto s = schemas_.find(ch.schema_id);
+    if (!on_message({*m, ch, s == schemas_.end() ? nullptr : &s->second})) return Status::ok();
+    if (top == loose_source) {
+      if (++next_loose < loose.size()) heap.push(loose_source);
+    } else if (LoadedChunk& lc = loaded[top]; ++lc.next < lc.messages.size()) {
       heap.push(top);
     } else {
-      lc = LoadedChunk{};  // release the chunk's memory
+      held -= lc.bytes;
+      std::swap(lc.records, spare);  // release the chunk's memory (kept for the next one)
+      lc = LoadedChunk{};
     }
   }
   return Status::ok();
@@ -441,6 +590,8 @@ Status McapReader::read_indexed(const ReadMessagesOptions& options,
 
 Status McapReader::read_attachment(const AttachmentIndex& index, Attachment& out) const {
   if (!source_) return Status::error("read_attachment: reader is not open");
+  if (index.length > UINT64_MAX - index.offset)
+    return Status::error("attachment index" + at(index.offset) + " has an absurd length");
   ByteBuffer body;
   PIVOT_RETURN_IF_ERROR(read_record_at(*source_, index.offset, index.offset + index.length,
                                        options_, Opcode::kAttachment, body));
@@ -457,6 +608,8 @@ Status McapReader::read_attachment(const AttachmentIndex& index, Attachment& out
 
 Status McapReader::read_metadata(const MetadataIndex& index, Metadata& out) const {
   if (!source_) return Status::error("read_metadata: reader is not open");
+  if (index.length > UINT64_MAX - index.offset)
+    return Status::error("metadata index" + at(index.offset) + " has an absurd length");
   ByteBuffer body;
   PIVOT_RETURN_IF_ERROR(read_record_at(*source_, index.offset, index.offset + index.length,
                                        options_, Opcode::kMetadata, body));

@@ -2,7 +2,7 @@
 #include <cstring>
 
 #include "byte_buffer.hpp"
-#include "compression.hpp"
+#include "mcap_chunk.hpp"
 #include "mcap_codec.hpp"
 #include "pivot/logs/crc32.hpp"
 #include "pivot/logs/mcap_reader.hpp"
@@ -34,9 +34,10 @@ struct McapStreamReader::State {
   std::uint64_t last = 0;
   std::uint32_t data_crc = 0;
   ByteBuffer body;
-  // The chunk being expanded.
+  // The chunk being expanded: its records view `body` (uncompressed) or `chunk` (decompressed).
   ByteBuffer chunk;
-  std::size_t chunk_pos = 0;
+  internal::ChunkWalker walker{{}, 0};
+  bool in_chunk = false;
   std::uint64_t chunks_read = 0;
   std::uint64_t chunk_offset = 0;
   // Ids seen, for duplicate detection.
@@ -46,9 +47,9 @@ struct McapStreamReader::State {
   State(const ByteSource& s, ReaderOptions o, bool e) : src(s), opt(o), expand(e) {}
 
   Status start();
-  Status next_in_chunk(Record& record);
-  Status next_top_level(Record& record, bool& done);
-  Status expand_chunk(const Chunk& chunk, std::uint64_t offset);
+  Status next_in_chunk(Record& record, bool& done);
+  Status next_top_level(Record& record, bool& expanded);
+  Status expand_chunk(std::uint64_t offset);
   Status check_ids(const Record& record, std::uint64_t offset);
   Status finish_after_footer();
 };
@@ -88,49 +89,30 @@ Status McapStreamReader::State::check_ids(const Record& record, std::uint64_t of
   return Status::ok();
 }
 
-Status McapStreamReader::State::expand_chunk(const Chunk& c, std::uint64_t offset) {
-  const std::string at = " in chunk at byte " + std::to_string(offset);
-  if (c.uncompressed_size > opt.max_chunk_uncompressed_size) {
-    return Status::error("absurd uncompressed_size " + std::to_string(c.uncompressed_size) + at +
-                         " (limit " + std::to_string(opt.max_chunk_uncompressed_size) + ")");
-  }
-  PIVOT_RETURN_IF_ERROR(
-      internal::decompress(c.compression, c.records, c.uncompressed_size, chunk, offset));
-  if (opt.check_crcs && c.uncompressed_crc != 0) {
-    const std::uint32_t got = crc32(chunk.data(), chunk.size());
-    if (got != c.uncompressed_crc) {
-      return Status::error("chunk CRC mismatch" + at + ": file says " + hex(c.uncompressed_crc) +
-                           ", records give " + hex(got));
-    }
-  }
-  chunk_pos = 0;
+Status McapStreamReader::State::expand_chunk(std::uint64_t offset) {
+  internal::ChunkView view;
+  PIVOT_RETURN_IF_ERROR(internal::parse_chunk_view({body.data(), body.size()}, offset, view));
+  ByteView records;
+  PIVOT_RETURN_IF_ERROR(internal::open_chunk(view, offset, opt, chunk, records));
+  walker = internal::ChunkWalker(records, offset);
+  in_chunk = true;
   chunk_offset = offset;
   ++chunks_read;
   return Status::ok();
 }
 
-Status McapStreamReader::State::next_in_chunk(Record& record) {
-  const std::size_t left = chunk.size() - chunk_pos;
-  const std::string where = "record at offset " + std::to_string(chunk_pos) + " of chunk at byte " +
-                            std::to_string(chunk_offset);
-  if (left < kRecordPrefix)
-    return Status::error(where + " is truncated: " + std::to_string(left) + " bytes left");
-  const std::uint8_t op = chunk.data()[chunk_pos];
-  std::uint64_t len = 0;
-  std::memcpy(&len, chunk.data() + chunk_pos + 1, 8);
-  if (len > left - kRecordPrefix) {
-    return Status::error(where + " has length " + std::to_string(len) + " past the chunk's end");
+// The next record inside the chunk being expanded; `done` when the chunk has no more.
+Status McapStreamReader::State::next_in_chunk(Record& record, bool& done) {
+  std::uint8_t op = 0;
+  ByteView body_view;
+  std::uint64_t at = 0;
+  PIVOT_RETURN_IF_ERROR(walker.next(op, body_view, at, done));
+  if (done) {
+    in_chunk = false;
+    return Status::ok();
   }
-  if (op != static_cast<std::uint8_t>(Opcode::kSchema) &&
-      op != static_cast<std::uint8_t>(Opcode::kChannel) &&
-      op != static_cast<std::uint8_t>(Opcode::kMessage) && op < 0x10) {
-    return Status::error(where + " has opcode " + std::to_string(op) +
-                         ", which may not appear in a chunk");
-  }
-  ByteView body(chunk.data() + chunk_pos + kRecordPrefix, static_cast<std::size_t>(len));
-  PIVOT_RETURN_IF_ERROR(internal::parse_record(op, body, chunk_offset, record)
+  PIVOT_RETURN_IF_ERROR(internal::parse_record(op, body_view, chunk_offset, record)
                             .with_context("in chunk at byte " + std::to_string(chunk_offset)));
-  chunk_pos += kRecordPrefix + static_cast<std::size_t>(len);
   return check_ids(record, chunk_offset);
 }
 
@@ -149,7 +131,7 @@ Status McapStreamReader::State::finish_after_footer() {
   return Status::ok();
 }
 
-Status McapStreamReader::State::next_top_level(Record& record, bool& done) {
+Status McapStreamReader::State::next_top_level(Record& record, bool& expanded) {
   const std::uint64_t size = src.size();
   if (pos == size)
     return Status::error("file ends at byte " + std::to_string(size) +
@@ -172,11 +154,27 @@ Status McapStreamReader::State::next_top_level(Record& record, bool& done) {
     return Status::error("absurd record length " + std::to_string(len) + at + " (limit " +
                          std::to_string(opt.max_record_size) + ")");
   }
+  const bool expanding = expand && prefix[0] == static_cast<std::uint8_t>(Opcode::kChunk);
+  if (expanding && len >= 24) {
+    // Refuse an absurd decompressed size before reading the chunk's body.
+    std::uint64_t usize = 0;
+    PIVOT_RETURN_IF_ERROR(
+        src.read(pos + kRecordPrefix + 16, 8, reinterpret_cast<std::uint8_t*>(&usize)));
+    if (usize > opt.max_chunk_uncompressed_size) {
+      return Status::error("absurd uncompressed_size " + std::to_string(usize) + " in chunk" + at +
+                           " (limit " + std::to_string(opt.max_chunk_uncompressed_size) +
+                           ", ReaderOptions::max_chunk_uncompressed_size)");
+    }
+  }
   body.resize(static_cast<std::size_t>(len));
   PIVOT_RETURN_IF_ERROR(src.read(pos + kRecordPrefix, body.size(), body.data()));
-  PIVOT_RETURN_IF_ERROR(internal::parse_record(prefix[0], {body.data(), body.size()}, pos, record));
-  PIVOT_RETURN_IF_ERROR(check_ids(record, pos));
-  if (const auto* a = std::get_if<Attachment>(&record); a && opt.check_crcs && a->crc != 0) {
+  if (!expanding) {
+    PIVOT_RETURN_IF_ERROR(
+        internal::parse_record(prefix[0], {body.data(), body.size()}, pos, record));
+    PIVOT_RETURN_IF_ERROR(check_ids(record, pos));
+  }
+  if (const auto* a = expanding ? nullptr : std::get_if<Attachment>(&record);
+      a && opt.check_crcs && a->crc != 0) {
     const std::uint32_t got = crc32(body.data(), internal::attachment_crc_size(*a));
     if (got != a->crc) {
       return Status::error("attachment \"" + a->name + "\" CRC mismatch" + at + ": file says " +
@@ -185,7 +183,7 @@ Status McapStreamReader::State::next_top_level(Record& record, bool& done) {
   }
 
   // The data-section CRC covers everything before the DataEnd record.
-  if (const auto* end = std::get_if<DataEnd>(&record)) {
+  if (const auto* end = expanding ? nullptr : std::get_if<DataEnd>(&record)) {
     if (opt.check_crcs && end->data_section_crc != 0 && end->data_section_crc != data_crc) {
       return Status::error("data section CRC mismatch" + at + ": file says " +
                            hex(end->data_section_crc) + ", data gives " + hex(data_crc));
@@ -197,15 +195,13 @@ Status McapStreamReader::State::next_top_level(Record& record, bool& done) {
   }
   last = pos;
   pos += kRecordPrefix + len;
-  if (const auto* chunk_record = std::get_if<Chunk>(&record); chunk_record && expand) {
-    PIVOT_RETURN_IF_ERROR(expand_chunk(*chunk_record, last));
-  }
+  expanded = expanding;
+  if (expanding) PIVOT_RETURN_IF_ERROR(expand_chunk(last));
   good = pos;
-  if (std::holds_alternative<Footer>(record)) {
+  if (!expanding && std::holds_alternative<Footer>(record)) {
     PIVOT_RETURN_IF_ERROR(finish_after_footer());
     good = pos;
   }
-  done = false;
   return Status::ok();
 }
 
@@ -225,13 +221,18 @@ Status McapStreamReader::next(Record& record, bool& done) {
   if (!s.started) PIVOT_RETURN_IF_ERROR(s.start());
   // Drain an expanded chunk first; an empty chunk yields nothing.
   while (true) {
-    if (s.chunk_pos < s.chunk.size()) return s.next_in_chunk(record);
+    if (s.in_chunk) {
+      bool chunk_done = false;
+      PIVOT_RETURN_IF_ERROR(s.next_in_chunk(record, chunk_done));
+      if (!chunk_done) return Status::ok();
+    }
     if (s.finished) {
       done = true;
       return Status::ok();
     }
-    PIVOT_RETURN_IF_ERROR(s.next_top_level(record, done));
-    if (!(std::holds_alternative<Chunk>(record) && s.expand)) return Status::ok();
+    bool expanded = false;
+    PIVOT_RETURN_IF_ERROR(s.next_top_level(record, expanded));
+    if (!expanded) return Status::ok();
   }
 }
 

@@ -6,7 +6,7 @@
 #include <tuple>
 
 #include "byte_buffer.hpp"
-#include "compression.hpp"
+#include "mcap_chunk.hpp"
 #include "mcap_codec.hpp"
 #include "pivot/logs/crc32.hpp"
 #include "pivot/logs/mcap_reader.hpp"
@@ -44,9 +44,11 @@ Status summarize_mcap(const std::string& path, FileSummary& out) {
     out.attachment_count = st.attachment_count;
     out.metadata_count = st.metadata_count;
   } else {
-    // No statistics: count by reading every message.
+    // No statistics: count by reading every message, one chunk at a time.
     bool first = true;
-    PIVOT_RETURN_IF_ERROR(reader.read_messages({}, [&](const MessageEvent& e) {
+    ReadMessagesOptions in_file_order;
+    in_file_order.order = MessageOrder::kFile;
+    PIVOT_RETURN_IF_ERROR(reader.read_messages(in_file_order, [&](const MessageEvent& e) {
       ++counts[e.channel.id];
       ++out.message_count;
       out.message_start_time =
@@ -79,58 +81,113 @@ Status summarize_mcap(const std::string& path, FileSummary& out) {
 
 namespace {
 
-// What the file really holds, gathered in one streamed pass.
+// A chunk as the data section holds it, with the message index records that follow it.
+struct ObservedChunk {
+  ChunkIndex index;                  // as a writer would have written it
+  std::set<std::uint16_t> channels;  // that have messages in it
+  std::uint64_t message_index_bytes = 0;
+};
+
+// A MessageIndex record of the data section, checked against the chunk it follows.
+struct ObservedMessageIndex {
+  std::uint16_t channel_id = 0;
+  std::uint64_t chunk_offset = UINT64_MAX;  // the chunk it follows; UINT64_MAX: none
+  std::string problem;                      // empty when it lists exactly its chunk's messages
+};
+
+// What the file really holds, gathered in one streamed pass with one chunk in memory at a time.
+// Memory grows with the number of records outside chunks, never with the messages inside them.
 struct Observed {
-  std::vector<ChunkIndex> chunks;
-  std::map<std::uint64_t, MessageIndex> message_indexes;  // by file offset
+  std::map<std::uint64_t, ObservedChunk> chunks;                  // by file offset
+  std::map<std::uint64_t, ObservedMessageIndex> message_indexes;  // by file offset
   std::vector<AttachmentIndex> attachments;
   std::vector<MetadataIndex> metadata;
   Statistics stats;
-  std::set<std::uint16_t> schema_ids, channel_ids;
+  std::map<std::uint16_t, Schema> schemas;
+  std::map<std::uint16_t, Channel> channels;
   std::map<std::uint64_t, std::pair<Opcode, std::uint64_t>>
       summary_records;  // offset: opcode, size
   std::vector<SummaryOffset> summary_offsets;
-  std::map<std::uint64_t, std::map<std::uint16_t, std::vector<MessageIndexEntry>>> chunk_messages;
+  // The messages of the last chunk, per channel, while its message indexes follow it.
+  std::uint64_t last_chunk = UINT64_MAX;
+  std::map<std::uint16_t, std::vector<MessageIndexEntry>> last_chunk_messages;
+  ByteBuffer scratch;  // the decompressed chunk, reused
+  ReaderOptions options;
   bool in_summary = false;
 };
 
-void count_message(Statistics& st, const Message& m) {
-  st.message_start_time =
-      st.message_count ? std::min(st.message_start_time, m.log_time) : m.log_time;
-  st.message_end_time = std::max(st.message_end_time, m.log_time);
+void count_message(Statistics& st, std::uint64_t log_time, std::uint16_t channel_id) {
+  st.message_start_time = st.message_count ? std::min(st.message_start_time, log_time) : log_time;
+  st.message_end_time = std::max(st.message_end_time, log_time);
   ++st.message_count;
-  ++st.channel_message_counts[m.channel_id];
+  ++st.channel_message_counts[channel_id];
 }
 
-void count_definition(Observed& o, const Record& r) {
-  if (const auto* s = std::get_if<Schema>(&r)) o.schema_ids.insert(s->id);
-  if (const auto* c = std::get_if<Channel>(&r)) o.channel_ids.insert(c->id);
+// Schemas and channels, wherever they appear, must agree with any earlier one of the same id.
+Status count_definition(Observed& o, const Record& r, std::uint64_t offset) {
+  if (const auto* s = std::get_if<Schema>(&r)) {
+    if (s->id == 0) return Status::error("Schema" + at(offset) + " has the reserved id 0");
+    const auto [it, fresh] = o.schemas.emplace(s->id, *s);
+    if (!fresh && !(it->second == *s))
+      return Status::error("duplicate schema id " + std::to_string(s->id) + at(offset) +
+                           " differs from the earlier one");
+  }
+  if (const auto* c = std::get_if<Channel>(&r)) {
+    const auto [it, fresh] = o.channels.emplace(c->id, *c);
+    if (!fresh && !(it->second == *c))
+      return Status::error("duplicate channel id " + std::to_string(c->id) + at(offset) +
+                           " differs from the earlier one");
+  }
+  return Status::ok();
 }
 
-// Decompresses a chunk and records, per channel, where each message sits.
+// Opens a chunk (size cap, CRC), walks its records with every length checked and records, per
+// channel, where each message sits.
 Status observe_chunk(const Chunk& c, std::uint64_t offset, std::uint64_t length, Observed& o) {
-  ByteBuffer records;
+  ByteView records;
   PIVOT_RETURN_IF_ERROR(
-      internal::decompress(c.compression, c.records, c.uncompressed_size, records, offset));
-  ChunkIndex ci{c.message_start_time, c.message_end_time, offset, length, {}, 0, c.compression,
-                c.records.size(),     c.uncompressed_size};
-  auto& per_channel = o.chunk_messages[offset];
+      internal::open_chunk(internal::chunk_view(c), offset, o.options, o.scratch, records));
+  ObservedChunk oc{{c.message_start_time,
+                    c.message_end_time,
+                    offset,
+                    length,
+                    {},
+                    0,
+                    c.compression,
+                    c.records.size(),
+                    c.uncompressed_size},
+                   {},
+                   0};
+  o.last_chunk = offset;
+  o.last_chunk_messages.clear();
+  internal::ChunkWalker walker(records, offset);
   std::uint64_t first = UINT64_MAX, last = 0;
-  for (std::size_t pos = 0; pos < records.size();) {
-    std::uint64_t len = 0;
-    std::memcpy(&len, records.data() + pos + 1, 8);  // bounds were checked by the stream reader
-    Record r;
-    PIVOT_RETURN_IF_ERROR(internal::parse_record(
-        records.data()[pos], {records.data() + pos + kRecordPrefix, static_cast<std::size_t>(len)},
-        offset, r));
-    if (const auto* m = std::get_if<Message>(&r)) {
-      per_channel[m->channel_id].push_back({m->log_time, pos});
-      count_message(o.stats, *m);
-      first = std::min(first, m->log_time);
-      last = std::max(last, m->log_time);
+  while (true) {
+    std::uint8_t op = 0;
+    ByteView body;
+    std::uint64_t pos = 0;
+    bool done = false;
+    PIVOT_RETURN_IF_ERROR(walker.next(op, body, pos, done));
+    if (done) break;
+    if (op == static_cast<std::uint8_t>(Opcode::kMessage)) {
+      MessageView m;
+      PIVOT_RETURN_IF_ERROR(internal::parse_message_view(body, offset, m));
+      if (!o.channels.count(m.channel_id)) {
+        return Status::error("message at offset " + std::to_string(pos) + " of chunk" + at(offset) +
+                             " is on channel " + std::to_string(m.channel_id) +
+                             ", which no earlier Channel record defines");
+      }
+      o.last_chunk_messages[m.channel_id].push_back({m.log_time, pos});
+      oc.channels.insert(m.channel_id);
+      count_message(o.stats, m.log_time, m.channel_id);
+      first = std::min(first, m.log_time);
+      last = std::max(last, m.log_time);
+      continue;
     }
-    count_definition(o, r);
-    pos += kRecordPrefix + static_cast<std::size_t>(len);
+    Record r;
+    PIVOT_RETURN_IF_ERROR(internal::parse_record(op, body, offset, r)
+                              .with_context("in chunk at byte " + std::to_string(offset)));
+    PIVOT_RETURN_IF_ERROR(count_definition(o, r, offset));
   }
   if (first != UINT64_MAX && (first != c.message_start_time || last != c.message_end_time)) {
     return Status::error("chunk" + at(offset) + " says its messages span [" +
@@ -138,14 +195,43 @@ Status observe_chunk(const Chunk& c, std::uint64_t offset, std::uint64_t length,
                          std::to_string(c.message_end_time) + "] but they span [" +
                          std::to_string(first) + ", " + std::to_string(last) + "]");
   }
-  o.chunks.push_back(std::move(ci));
+  o.chunks.emplace(offset, std::move(oc));
   ++o.stats.chunk_count;
   return Status::ok();
 }
 
+// A message index right after its chunk is checked against that chunk's messages at once.
+void observe_message_index(const MessageIndex& mi, std::uint64_t offset, std::uint64_t size,
+                           Observed& o) {
+  ObservedMessageIndex& om = o.message_indexes[offset];
+  om.channel_id = mi.channel_id;
+  if (o.last_chunk == UINT64_MAX) {
+    om.problem = "message index" + at(offset) + " does not follow a chunk";
+    return;
+  }
+  om.chunk_offset = o.last_chunk;
+  o.chunks.at(o.last_chunk).message_index_bytes += size;
+  const auto t = o.last_chunk_messages.find(mi.channel_id);
+  const std::size_t n = t == o.last_chunk_messages.end() ? 0 : t->second.size();
+  if (mi.records.size() != n) {
+    om.problem = "summary disagrees with the data: entries of message index" + at(offset) + " is " +
+                 std::to_string(mi.records.size()) + " in the index but " + std::to_string(n) +
+                 " in the chunk";
+    return;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& e = mi.records[i];
+    if (e.offset != t->second[i].offset || e.log_time != t->second[i].log_time) {
+      om.problem = "message index" + at(offset) + " entry " + std::to_string(i) +
+                   " does not match the chunk's message";
+      return;
+    }
+  }
+}
+
 // One pass over the top-level records (chunks checked and opened here, not by the stream reader).
 Status observe(const ByteSource& src, Observed& o) {
-  McapStreamReader stream(src, {}, /*expand_chunks=*/false);
+  McapStreamReader stream(src, o.options, /*expand_chunks=*/false);
   Record r;
   bool done = false;
   while (true) {
@@ -159,13 +245,23 @@ Status observe(const ByteSource& src, Observed& o) {
       if (auto* so = std::get_if<SummaryOffset>(&r)) o.summary_offsets.push_back(*so);
       continue;
     }
-    count_definition(o, r);
+    PIVOT_RETURN_IF_ERROR(count_definition(o, r, off));
+    if (auto* mi = std::get_if<MessageIndex>(&r)) {
+      observe_message_index(*mi, off, size, o);
+      continue;
+    }
+    // Any other record ends the run of message indexes after a chunk.
+    o.last_chunk = UINT64_MAX;
+    o.last_chunk_messages.clear();
     if (const auto* c = std::get_if<Chunk>(&r)) {
       PIVOT_RETURN_IF_ERROR(observe_chunk(*c, off, size, o));
-    } else if (auto* mi = std::get_if<MessageIndex>(&r)) {
-      o.message_indexes[off] = std::move(*mi);
     } else if (const auto* m = std::get_if<Message>(&r)) {
-      count_message(o.stats, *m);
+      if (!o.channels.count(m->channel_id)) {
+        return Status::error("message" + at(off) + " is on channel " +
+                             std::to_string(m->channel_id) +
+                             ", which no earlier Channel record defines");
+      }
+      count_message(o.stats, m->log_time, m->channel_id);
     } else if (const auto* a = std::get_if<Attachment>(&r)) {
       o.attachments.push_back(
           {off, size, a->log_time, a->create_time, a->data.size(), a->name, a->media_type});
@@ -175,8 +271,8 @@ Status observe(const ByteSource& src, Observed& o) {
       o.in_summary = true;
     }
   }
-  o.stats.schema_count = static_cast<std::uint16_t>(o.schema_ids.size());
-  o.stats.channel_count = static_cast<std::uint32_t>(o.channel_ids.size());
+  o.stats.schema_count = static_cast<std::uint16_t>(o.schemas.size());
+  o.stats.channel_count = static_cast<std::uint32_t>(o.channels.size());
   o.stats.attachment_count = static_cast<std::uint32_t>(o.attachments.size());
   o.stats.metadata_count = static_cast<std::uint32_t>(o.metadata.size());
   return Status::ok();
@@ -215,13 +311,12 @@ Status check_statistics(const Statistics& s, const Statistics& d) {
 }
 
 // A chunk index must describe a real chunk, and its message indexes must list that chunk's
-// messages.
+// messages. message_index_length counts the records' real lengths (padding included).
 Status check_chunk_index(const ChunkIndex& ci, const Observed& o) {
   const std::string which = "chunk index for byte " + std::to_string(ci.chunk_start_offset);
-  const auto real = std::find_if(o.chunks.begin(), o.chunks.end(), [&](const ChunkIndex& c) {
-    return c.chunk_start_offset == ci.chunk_start_offset;
-  });
-  if (real == o.chunks.end()) return Status::error(which + ": no chunk starts there");
+  const auto found = o.chunks.find(ci.chunk_start_offset);
+  if (found == o.chunks.end()) return Status::error(which + ": no chunk starts there");
+  const ChunkIndex* real = &found->second.index;
   if (ci.chunk_length != real->chunk_length)
     return mismatch(which + " chunk_length", ci.chunk_length, real->chunk_length);
   if (ci.message_start_time != real->message_start_time)
@@ -234,29 +329,25 @@ Status check_chunk_index(const ChunkIndex& ci, const Observed& o) {
     return mismatch(which + " uncompressed_size", ci.uncompressed_size, real->uncompressed_size);
   if (ci.compression != real->compression)
     return Status::error(which + ": compression differs from the chunk's");
-  const auto& truth = o.chunk_messages.at(ci.chunk_start_offset);
-  std::uint64_t index_bytes = 0;
+  if (ci.message_index_offsets.empty()) return Status::ok();  // the file chose not to index them
   for (const auto& [channel, offset] : ci.message_index_offsets) {
     const auto mi = o.message_indexes.find(offset);
     if (mi == o.message_indexes.end())
       return Status::error(which + ": no message index" + at(offset));
     if (mi->second.channel_id != channel)
       return Status::error("message index" + at(offset) + " is for another channel");
-    const auto t = truth.find(channel);
-    const std::size_t n = t == truth.end() ? 0 : t->second.size();
-    if (mi->second.records.size() != n)
-      return mismatch("entries of message index" + at(offset), mi->second.records.size(), n);
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto& e = mi->second.records[i];
-      if (e.offset != t->second[i].offset || e.log_time != t->second[i].log_time) {
-        return Status::error("message index" + at(offset) + " entry " + std::to_string(i) +
-                             " does not match the chunk's message");
-      }
-    }
-    index_bytes += kRecordPrefix + 2 + 4 + 16 * n;
+    if (!mi->second.problem.empty()) return Status::error(mi->second.problem);
+    if (mi->second.chunk_offset != ci.chunk_start_offset)
+      return Status::error("message index" + at(offset) + " follows another chunk than " + which);
   }
-  if (!ci.message_index_offsets.empty() && ci.message_index_length != index_bytes) {
-    return mismatch(which + " message_index_length", ci.message_index_length, index_bytes);
+  for (std::uint16_t channel : found->second.channels) {
+    if (!ci.message_index_offsets.count(channel))
+      return Status::error(which + " lists no message index for channel " +
+                           std::to_string(channel) + ", which has messages in the chunk");
+  }
+  if (ci.message_index_length != found->second.message_index_bytes) {
+    return mismatch(which + " message_index_length", ci.message_index_length,
+                    found->second.message_index_bytes);
   }
   return Status::ok();
 }
@@ -303,10 +394,17 @@ Status check_indexes(const std::vector<T>& index, const std::vector<T>& real, co
 Status validate_mcap(const std::string& path) {
   FileSource src;
   PIVOT_RETURN_IF_ERROR(src.open(path));
+  return validate_mcap(src);
+}
+
+Status validate_mcap(const ByteSource& src, const ReaderOptions& options) {
+  ReaderOptions opt = options;
+  opt.check_crcs = true;  // validation checks every CRC
   Observed o;
+  o.options = opt;
   PIVOT_RETURN_IF_ERROR(observe(src, o));
   McapReader reader;
-  PIVOT_RETURN_IF_ERROR(reader.open(src));
+  PIVOT_RETURN_IF_ERROR(reader.open(src, opt));
   if (reader.statistics()) PIVOT_RETURN_IF_ERROR(check_statistics(*reader.statistics(), o.stats));
   for (const ChunkIndex& ci : reader.chunk_indexes())
     PIVOT_RETURN_IF_ERROR(check_chunk_index(ci, o));
@@ -393,6 +491,13 @@ Status recover_mcap(const std::string& in, const std::string& out, RecoveryRepor
   report = RecoveryReport{};
   FileSource src;
   PIVOT_RETURN_IF_ERROR(src.open(in));
+  FileSink sink;
+  PIVOT_RETURN_IF_ERROR(sink.open(out));
+  return recover_mcap(src, sink, report);
+}
+
+Status recover_mcap(const ByteSource& src, Sink& out, RecoveryReport& report) {
+  report = RecoveryReport{};
   WriterOptions options;
   options.compression = first_chunk_compression(src);
   McapWriter writer;

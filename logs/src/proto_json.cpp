@@ -2,10 +2,12 @@
 #include <google/protobuf/descriptor.pb.h>
 #include <google/protobuf/dynamic_message.h>
 #include <google/protobuf/message.h>
+#include <google/protobuf/stubs/logging.h>
 #include <google/protobuf/util/json_util.h>
 
 #include <cmath>
 #include <cstdio>
+#include <string>
 
 #include "pivot/logs/protobuf_json.hpp"
 
@@ -25,17 +27,70 @@ ProtobufDecoder::~ProtobufDecoder() = default;
 
 namespace {
 
+// libprotobuf reports some problems (invalid UTF-8, descriptor errors) on stderr through its log;
+// while one of these is alive they are collected here instead, to go into pivot's one-line error.
+// The handler is installed once (SetLogHandler is not thread-safe) and passes on what is logged
+// outside a capture to the handler it replaced.
+thread_local std::string* captured_log = nullptr;
+pb::LogHandler* previous_handler = nullptr;
+
+void capture(pb::LogLevel level, const char* file, int line, const std::string& text) {
+  if (!captured_log) {
+    if (previous_handler) previous_handler(level, file, line, text);
+    return;
+  }
+  if (!captured_log->empty()) *captured_log += "; ";
+  for (char c : text) *captured_log += (c == '\n' || c == '\r') ? ' ' : c;
+}
+
+class CapturedProtobufLog {
+ public:
+  CapturedProtobufLog() {
+    static const bool installed = [] {
+      previous_handler = pb::SetLogHandler(&capture);
+      return true;
+    }();
+    (void)installed;
+    captured_log = &text_;
+  }
+  ~CapturedProtobufLog() { captured_log = nullptr; }
+  CapturedProtobufLog(const CapturedProtobufLog&) = delete;
+  CapturedProtobufLog& operator=(const CapturedProtobufLog&) = delete;
+  // " (libprotobuf: ...)" when something was logged.
+  [[nodiscard]] std::string suffix() const {
+    return text_.empty() ? "" : " (libprotobuf: " + text_ + ")";
+  }
+
+ private:
+  std::string text_;
+};
+
+// Collects a descriptor's build errors into one line.
+class ErrorLine final : public pb::DescriptorPool::ErrorCollector {
+ public:
+  void AddError(const std::string& file, const std::string& element, const pb::Message*,
+                ErrorLocation, const std::string& message) override {
+    if (!text.empty()) text += "; ";
+    text += file + (element.empty() ? "" : " " + element) + ": " + message;
+  }
+  std::string text;
+};
+
 // Loads the descriptor set into the entry's pool and finds the schema's type.
 void load(const Schema& schema, ProtobufDecoder& /*unused*/, auto& e) {
+  CapturedProtobufLog log;
   pb::FileDescriptorSet set;
-  if (!set.ParseFromArray(schema.data.data(), static_cast<int>(schema.data.size()))) {
+  if (schema.data.size() > static_cast<std::size_t>(INT32_MAX) ||
+      !set.ParseFromArray(schema.data.data(), static_cast<int>(schema.data.size()))) {
     e.error =
         "schema " + std::to_string(schema.id) + " (" + schema.name + ") is not a FileDescriptorSet";
     return;
   }
   for (const pb::FileDescriptorProto& file : set.file()) {
-    if (!e.pool.BuildFile(file)) {
-      e.error = "schema " + schema.name + ": file " + file.name() + " does not load";
+    ErrorLine errors;
+    if (!e.pool.BuildFileCollectingErrors(file, &errors)) {
+      e.error = "schema " + schema.name + ": file " + file.name() + " does not load" +
+                (errors.text.empty() ? "" : ": " + errors.text) + log.suffix();
       return;
     }
   }
@@ -61,16 +116,20 @@ Status ProtobufDecoder::to_json(const Schema& schema, ByteView data, std::string
     load(schema, *this, *slot);
   }
   if (!slot->error.empty()) return Status::error(slot->error);
+  CapturedProtobufLog log;
   std::unique_ptr<pb::Message> message(slot->prototype->New());
-  if (!message->ParseFromArray(data.data(), static_cast<int>(data.size()))) {
-    return Status::error("message bytes do not parse as " + schema.name);
+  if (data.size() > static_cast<std::size_t>(INT32_MAX) ||
+      !message->ParseFromArray(data.data(), static_cast<int>(data.size()))) {
+    return Status::error("message bytes do not parse as " + schema.name + log.suffix());
   }
   pb::util::JsonPrintOptions options;
   options.preserve_proto_field_names = true;
   json.clear();
   const auto status = pb::util::MessageToJsonString(*message, &json, options);
-  if (!status.ok())
-    return Status::error("cannot print " + schema.name + " as JSON: " + status.ToString());
+  if (!status.ok()) {
+    return Status::error("cannot print " + schema.name + " as JSON: " + status.ToString() +
+                         log.suffix());
+  }
   return Status::ok();
 }
 

@@ -1,6 +1,7 @@
-// The public MCAP reader conformance corpus: every streamed case, and every indexed case (files
-// with chunks, chunk and message indexes, and repeated schemas and channels), compared after JSON
-// parsing so key order does not matter.
+// The public MCAP reader conformance corpus: every file through the streamed reader, through the
+// indexed reader (in log-time and in file order, attachments and metadata through their indexes)
+// and through validate, compared with the corpus's expected JSON after parsing, so key order does
+// not matter.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -8,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pivot/logs/mcap_reader.hpp"
+#include "pivot/logs/mcap_tools.hpp"
 
 namespace pivot::logs {
 namespace {
@@ -146,14 +148,16 @@ Status streamed(const fs::path& file, json& out) {
   return Status::ok();
 }
 
-Status indexed(const fs::path& file, json& out) {
+Status indexed(const fs::path& file, json& out, MessageOrder order = MessageOrder::kLogTime) {
   McapReader reader;
   PIVOT_RETURN_IF_ERROR(reader.open(file.string()));
   json schemas = json::array(), channels = json::array(), messages = json::array(),
        stats = json::array();
   for (const auto& [id, s] : reader.schemas()) schemas.push_back(to_json(s));
   for (const auto& [id, c] : reader.channels()) channels.push_back(to_json(c));
-  PIVOT_RETURN_IF_ERROR(reader.read_messages({}, [&](const MessageEvent& e) {
+  ReadMessagesOptions options;
+  options.order = order;
+  PIVOT_RETURN_IF_ERROR(reader.read_messages(options, [&](const MessageEvent& e) {
     const MessageView& m = e.message;
     messages.push_back(to_json(Message{m.channel_id, m.sequence, m.log_time, m.publish_time,
                                        Bytes(m.data.begin(), m.data.end())}));
@@ -162,11 +166,32 @@ Status indexed(const fs::path& file, json& out) {
   if (reader.statistics()) stats.push_back(to_json(*reader.statistics()));
   out = {
       {"schemas", schemas}, {"channels", channels}, {"messages", messages}, {"statistics", stats}};
+  // Attachments and metadata through their indexes, where the file has them.
+  json attachments = json::array(), metadata = json::array();
+  for (const AttachmentIndex& ai : reader.attachment_indexes()) {
+    Attachment a;
+    PIVOT_RETURN_IF_ERROR(reader.read_attachment(ai, a));
+    attachments.push_back(to_json(a));
+  }
+  for (const MetadataIndex& mi : reader.metadata_indexes()) {
+    Metadata m;
+    PIVOT_RETURN_IF_ERROR(reader.read_metadata(mi, m));
+    metadata.push_back(to_json(m));
+  }
+  if (!attachments.empty()) out["attachments"] = attachments;
+  if (!metadata.empty()) out["metadata"] = metadata;
   return Status::ok();
 }
 
-// The indexed expectation, derived from the streamed one as the corpus README describes.
-json expected_indexed(const json& streamed) {
+bool has_feature(const json& expected, const char* feature) {
+  const auto& f = expected["meta"]["variant"]["features"];
+  return std::find(f.begin(), f.end(), feature) != f.end();
+}
+
+// The indexed expectation, derived from the streamed one as the corpus README describes (messages
+// in log-time order, or as the file holds them), with the attachments and metadata the file
+// indexes.
+json expected_indexed(const json& streamed, MessageOrder order = MessageOrder::kLogTime) {
   std::map<std::uint64_t, json> schemas, channels;
   json messages = json::array(), stats = json::array();
   auto id_of = [](const json& rec) {
@@ -179,35 +204,34 @@ json expected_indexed(const json& streamed) {
       if (f[0] == "log_time") return std::stoull(f[1].get<std::string>());
     return 0ull;
   };
+  json attachments = json::array(), metadata = json::array();
   for (const auto& rec : streamed["records"]) {
     if (rec["type"] == "Schema") schemas[id_of(rec)] = rec;
     if (rec["type"] == "Channel") channels[id_of(rec)] = rec;
     if (rec["type"] == "Message") messages.push_back(rec);
     if (rec["type"] == "Statistics") stats.push_back(rec);
+    if (rec["type"] == "Attachment") attachments.push_back(rec);
+    if (rec["type"] == "Metadata") metadata.push_back(rec);
   }
-  std::stable_sort(messages.begin(), messages.end(),
-                   [&](const json& a, const json& b) { return log_time(a) < log_time(b); });
+  if (order == MessageOrder::kLogTime) {
+    std::stable_sort(messages.begin(), messages.end(),
+                     [&](const json& a, const json& b) { return log_time(a) < log_time(b); });
+  }
   json s = json::array(), c = json::array();
   for (auto& [k, v] : schemas) s.push_back(v);
   for (auto& [k, v] : channels) c.push_back(v);
-  return {{"schemas", s}, {"channels", c}, {"messages", messages}, {"statistics", stats}};
+  json out{{"schemas", s}, {"channels", c}, {"messages", messages}, {"statistics", stats}};
+  // The corpus's attachments carry no CRC field; ours are compared on the corpus's fields.
+  if (has_feature(streamed, "ax") && !attachments.empty()) out["attachments"] = attachments;
+  if (has_feature(streamed, "mdx") && !metadata.empty()) out["metadata"] = metadata;
+  return out;
 }
 
-bool indexable(const json& expected) {
-  const auto& f = expected["meta"]["variant"]["features"];
-  for (const char* need : {"ch", "chx", "mx", "rch", "rsh"}) {
-    if (std::find(f.begin(), f.end(), need) == f.end()) return false;
-  }
-  for (const auto& rec : expected["records"])
-    if (rec["type"] == "Message") return true;
-  return false;
-}
-
-TEST(Conformance, EveryStreamedAndIndexedCase) {
+TEST(Conformance, EveryFileThroughEveryReaderAndValidate) {
   const fs::path dir = fs::path(PIVOT_SHARED_DIR) / "conformance" / "mcap";
   if (!fs::exists(dir))
     GTEST_SKIP() << "conformance corpus not found at " << dir << " (a user's clone)";
-  int streamed_cases = 0, indexed_cases = 0;
+  int cases = 0, with_messages = 0;
   for (const auto& entry : fs::recursive_directory_iterator(dir)) {
     if (entry.path().extension() != ".mcap") continue;
     SCOPED_TRACE(entry.path().filename().string());
@@ -218,16 +242,21 @@ TEST(Conformance, EveryStreamedAndIndexedCase) {
     const Status s = streamed(entry.path(), got);
     ASSERT_TRUE(s.is_ok()) << s.message();
     EXPECT_EQ(got["records"], expected["records"]) << "streamed: " << got.dump();
-    ++streamed_cases;
-    if (!indexable(expected)) continue;
-    const Status i = indexed(entry.path(), got);
-    ASSERT_TRUE(i.is_ok()) << i.message();
-    EXPECT_EQ(got, expected_indexed(expected)) << "indexed: " << got.dump();
-    ++indexed_cases;
+    for (MessageOrder order : {MessageOrder::kLogTime, MessageOrder::kFile}) {
+      const Status i = indexed(entry.path(), got, order);
+      ASSERT_TRUE(i.is_ok()) << i.message();
+      EXPECT_EQ(got, expected_indexed(expected, order))
+          << (order == MessageOrder::kFile ? "indexed, file order: " : "indexed: ") << got.dump();
+    }
+    const Status v = validate_mcap(entry.path().string());
+    EXPECT_TRUE(v.is_ok()) << "validate: " << v.message();
+    ++cases;
+    with_messages += !got["messages"].empty();
   }
-  EXPECT_EQ(streamed_cases, 416);
-  EXPECT_GT(indexed_cases, 0);
-  std::printf("conformance: %d streamed cases, %d indexed cases\n", streamed_cases, indexed_cases);
+  EXPECT_EQ(cases, 416);
+  EXPECT_GT(with_messages, 0);
+  std::printf("conformance: %d files through every reader and validate (%d with messages)\n", cases,
+              with_messages);
 }
 
 }  // namespace

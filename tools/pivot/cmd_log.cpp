@@ -1,5 +1,6 @@
 // `pivot log info|validate|recover|cat`: inspect, check and repair MCAP logs.
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -18,6 +19,16 @@ namespace {
 
 void check(const logs::Status& s, const std::string& what) {
   if (!s.is_ok()) throw CommandError(what + ": " + s.message());
+}
+
+// Log time in nanoseconds from seconds on the command line; past the last representable time
+// means "after every message".
+std::uint64_t nanoseconds(double s, const char* option) {
+  if (!std::isfinite(s) || s < 0)
+    throw CommandError(std::string(option) + " must be a finite, non-negative number of seconds");
+  const double ns = s * 1e9;
+  if (ns >= 18446744073709551615.0) return UINT64_MAX;
+  return static_cast<std::uint64_t>(ns);
 }
 
 std::string seconds(std::uint64_t ns) {
@@ -74,8 +85,8 @@ void cat(const std::string& path, const std::vector<std::string>& topics, double
   check(reader.open(path), path);
   logs::ReadMessagesOptions options;
   options.topics = topics;
-  if (start_s > 0) options.start_time = static_cast<std::uint64_t>(start_s * 1e9);
-  if (end_s >= 0) options.end_time = static_cast<std::uint64_t>(end_s * 1e9);
+  options.start_time = nanoseconds(start_s, "--start");
+  if (end_s != -1.0) options.end_time = nanoseconds(end_s, "--end");
   logs::ProtobufDecoder decoder;
   std::string json;
   logs::Status failure;

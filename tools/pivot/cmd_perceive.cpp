@@ -73,7 +73,7 @@ void run_file(const std::string& in, const std::string& out) {
       r.contacts.size());
   std::printf("estimate: %s\n", describe(r.object).c_str());
   logs::Recorder rec;
-  check(rec.open(out), "log");
+  open_run_log(rec, out, "perceive " + in, 0);
   check(log_perception(rec, r, points, 0), "log");
   check(rec.close(), "log");
   std::printf("wrote %s\n", out.c_str());
@@ -106,7 +106,8 @@ void run(const std::string& in, const std::string& out, const std::string& topic
       r.contacts.size());
   std::printf("estimate: %s\n", describe(r.object).c_str());
   sim::Scene scene;
-  if (sim::scene_from_log(in, scene).is_ok() && !scene.objects.empty()) {
+  const bool has_scene = sim::scene_from_log(in, scene).is_ok();
+  if (has_scene && !scene.objects.empty()) {
     const ObjectPrimitive truth = sim::true_primitive(scene.objects[0]);
     const PrimitiveError e = compare_primitives(r.object, truth);
     std::printf("truth:    %s\n", describe(truth).c_str());
@@ -115,7 +116,7 @@ void run(const std::string& in, const std::string& out, const std::string& topic
                 e.type_matches ? "right" : "WRONG");
   }
   logs::Recorder rec;
-  check(rec.open(out), "log");
+  open_run_log(rec, out, "perceive " + in, has_scene ? scene.seed : 0);
   check(rec.write(topic, cloud, t), "log");
   check(log_perception(rec, r, points, t), "log");
   check(rec.close(), "log");

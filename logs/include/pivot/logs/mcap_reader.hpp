@@ -2,7 +2,8 @@
 // indexed reader that uses the summary section for topic and time-range queries in log-time order.
 // Every problem in the file (bad magic, truncation, lengths past the end, CRC mismatches, unknown
 // compression, duplicate ids, absurd sizes) is a Status naming it and its byte offset; no input can
-// make them crash, hang or allocate more than ReaderOptions allows.
+// make them crash or hang. Every length in the file is bounded by the bytes that remain, so memory
+// is bounded by the file's size plus what ReaderOptions allows for decompressed chunks.
 #pragma once
 
 #include <cstdint>
@@ -17,6 +18,10 @@
 #include "pivot/logs/status.hpp"
 
 namespace pivot::logs {
+
+namespace internal {
+class ByteBuffer;
+}  // namespace internal
 
 // Random-access bytes: a file (pread) or memory.
 class ByteSource {
@@ -57,7 +62,12 @@ class MemorySource final : public ByteSource {
 struct ReaderOptions {
   bool check_crcs = true;                      // chunk, data-section, summary and attachment CRCs
   std::uint64_t max_record_size = 1ull << 32;  // larger records are refused as absurd
-  std::uint64_t max_chunk_uncompressed_size = 1ull << 30;
+  // A chunk is decompressed whole: one whose uncompressed_size is larger is refused (256 MiB).
+  std::uint64_t max_chunk_uncompressed_size = 1ull << 28;
+  // McapReader::read_messages in log-time order holds every chunk that overlaps in time with the
+  // one being delivered; more decompressed bytes than this at once is an error naming the chunks
+  // (read in file order instead). 512 MiB.
+  std::uint64_t max_merge_bytes = 1ull << 29;
 };
 
 // Streams every record in file order. With expand_chunks, a Chunk is replaced by the records it
@@ -85,10 +95,15 @@ class McapStreamReader {
   std::unique_ptr<State> s_;
 };
 
+// Log-time order merges chunks that overlap in time (ties in file order); file order reads one
+// chunk at a time, in bounded memory whatever the file.
+enum class MessageOrder { kLogTime, kFile };
+
 struct ReadMessagesOptions {
   std::vector<std::string> topics;      // empty: all
   std::uint64_t start_time = 0;         // log time, inclusive
   std::uint64_t end_time = UINT64_MAX;  // log time, exclusive
+  MessageOrder order = MessageOrder::kLogTime;
 };
 
 // A message as delivered by McapReader, without copying its bytes: the view and the references
@@ -99,7 +114,10 @@ struct MessageEvent {
   const Schema* schema;  // null for schemaless channels
 };
 
-// Reads a complete file through its summary (or, without one, a full scan). Not copyable.
+// Reads a complete file through its summary (or, without one, a full scan that keeps only the
+// schemas, channels, where each chunk is and where each message outside a chunk is). A summary that
+// repeats channels but not their schemas is completed from the data section. Chunks are loaded one
+// at a time as the messages are delivered. Not copyable.
 class McapReader {
  public:
   McapReader() = default;
@@ -124,20 +142,34 @@ class McapReader {
     return metadata_indexes_;
   }
 
-  // Calls `on_message` for each message that matches, in log-time order (ties in file order);
-  // returning false from it stops early.
+  // Calls `on_message` for each message that matches, in `options.order`; returning false from it
+  // stops early.
   Status read_messages(const ReadMessagesOptions& options,
                        const std::function<bool(const MessageEvent&)>& on_message) const;
   Status read_attachment(const AttachmentIndex& index, Attachment& out) const;
   Status read_metadata(const MetadataIndex& index, Metadata& out) const;
 
  private:
+  // A message outside any chunk, found by the scan.
+  struct LooseMessage {
+    std::uint64_t log_time = 0;
+    std::uint64_t offset = 0;  // of the record
+    std::uint64_t length = 0;  // of the body
+    std::uint16_t channel_id = 0;
+  };
+  struct Selection;
+
   Status load_summary();
-  Status scan_without_summary();
+  Status scan(bool keep_messages);
+  Status scan_chunk(const Chunk& chunk, std::uint64_t offset, std::uint64_t length,
+                    bool keep_messages, internal::ByteBuffer& scratch);
+  Status check_channel_schemas() const;
   Status add_schema(Schema schema, std::uint64_t offset);
   Status add_channel(Channel channel, std::uint64_t offset);
-  Status read_indexed(const ReadMessagesOptions& options,
-                      const std::function<bool(const MessageEvent&)>& on_message) const;
+  Status read_in_file_order(const Selection& sel,
+                            const std::function<bool(const MessageEvent&)>& on_message) const;
+  Status read_in_log_time_order(const Selection& sel,
+                                const std::function<bool(const MessageEvent&)>& on_message) const;
 
   std::unique_ptr<ByteSource> owned_;
   const ByteSource* source_ = nullptr;
@@ -150,7 +182,12 @@ class McapReader {
   std::vector<ChunkIndex> chunk_indexes_;
   std::vector<AttachmentIndex> attachment_indexes_;
   std::vector<MetadataIndex> metadata_indexes_;
-  std::vector<Message> scanned_messages_;  // only for files without a chunk index
+  // Where the messages are, for reading: the summary's chunk indexes or, after a scan, chunk
+  // indexes made from the chunks themselves (times from their messages) and the messages outside
+  // chunks.
+  std::vector<ChunkIndex> scanned_chunks_;
+  std::vector<LooseMessage> loose_messages_;
+  bool read_from_scan_ = false;
 };
 
 }  // namespace pivot::logs

@@ -6,7 +6,9 @@
 #include <string>
 #include <vector>
 
+#include "pivot/logs/mcap_reader.hpp"
 #include "pivot/logs/mcap_records.hpp"
+#include "pivot/logs/mcap_writer.hpp"
 #include "pivot/logs/status.hpp"
 
 namespace pivot::logs {
@@ -40,9 +42,12 @@ struct FileSummary {
 // Channels, schemas, message counts, time range and per-compression chunk sizes of a complete file.
 Status summarize_mcap(const std::string& path, FileSummary& out);
 
-// Checks the structure, every CRC, and that the summary (statistics, chunk, message, attachment and
-// metadata indexes, summary offsets) agrees with the data section. Returns the first problem found.
+// Checks the structure, every CRC (chunks included), the records inside every chunk, and that the
+// summary (statistics, chunk, message, attachment and metadata indexes, summary offsets) agrees
+// with the data section. Returns the first problem found. Time is linear in the file (plus its
+// decompressed chunks); memory is one decompressed chunk plus a little per top-level record.
 Status validate_mcap(const std::string& path);
+Status validate_mcap(const ByteSource& source, const ReaderOptions& options = {});
 
 struct RecoveryReport {
   std::uint64_t messages = 0;
@@ -58,5 +63,6 @@ struct RecoveryReport {
 // Copies every intact record of `in` (up to the first truncated or corrupt one) into a complete,
 // indexed file at `out`. Chunks are kept whole or dropped whole.
 Status recover_mcap(const std::string& in, const std::string& out, RecoveryReport& report);
+Status recover_mcap(const ByteSource& in, Sink& out, RecoveryReport& report);
 
 }  // namespace pivot::logs
