@@ -63,12 +63,47 @@ bool to_double(std::string_view s, double& v) {
   return r.ec == std::errc() && r.ptr == s.data() + s.size();
 }
 
+// Bytes that are not printable ASCII become \xNN, so an error never echoes raw binary or breaks
+// its line.
+std::string printable(std::string_view text) {
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (unsigned char c : text) {
+    if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    }
+  }
+  return out;
+}
+
+// A token from the file, quoted and cut to 40 bytes for an error message.
+std::string q(std::string_view token) {
+  constexpr std::size_t kMax = 40;
+  if (token.size() <= kMax) return "'" + std::string(token) + "'";
+  return "'" + std::string(token.substr(0, kMax)) + "...' (" + std::to_string(token.size()) +
+         " bytes)";
+}
+
 Status at_line(const std::string& name, int line, const std::string& what) {
-  return Status::error(name + ": line " + std::to_string(line) + ": " + what);
+  return Status::error(name + ": line " + std::to_string(line) + ": " + printable(what));
 }
 Status at_offset(const std::string& name, std::size_t offset, const std::string& what) {
-  return Status::error(name + ": byte offset " + std::to_string(offset) + ": " + what);
+  return Status::error(name + ": byte offset " + std::to_string(offset) + ": " + printable(what));
 }
+
+// Points to reserve: what the header declares, but no more than the bytes left could hold.
+std::size_t reservable(std::int64_t declared, std::size_t bytes_left, std::size_t min_point_bytes) {
+  const std::size_t fit = bytes_left / std::max<std::size_t>(min_point_bytes, 1) + 1;
+  return std::min<std::size_t>(static_cast<std::size_t>(std::max<std::int64_t>(declared, 0)), fit);
+}
+
+// The largest point (PCD) or entry (PLY) read, and the largest width or height.
+constexpr std::int64_t kMaxPointBytes = 1 << 20;
+constexpr std::int64_t kMaxDimension = INT32_MAX;
 
 double read_float(const char* p, int size) {
   if (size == 4) {
@@ -132,15 +167,14 @@ Status parse_pcd(std::string_view bytes, const std::string& name,
       for (std::size_t i = 1; i < t.size(); ++i) {
         std::int64_t s = 0;
         if (!to_int(t[i], s) || (s != 1 && s != 2 && s != 4 && s != 8))
-          return at_line(name, lines.line(),
-                         "SIZE '" + std::string(t[i]) + "' is not 1, 2, 4 or 8");
+          return at_line(name, lines.line(), "SIZE " + q(t[i]) + " is not 1, 2, 4 or 8");
         fields[i - 1].size = static_cast<int>(s);
       }
     } else if (key == "TYPE") {
       PIVOT_RETURN_IF_ERROR(need_same_count("TYPE"));
       for (std::size_t i = 1; i < t.size(); ++i) {
         if (t[i].size() != 1 || std::string_view("IUF").find(t[i][0]) == std::string_view::npos)
-          return at_line(name, lines.line(), "TYPE '" + std::string(t[i]) + "' is not I, U or F");
+          return at_line(name, lines.line(), "TYPE " + q(t[i]) + " is not I, U or F");
         fields[i - 1].type = t[i][0];
       }
     } else if (key == "COUNT") {
@@ -148,13 +182,18 @@ Status parse_pcd(std::string_view bytes, const std::string& name,
       for (std::size_t i = 1; i < t.size(); ++i) {
         std::int64_t c = 0;
         if (!to_int(t[i], c) || c < 1 || c > 1'000'000)
-          return at_line(name, lines.line(), "COUNT '" + std::string(t[i]) + "' is not positive");
+          return at_line(name, lines.line(),
+                         "COUNT " + q(t[i]) + " is not an integer from 1 to 1000000");
         fields[i - 1].count = static_cast<int>(c);
       }
     } else if (key == "WIDTH" || key == "HEIGHT" || key == "POINTS") {
       std::int64_t v = 0;
       if (t.size() != 2 || !to_int(t[1], v) || v < 0)
         return at_line(name, lines.line(), key + " needs one non-negative integer");
+      if (key != "POINTS" && v > kMaxDimension)
+        return at_line(
+            name, lines.line(),
+            key + " " + std::to_string(v) + " is larger than " + std::to_string(kMaxDimension));
       (key == "WIDTH" ? width : key == "HEIGHT" ? height : declared) = v;
     } else if (key == "DATA") {
       if (t.size() != 2) return at_line(name, lines.line(), "DATA needs one word");
@@ -162,19 +201,24 @@ Status parse_pcd(std::string_view bytes, const std::string& name,
       if (data == "binary_compressed")
         return at_line(name, lines.line(), "DATA binary_compressed is not supported");
       if (data != "ascii" && data != "binary")
-        return at_line(name, lines.line(), "DATA '" + data + "' is not ascii or binary");
+        return at_line(name, lines.line(), "DATA " + q(data) + " is not ascii or binary");
     } else {
-      return at_line(name, lines.line(), "unknown header keyword '" + key + "'");
+      return at_line(name, lines.line(), "unknown header keyword " + q(key));
     }
   }
   // Layout and the x, y, z fields.
-  int offset = 0, column = 0, xyz[3] = {-1, -1, -1};
+  std::int64_t offset = 0, column = 0;
+  int xyz[3] = {-1, -1, -1};
   for (std::size_t i = 0; i < fields.size(); ++i) {
     PcdField& f = fields[i];
-    f.offset = offset;
-    f.column = column;
-    offset += f.size * f.count;
+    f.offset = static_cast<int>(offset);
+    f.column = static_cast<int>(column);
+    offset += std::int64_t{f.size} * f.count;
     column += f.count;
+    if (offset > kMaxPointBytes)
+      return at_line(name, lines.line(),
+                     "FIELDS make a point of more than " + std::to_string(kMaxPointBytes) +
+                         " bytes (at field " + q(f.name) + ")");
     const int k = f.name == "x" ? 0 : f.name == "y" ? 1 : f.name == "z" ? 2 : -1;
     if (k < 0) continue;
     if (f.type != 'F' || (f.size != 4 && f.size != 8) || f.count != 1)
@@ -186,27 +230,43 @@ Status parse_pcd(std::string_view bytes, const std::string& name,
   }
   if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0)
     return at_line(name, lines.line(), "FIELDS lack x, y or z");
-  if (width < 0) width = declared;
-  if (declared < 0) declared = width * height;
-  if (width * height != declared)
+  if (width < 0 && declared < 0)
+    return at_line(name, lines.line(), "the header has neither WIDTH nor POINTS before DATA");
+  if (height == 0) return at_line(name, lines.line(), "HEIGHT is 0 (an unorganized cloud has 1)");
+  if (width < 0) {
+    if (declared % height != 0)
+      return at_line(name, lines.line(),
+                     "POINTS " + std::to_string(declared) + " is not a multiple of HEIGHT " +
+                         std::to_string(height));
+    width = declared / height;
+  }
+  std::int64_t area = 0;
+  if (__builtin_mul_overflow(width, height, &area))
     return at_line(name, lines.line(),
-                   "WIDTH x HEIGHT = " + std::to_string(width * height) + " but POINTS " +
-                       std::to_string(declared));
+                   "WIDTH x HEIGHT = " + std::to_string(width) + " x " + std::to_string(height) +
+                       " overflows a 64-bit count");
+  if (declared < 0) declared = area;
+  if (area != declared)
+    return at_line(
+        name, lines.line(),
+        "WIDTH x HEIGHT = " + std::to_string(area) + " but POINTS " + std::to_string(declared));
   info.format = "pcd " + data;
   info.declared = declared;
   info.width = static_cast<int>(width);
   info.height = static_cast<int>(height);
-  points.reserve(static_cast<std::size_t>(std::min<std::int64_t>(declared, 50'000'000)));
+  const std::size_t start = lines.offset();
+  const std::size_t left = bytes.size() - start;
+  const std::size_t point_bytes = static_cast<std::size_t>(offset);
+  points.reserve(reservable(declared, left, data == "binary" ? point_bytes : 2 * column));
   if (data == "binary") {
-    const std::size_t start = lines.offset();
-    const std::size_t need = static_cast<std::size_t>(declared) * static_cast<std::size_t>(offset);
-    if (bytes.size() - start < need)
+    if (point_bytes == 0 || static_cast<std::uint64_t>(declared) > left / point_bytes)
       return at_offset(name, bytes.size(),
-                       "binary data ends after " + std::to_string((bytes.size() - start) / offset) +
-                           " of " + std::to_string(declared) + " points (" +
-                           std::to_string(offset) + " bytes each)");
+                       "binary data ends after " +
+                           std::to_string(point_bytes ? left / point_bytes : 0) + " of " +
+                           std::to_string(declared) + " points (" + std::to_string(offset) +
+                           " bytes each)");
     for (std::int64_t p = 0; p < declared; ++p) {
-      const char* base = bytes.data() + start + static_cast<std::size_t>(p) * offset;
+      const char* base = bytes.data() + start + static_cast<std::size_t>(p) * point_bytes;
       double v[3];
       for (int k = 0; k < 3; ++k)
         v[k] = read_float(base + fields[xyz[k]].offset, fields[xyz[k]].size);
@@ -228,9 +288,8 @@ Status parse_pcd(std::string_view bytes, const std::string& name,
     for (int k = 0; k < 3; ++k) {
       const std::string_view s = t[fields[xyz[k]].column];
       if (!to_double(s, v[k]))
-        return at_line(
-            name, lines.line(),
-            "'" + std::string(s) + "' is not a number (field " + fields[xyz[k]].name + ")");
+        return at_line(name, lines.line(),
+                       q(s) + " is not a number (field " + fields[xyz[k]].name + ")");
     }
     keep(v[0], v[1], v[2], points, info);
   }
@@ -300,7 +359,7 @@ Status parse_ply(std::string_view bytes, const std::string& name,
       if (format == "binary_big_endian")
         return at_line(name, lines.line(), "format binary_big_endian is not supported");
       if (format != "ascii" && format != "binary_little_endian")
-        return at_line(name, lines.line(), "unknown format '" + format + "'");
+        return at_line(name, lines.line(), "unknown format " + q(format));
     } else if (t[0] == "element") {
       std::int64_t n = 0;
       if (t.size() != 3 || !to_int(t[2], n) || n < 0)
@@ -315,7 +374,7 @@ Status parse_ply(std::string_view bytes, const std::string& name,
         p.type = std::string(t[3]);
         p.name = std::string(t[4]);
         if (ply_type_size(p.count_type) == 0 || ply_is_float(p.count_type))
-          return at_line(name, lines.line(), "list count type '" + p.count_type + "' is invalid");
+          return at_line(name, lines.line(), "list count type " + q(p.count_type) + " is invalid");
       } else if (t.size() == 3) {
         p.type = std::string(t[1]);
         p.name = std::string(t[2]);
@@ -323,10 +382,10 @@ Status parse_ply(std::string_view bytes, const std::string& name,
         return at_line(name, lines.line(), "property needs a type and a name");
       }
       if (ply_type_size(p.type) == 0)
-        return at_line(name, lines.line(), "unknown property type '" + p.type + "'");
+        return at_line(name, lines.line(), "unknown property type " + q(p.type));
       elements.back().properties.push_back(p);
     } else {
-      return at_line(name, lines.line(), "unknown header keyword '" + std::string(t[0]) + "'");
+      return at_line(name, lines.line(), "unknown header keyword " + q(t[0]));
     }
   }
   if (format.empty()) return at_line(name, lines.line(), "header has no format line");
@@ -346,10 +405,37 @@ Status parse_ply(std::string_view bytes, const std::string& name,
   }
   if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0)
     return at_line(name, lines.line(), "vertex element lacks x, y or z");
+  // Every entry takes at least a byte (binary: its fixed-size properties; ascii: a line), so no
+  // element can have more entries than there are bytes after the header.
+  const std::size_t left = bytes.size() - lines.offset();
+  for (const PlyElement& e : elements) {
+    std::int64_t entry_bytes = 0;
+    for (const PlyProperty& p : e.properties)
+      entry_bytes += ply_type_size(p.list ? p.count_type : p.type);
+    if (entry_bytes > kMaxPointBytes)
+      return at_line(name, lines.line(),
+                     "element " + q(e.name) + " has entries of more than " +
+                         std::to_string(kMaxPointBytes) + " bytes");
+    const std::size_t min_bytes = format == "ascii" ? 1 : static_cast<std::size_t>(entry_bytes);
+    if (e.count > 0 && min_bytes == 0)
+      return at_line(name, lines.line(),
+                     "element " + q(e.name) + " declares " + std::to_string(e.count) +
+                         " entries but no properties");
+    if (e.count > 0 && static_cast<std::uint64_t>(e.count) > left / min_bytes)
+      return at_line(name, lines.line(),
+                     "element " + q(e.name) + " declares " + std::to_string(e.count) +
+                         " entries of at least " + std::to_string(min_bytes) +
+                         " bytes, more than the " + std::to_string(left) +
+                         " bytes after the header hold");
+  }
+  if (vertex->count > kMaxDimension)
+    return at_line(name, lines.line(),
+                   "vertex count " + std::to_string(vertex->count) + " is larger than " +
+                       std::to_string(kMaxDimension));
   info.format = "ply " + format;
   info.declared = vertex->count;
   info.width = static_cast<int>(vertex->count);
-  points.reserve(static_cast<std::size_t>(std::min<std::int64_t>(vertex->count, 50'000'000)));
+  points.reserve(reservable(vertex->count, left, 1));
 
   if (format == "ascii") {
     for (const PlyElement& e : elements) {
@@ -367,15 +453,14 @@ Status parse_ply(std::string_view bytes, const std::string& name,
           if (e.properties[i].list) {
             std::int64_t n = 0;
             if (!to_int(t[col], n) || n < 0)
-              return at_line(name, lines.line(), "list count '" + std::string(t[col]) + "' is bad");
+              return at_line(name, lines.line(), "list count " + q(t[col]) + " is bad");
             col += 1 + static_cast<std::size_t>(n);
             continue;
           }
           for (int k = 0; k < 3; ++k)
             if (xyz[k] == static_cast<int>(i) && !to_double(t[col], v[k]))
               return at_line(name, lines.line(),
-                             "'" + std::string(t[col]) + "' is not a number (vertex " +
-                                 e.properties[i].name + ")");
+                             q(t[col]) + " is not a number (vertex " + e.properties[i].name + ")");
           ++col;
         }
         if (col != t.size())

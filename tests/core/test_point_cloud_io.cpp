@@ -122,6 +122,74 @@ TEST(PointCloudIo, PcdErrorsNameTheLineOrOffset) {
             "j.pcd: line 1: file ends in the header (no DATA line)");
 }
 
+// Sizes and counts from the header are checked against the bytes that follow it before anything
+// is reserved or read; echoed tokens are printable and short.
+TEST(PointCloudIo, HeaderCountsAreBoundedByTheFile) {
+  std::vector<Eigen::Vector3f> points;
+  CloudFileInfo info;
+  const std::string xyz = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\n";
+  EXPECT_EQ(message(parse_pcd(xyz + "WIDTH 2000000000\nDATA binary\n" + std::string(24, '\0'),
+                              "a.pcd", points, info)),
+            "a.pcd: byte offset 88: binary data ends after 2 of 2000000000 points (12 bytes each)");
+  // 4e18 points of 12 bytes would wrap a 64-bit byte count.
+  EXPECT_EQ(message(parse_pcd(xyz + "WIDTH 2000000000\nHEIGHT 2000000000\nDATA binary\n", "b.pcd",
+                              points, info)),
+            "b.pcd: byte offset 82: binary data ends after 0 of 4000000000000000000 points (12 "
+            "bytes each)");
+  EXPECT_EQ(message(parse_pcd(xyz + "WIDTH 3000000000\nDATA ascii\n", "c.pcd", points, info)),
+            "c.pcd: line 4: WIDTH 3000000000 is larger than 2147483647");
+  EXPECT_EQ(message(parse_pcd(xyz + "POINTS 7\nHEIGHT 2\nDATA ascii\n", "d.pcd", points, info)),
+            "d.pcd: line 6: POINTS 7 is not a multiple of HEIGHT 2");
+  EXPECT_EQ(message(parse_pcd(xyz + "HEIGHT 0\nPOINTS 0\nDATA ascii\n", "e.pcd", points, info)),
+            "e.pcd: line 6: HEIGHT is 0 (an unorganized cloud has 1)");
+  EXPECT_EQ(message(parse_pcd("FIELDS x y z w\nSIZE 4 4 4 8\nTYPE F F F F\nCOUNT 1 1 1 "
+                              "1000000\nPOINTS 1\nDATA binary\n",
+                              "f.pcd", points, info)),
+            "f.pcd: line 6: FIELDS make a point of more than 1048576 bytes (at field 'w')");
+  // Raw bytes and long tokens in the header come back escaped and cut.
+  EXPECT_EQ(message(parse_pcd("FIELDS x y z\n\x01\xff\x80junk\n", "g.pcd", points, info)),
+            "g.pcd: line 2: unknown header keyword '\\x01\\xff\\x80junk'");
+  EXPECT_EQ(
+      message(parse_pcd("FIELDS x y z\n" + std::string(100, 'K') + "\n", "h.pcd", points, info)),
+      "h.pcd: line 2: unknown header keyword '" + std::string(40, 'K') + "...' (100 bytes)");
+  const std::string ply = "ply\nformat binary_little_endian 1.0\n";
+  EXPECT_EQ(message(parse_ply(ply +
+                                  "element vertex 1000000\nproperty float x\nproperty float "
+                                  "y\nproperty float z\nend_header\n" +
+                                  std::string(120, '\0'),
+                              "i.ply", points, info)),
+            "i.ply: line 7: element 'vertex' declares 1000000 entries of at least 12 bytes, more "
+            "than the 120 bytes after the header hold");
+  EXPECT_EQ(message(parse_ply(ply + "element junk 5\nelement vertex 0\nproperty float x\n"
+                                    "property float y\nproperty float z\nend_header\n",
+                              "j.ply", points, info)),
+            "j.ply: line 8: element 'junk' declares 5 entries but no properties");
+}
+
+// The inputs that once hung or crashed the readers (../shared/regressions/clouds).
+TEST(PointCloudIo, RegressionInputs) {
+  const std::string dir = std::string(PIVOT_SHARED_DIR) + "/regressions/clouds/";
+  if (!std::ifstream(dir + "pcd_need_overflow.pcd"))
+    GTEST_SKIP() << "regression inputs not found at " << dir << " (a user's clone)";
+  const std::pair<const char*, const char*> cases[] = {
+      {"hang-case_595.ply",
+       "line 10: element 'junk' declares 4611686018427387904 entries but no properties"},
+      {"ply_noprop_huge.ply",
+       "line 8: element 'junk' declares 9223372036854775807 entries but no properties"},
+      {"pcd_need_overflow.pcd", "line 6: WIDTH 4611686018427387904 is larger than 2147483647"},
+      {"pcd_wh_overflow.pcd", "line 6: WIDTH 4611686018427387904 is larger than 2147483647"},
+      {"pcd_offset_int_overflow.pcd",
+       "line 9: FIELDS make a point of more than 1048576 bytes (at field 'f0')"},
+      {"pcd_no_width_no_points.pcd", "line 6: the header has neither WIDTH nor POINTS before DATA"},
+      {"unclear_error-case_309.pcd", "line 5: the header has neither WIDTH nor POINTS before DATA"},
+  };
+  for (const auto& [file, want] : cases) {
+    std::vector<Eigen::Vector3f> points;
+    CloudFileInfo info;
+    EXPECT_EQ(message(read_point_cloud_file(dir + file, points, info)), dir + file + ": " + want);
+  }
+}
+
 TEST(PointCloudIo, AsciiPlyWithFacesAndColours) {
   const std::string file =
       "ply\nformat ascii 1.0\ncomment made by hand\nelement vertex 3\nproperty float x\n"
