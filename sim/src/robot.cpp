@@ -1,6 +1,7 @@
 #include "pivot/sim/robot.hpp"
 
 #include <console_bridge/console.h>
+#include <sys/stat.h>
 #include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
@@ -10,10 +11,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <random>
 #include <set>
 #include <sstream>
+#include <string_view>
 
 namespace pivot::sim {
 
@@ -36,29 +39,123 @@ class CaptureHandler : public console_bridge::OutputHandler {
  public:
   void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
     if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) messages.push_back(text);
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_ERROR) errors.push_back(text);
   }
-  std::vector<std::string> messages;
+  std::vector<std::string> messages, errors;
 };
+
+// TinyXML parses nested elements recursively: refuse nesting deeper than this before it does.
+constexpr int kMaxXmlDepth = 256;
+
+// The deepest element nesting in `xml`, counted over tags (comments, declarations and CDATA
+// skipped); stops counting past kMaxXmlDepth and reports the line where it got there.
+Status check_xml_depth(const std::string& xml) {
+  int depth = 0, line = 1;
+  for (std::size_t i = 0; i < xml.size(); ++i) {
+    if (xml[i] == '\n') ++line;
+    if (xml[i] != '<') continue;
+    auto skip_to = [&](const char* end) {
+      const std::size_t stop = xml.find(end, i);
+      const std::size_t to = stop == std::string::npos ? xml.size() : stop;
+      line += static_cast<int>(std::count(xml.begin() + static_cast<std::ptrdiff_t>(i),
+                                          xml.begin() + static_cast<std::ptrdiff_t>(to), '\n'));
+      i = to;
+    };
+    if (xml.compare(i, 4, "<!--") == 0) {
+      skip_to("-->");
+    } else if (xml.compare(i, 9, "<![CDATA[") == 0) {
+      skip_to("]]>");
+    } else if (xml.compare(i, 2, "<?") == 0 || xml.compare(i, 2, "<!") == 0) {
+      skip_to(">");
+    } else if (xml.compare(i, 2, "</") == 0) {
+      --depth;
+      skip_to(">");
+    } else {
+      const std::size_t start = i;
+      skip_to(">");
+      const bool empty = i < xml.size() && i > start && xml[i - 1] == '/';
+      if (!empty && ++depth > kMaxXmlDepth) {
+        return Status::error("XML nests more than " + std::to_string(kMaxXmlDepth) +
+                             " elements deep at line " + std::to_string(line));
+      }
+    }
+  }
+  return Status::ok();
+}
+
+// urdfdom keeps the links of a model whose joints form a cycle alive forever (they hold each other
+// by shared_ptr), and pivot's chain walk would go round it: cycles are found here first, from the
+// XML, in one pass over the joints (each link's parent chain is walked once).
+Status check_joint_cycles(const TiXmlDocument& doc) {
+  const TiXmlElement* robot = doc.FirstChildElement("robot");
+  if (!robot) return Status::ok();  // urdfdom says what is missing
+  std::map<std::string, std::pair<std::string, std::string>> parent_of;  // child: parent, joint
+  for (const TiXmlElement* j = robot->FirstChildElement("joint"); j;
+       j = j->NextSiblingElement("joint")) {
+    const TiXmlElement* p = j->FirstChildElement("parent");
+    const TiXmlElement* c = j->FirstChildElement("child");
+    const char* parent = p ? p->Attribute("link") : nullptr;
+    const char* child = c ? c->Attribute("link") : nullptr;
+    const char* name = j->Attribute("name");
+    if (!parent || !child) continue;  // urdfdom says what is missing
+    const std::string joint = name ? name : "";
+    if (std::string_view(parent) == child)
+      return Status::error("joint " + quoted(joint) + " has link " + quoted(child) +
+                           " as both parent and child");
+    const auto [it, fresh] = parent_of.emplace(child, std::make_pair(parent, joint));
+    if (!fresh)
+      return Status::error("link " + quoted(child) + " is the child of two joints, " +
+                           quoted(it->second.second) + " and " + quoted(joint));
+  }
+  std::map<std::string, int> state;  // 1: on the walk now, 2: known to reach a root
+  for (const auto& [start, unused] : parent_of) {
+    std::vector<std::string> walk;
+    std::string link = start;
+    while (true) {
+      int& s = state[link];
+      if (s == 2) break;
+      if (s == 1) {
+        return Status::error("the joints form a cycle (through joint " +
+                             quoted(parent_of.at(link).second) + ", child link " + quoted(link) +
+                             ")");
+      }
+      s = 1;
+      walk.push_back(link);
+      const auto up = parent_of.find(link);
+      if (up == parent_of.end()) break;
+      link = up->second.first;
+    }
+    for (const std::string& l : walk) state[l] = 2;
+  }
+  return Status::ok();
+}
 
 // XML syntax first (TinyXML knows the line and column), then urdfdom with its reasons captured.
 Status parse_urdf(const std::string& xml, urdf::ModelInterfaceSharedPtr& out) {
+  PIVOT_RETURN_IF_ERROR(check_xml_depth(xml));
   TiXmlDocument doc;
   doc.Parse(xml.c_str(), nullptr, TIXML_ENCODING_UTF8);
   if (doc.Error()) {
     return Status::error("malformed XML at line " + std::to_string(doc.ErrorRow()) + ", column " +
                          std::to_string(doc.ErrorCol()) + ": " + doc.ErrorDesc());
   }
+  PIVOT_RETURN_IF_ERROR(check_joint_cycles(doc));
   // console_bridge's handler is process-wide: one parse at a time; the handler outlives every swap.
   static std::mutex mutex;
   static CaptureHandler capture;
   std::lock_guard<std::mutex> lock(mutex);
   capture.messages.clear();
+  capture.errors.clear();
   console_bridge::useOutputHandler(&capture);
   out = urdf::parseURDF(xml);
   console_bridge::restorePreviousOutputHandler();
-  if (out) return Status::ok();
+  // urdfdom drops some elements it cannot parse (a collision whose radius is "nan") with only an
+  // error in its log: any error it logs fails the load.
+  if (out && capture.errors.empty()) return Status::ok();
+  out.reset();
   std::string why;
-  for (const auto& m : capture.messages) why += (why.empty() ? "" : "; ") + m;
+  for (const auto& m : capture.errors.empty() ? capture.messages : capture.errors)
+    why += (why.empty() ? "" : "; ") + m;
   return Status::error("urdfdom rejected the model: " + (why.empty() ? "no reason given" : why));
 }
 
@@ -171,7 +268,13 @@ Status find_chain(const urdf::ModelInterface& urdf, const std::string& base, con
     return Status::error("unknown tip link " + quoted(tip) + " (links: " + link_names(urdf) + ")");
   }
   chain.clear();
+  // A chain longer than the model has links goes round a cycle of joints: name a joint on it.
   for (; link; link = link->getParent()) {
+    if (chain.size() > urdf.links_.size()) {
+      const std::string joint = link->parent_joint ? link->parent_joint->name : "?";
+      return Status::error("the joints form a cycle (through joint " + quoted(joint) +
+                           ", child link " + quoted(link->name) + ")");
+    }
     chain.push_back(link);
     if (link->name == base) break;
   }
@@ -384,6 +487,16 @@ Status load_robot_model_from_string(const std::string& urdf_xml, const std::stri
 
 Status load_robot_model(const std::string& urdf_path, const std::string& base_link,
                         const std::string& tip_link, RobotModel& out) {
+  // Only regular files of sensible size: a device file would be read until memory runs out.
+  constexpr off_t kMaxUrdfBytes = 1 << 24;
+  struct stat st {};
+  if (::stat(urdf_path.c_str(), &st) == 0) {
+    if (!S_ISREG(st.st_mode))
+      return Status::error("URDF file " + quoted(urdf_path) + " is not a regular file");
+    if (st.st_size > kMaxUrdfBytes)
+      return Status::error("URDF file " + quoted(urdf_path) + " is larger than " +
+                           std::to_string(kMaxUrdfBytes) + " bytes");
+  }
   std::ifstream in(urdf_path, std::ios::binary);
   if (!in) return Status::error("cannot open URDF file " + quoted(urdf_path));
   std::ostringstream text;

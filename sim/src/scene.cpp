@@ -5,6 +5,8 @@
 #include <cmath>
 #include <random>
 
+#include "scene_limits.hpp"
+
 namespace pivot::sim {
 
 Eigen::Isometry3d Shelf::X_WS() const {
@@ -146,14 +148,42 @@ bool boxes_overlap(const Eigen::Isometry3d& X_WA, const Eigen::Vector3d& size_a,
 
 namespace {
 
-Status positive(double v, const std::string& field) {
+using namespace internal;  // the limits in scene_limits.hpp
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// Positive and at most `max` (the default: no bound beyond finiteness).
+Status positive(double v, const std::string& field, double max = HUGE_VAL) {
   if (!std::isfinite(v)) return Status::error(field + " is not a finite number");
   if (v <= 0) return Status::error(field + " must be positive, got " + std::to_string(v));
+  if (v > max)
+    return Status::error(field + " is " + number(v) + ", more than the " + number(max) +
+                         " a scene allows");
+  return Status::ok();
+}
+
+Status within(double v, double lo, double hi, const std::string& field) {
+  if (!std::isfinite(v)) return Status::error(field + " is not a finite number");
+  if (v < lo || v > hi)
+    return Status::error(field + " is " + number(v) + ", outside [" + number(lo) + ", " +
+                         number(hi) + "]");
+  return Status::ok();
+}
+
+Status near_origin(const Eigen::Vector3d& p, const std::string& field) {
+  for (int k = 0; k < 3; ++k)
+    PIVOT_RETURN_IF_ERROR(
+        within(p[k], -kMaxPosition, kMaxPosition, field + "[" + std::to_string(k) + "]"));
   return Status::ok();
 }
 
 Status finite_pose(const Eigen::Isometry3d& X, const std::string& field) {
   if (!X.matrix().allFinite()) return Status::error(field + " is not finite");
+  PIVOT_RETURN_IF_ERROR(near_origin(X.translation(), field + ".position"));
   const double err = (X.linear() * X.linear().transpose() - Eigen::Matrix3d::Identity()).norm();
   if (err > 1e-6)
     return Status::error(field + " is not a rotation (R Rᵀ differs from I by " +
@@ -190,10 +220,10 @@ Status validate_object(const Scene& scene, std::size_t i) {
   for (int k = 0; k < 3; ++k) {
     if (o.shape != ObjectShape::kMesh)
       PIVOT_RETURN_IF_ERROR(
-          positive(o.dimensions[k], f + ".dimensions[" + std::to_string(k) + "]"));
-    PIVOT_RETURN_IF_ERROR(positive(o.scale[k], f + ".scale[" + std::to_string(k) + "]"));
+          positive(o.dimensions[k], f + ".dimensions[" + std::to_string(k) + "]", kMaxLength));
+    PIVOT_RETURN_IF_ERROR(positive(o.scale[k], f + ".scale[" + std::to_string(k) + "]", kMaxScale));
   }
-  PIVOT_RETURN_IF_ERROR(positive(o.mass, f + ".mass"));
+  PIVOT_RETURN_IF_ERROR(positive(o.mass, f + ".mass", kMaxMass));
   return finite_pose(o.X_WO, f + ".pose");
 }
 
@@ -201,23 +231,55 @@ Status validate_object(const Scene& scene, std::size_t i) {
 
 Status validate_scene(const Scene& scene) {
   const Shelf& s = scene.shelf;
-  PIVOT_RETURN_IF_ERROR(positive(s.inner_length, "shelf.inner_length"));
-  PIVOT_RETURN_IF_ERROR(positive(s.depth, "shelf.depth"));
-  PIVOT_RETURN_IF_ERROR(positive(s.height, "shelf.height"));
-  PIVOT_RETURN_IF_ERROR(positive(s.wall_thickness, "shelf.wall_thickness"));
-  PIVOT_RETURN_IF_ERROR(positive(s.bottom_thickness, "shelf.bottom_thickness"));
+  PIVOT_RETURN_IF_ERROR(positive(s.inner_length, "shelf.inner_length", kMaxLength));
+  PIVOT_RETURN_IF_ERROR(positive(s.depth, "shelf.depth", kMaxLength));
+  PIVOT_RETURN_IF_ERROR(positive(s.height, "shelf.height", kMaxLength));
+  PIVOT_RETURN_IF_ERROR(positive(s.wall_thickness, "shelf.wall_thickness", kMaxLength));
+  PIVOT_RETURN_IF_ERROR(positive(s.bottom_thickness, "shelf.bottom_thickness", kMaxLength));
   if (!std::isfinite(s.yaw) || !s.offset.allFinite() || !s.nominal_position.allFinite()) {
     return Status::error("shelf.yaw_deg, shelf.offset or shelf.position is not finite");
   }
+  PIVOT_RETURN_IF_ERROR(within(s.yaw, -4 * M_PI, 4 * M_PI, "shelf.yaw (rad)"));
+  for (int k = 0; k < 2; ++k)
+    PIVOT_RETURN_IF_ERROR(within(s.offset[k], -kMaxPosition, kMaxPosition,
+                                 "shelf.offset[" + std::to_string(k) + "]"));
+  PIVOT_RETURN_IF_ERROR(near_origin(s.nominal_position, "shelf.position"));
+  if (scene.objects.size() > kMaxSceneObjects)
+    return Status::error("the scene has " + std::to_string(scene.objects.size()) +
+                         " objects; at most " + std::to_string(kMaxSceneObjects));
+  if (scene.cameras.size() > kMaxSceneCameras)
+    return Status::error("the scene has " + std::to_string(scene.cameras.size()) +
+                         " cameras; at most " + std::to_string(kMaxSceneCameras));
+  for (std::size_t i = 0; i < scene.robot.q.size(); ++i)
+    PIVOT_RETURN_IF_ERROR(within(scene.robot.q[i], -kMaxJointValue, kMaxJointValue,
+                                 "robot.q[" + std::to_string(i) + "]"));
+  if (!scene.robot.urdf.empty())
+    PIVOT_RETURN_IF_ERROR(finite_pose(scene.robot.X_WBase, "robot.base"));
   for (std::size_t i = 0; i < scene.objects.size(); ++i)
     PIVOT_RETURN_IF_ERROR(validate_object(scene, i));
   for (std::size_t i = 0; i < scene.cameras.size(); ++i) {
     const Camera& c = scene.cameras[i];
     const std::string f = "cameras[" + std::to_string(i) + "]";
-    if (c.intrinsics.width <= 0 || c.intrinsics.height <= 0)
-      return Status::error(f + ": image size must be positive");
-    PIVOT_RETURN_IF_ERROR(positive(c.intrinsics.fx, f + ".fx"));
-    PIVOT_RETURN_IF_ERROR(positive(c.intrinsics.fy, f + ".fy"));
+    const CameraIntrinsics& k = c.intrinsics;
+    if (k.width <= 0 || k.height <= 0) return Status::error(f + ": image size must be positive");
+    if (k.width > kMaxImageSide || k.height > kMaxImageSide)
+      return Status::error(f + ": image size " + std::to_string(k.width) + " x " +
+                           std::to_string(k.height) + " is larger than " +
+                           std::to_string(kMaxImageSide) + " pixels a side");
+    if (c.name.empty() || c.name.size() > 64 ||
+        std::any_of(c.name.begin(), c.name.end(), [](char ch) {
+          return !std::isalnum(static_cast<unsigned char>(ch)) && ch != '_' && ch != '-';
+        }))
+      return Status::error(f + ".name must be 1 to 64 letters, digits, '_' or '-'");
+    for (std::size_t j = 0; j < i; ++j)
+      if (scene.cameras[j].name == c.name)
+        return Status::error(f + ".name \"" + c.name + "\" is also cameras[" + std::to_string(j) +
+                             "]'s");
+    PIVOT_RETURN_IF_ERROR(within(k.fx, kMinFocal, kMaxFocal, f + ".fx"));
+    PIVOT_RETURN_IF_ERROR(within(k.fy, kMinFocal, kMaxFocal, f + ".fy"));
+    // The principal point within an image's size of the image.
+    PIVOT_RETURN_IF_ERROR(within(k.cx, -k.width, 2.0 * k.width, f + ".cx"));
+    PIVOT_RETURN_IF_ERROR(within(k.cy, -k.height, 2.0 * k.height, f + ".cy"));
     PIVOT_RETURN_IF_ERROR(finite_pose(c.X_WCam, f + ".pose"));
   }
   // No object may intersect a board of the shelf or another object.

@@ -1,12 +1,20 @@
 // Scenes as JSON files: every field named, every number checked.
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "pivot/sim/scene.hpp"
+#include "scene_limits.hpp"
 
 namespace pivot::sim {
+
+using internal::kMaxImageSide;
+using internal::kMaxSceneCameras;
+using internal::kMaxSceneFileBytes;
+using internal::kMaxSceneObjects;
 
 using nlohmann::json;
 
@@ -171,10 +179,24 @@ void read_object(Reader& r, const json& j, const std::string& p, SceneObject& o)
   o.X_WO = r.pose_of(j, "pose", p);
 }
 
+// An image size: a whole number of pixels (320.7 is an error, not 320).
+int pixels(Reader& r, const json& j, const std::string& key, const std::string& p) {
+  const double v = r.number(j, key, p, 0);
+  if (!r.ok()) return 0;
+  if (v != std::floor(v) || v < 1 || v > kMaxImageSide) {
+    char shown[32];
+    std::snprintf(shown, sizeof shown, "%.17g", v);
+    r.fail(p + "." + key + " is " + shown + ", not a whole number of pixels from 1 to " +
+           std::to_string(kMaxImageSide));
+    return 0;
+  }
+  return static_cast<int>(v);
+}
+
 void read_camera(Reader& r, const json& j, const std::string& p, Camera& c) {
   c.name = r.text(j, "name", p);
-  c.intrinsics.width = static_cast<int>(r.number(j, "width", p, 0));
-  c.intrinsics.height = static_cast<int>(r.number(j, "height", p, 0));
+  c.intrinsics.width = pixels(r, j, "width", p);
+  c.intrinsics.height = pixels(r, j, "height", p);
   c.intrinsics.fx = r.number(j, "fx", p);
   c.intrinsics.fy = r.number(j, "fy", p);
   c.intrinsics.cx = r.number(j, "cx", p);
@@ -246,6 +268,9 @@ Status scene_from_json(const std::string& text, Scene& out) {
   if (const json* shelf = r.field(j, "shelf", "scene")) read_shelf(r, *shelf, out.shelf);
   if (const json* objects = r.field(j, "objects", "scene"); objects && r.ok()) {
     if (!objects->is_array()) return Status::error("scene.objects must be an array");
+    if (objects->size() > kMaxSceneObjects)
+      return Status::error("scene.objects has " + std::to_string(objects->size()) +
+                           " objects; a scene holds at most " + std::to_string(kMaxSceneObjects));
     for (std::size_t i = 0; i < objects->size() && r.ok(); ++i) {
       out.objects.emplace_back();
       read_object(r, (*objects)[i], "objects[" + std::to_string(i) + "]", out.objects.back());
@@ -259,6 +284,9 @@ Status scene_from_json(const std::string& text, Scene& out) {
   }
   if (const json* cams = r.field(j, "cameras", "scene", false); cams && r.ok()) {
     if (!cams->is_array()) return Status::error("scene.cameras must be an array");
+    if (cams->size() > kMaxSceneCameras)
+      return Status::error("scene.cameras has " + std::to_string(cams->size()) +
+                           " cameras; a scene holds at most " + std::to_string(kMaxSceneCameras));
     for (std::size_t i = 0; i < cams->size() && r.ok(); ++i) {
       out.cameras.emplace_back();
       read_camera(r, (*cams)[i], "cameras[" + std::to_string(i) + "]", out.cameras.back());
@@ -280,11 +308,29 @@ Status save_scene(const Scene& scene, const std::string& path) {
 }
 
 Status load_scene(const std::string& path, Scene& out) {
+  // Only regular files, and not absurdly large ones (a device file would be read forever).
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status))
+    return Status::error("cannot open scene file " + path);
+  if (!std::filesystem::is_regular_file(status))
+    return Status::error("scene file " + path + " is not a regular file");
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec || size > kMaxSceneFileBytes)
+    return Status::error("scene file " + path + " is larger than " +
+                         std::to_string(kMaxSceneFileBytes) + " bytes");
   std::ifstream f(path);
   if (!f) return Status::error("cannot open scene file " + path);
   std::stringstream text;
   text << f.rdbuf();
-  return scene_from_json(text.str(), out).with_context(path);
+  PIVOT_RETURN_IF_ERROR(scene_from_json(text.str(), out).with_context(path));
+  // A relative URDF path is the scene file's folder's first, then the data folder's.
+  if (!out.robot.urdf.empty() && out.robot.urdf.front() != '/') {
+    const std::filesystem::path beside =
+        std::filesystem::absolute(std::filesystem::path(path)).parent_path() / out.robot.urdf;
+    if (std::filesystem::exists(beside, ec)) out.robot.urdf = beside.lexically_normal().string();
+  }
+  return Status::ok();
 }
 
 }  // namespace pivot::sim

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -176,6 +177,17 @@ Status load_stl(const std::string& path, std::ifstream& in, TriangleMesh& out) {
 
 Status load_mesh(const std::string& path, TriangleMesh& out) {
   out = TriangleMesh{};
+  // Only regular files (a device file would be read until memory runs out), up to 256 MiB.
+  constexpr std::uintmax_t kMaxMeshBytes = 1 << 28;
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(status)) {
+    if (!std::filesystem::is_regular_file(status))
+      return Status::error("mesh " + path + " is not a regular file");
+    if (std::filesystem::file_size(path, ec) > kMaxMeshBytes)
+      return Status::error("mesh " + path + " is larger than " + std::to_string(kMaxMeshBytes) +
+                           " bytes");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status::error("cannot open mesh " + path);
   const auto dot = path.find_last_of('.');
@@ -186,6 +198,13 @@ Status load_mesh(const std::string& path, TriangleMesh& out) {
                  ? load_stl(path, in, out)
                  : Status::error("mesh " + path + ": unknown format (want .obj or .stl)");
   if (s.is_ok() && out.triangles.empty()) s = Status::error("mesh " + path + " has no triangles");
+  // Finite is not enough for a ray caster: keep vertices where float bounds stay meaningful.
+  constexpr float kMaxVertex = 1000.0f;  // metres from the mesh's origin
+  for (std::size_t i = 0; s.is_ok() && i < out.vertices.size(); ++i) {
+    if (out.vertices[i].cwiseAbs().maxCoeff() > kMaxVertex)
+      s = Status::error("mesh " + path + ": vertex " + std::to_string(i) + " lies more than " +
+                        std::to_string(static_cast<int>(kMaxVertex)) + " m from the origin");
+  }
   return s;
 }
 

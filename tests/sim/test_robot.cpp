@@ -581,5 +581,62 @@ TEST(RobotErrors, MissingFileAndFileContext) {
       << s.message();
 }
 
+// A cycle of joints (each link's parent chain loops), 100,000 nested elements, a device file and
+// capsules of bad size: errors, not hangs, stack overflows or reads until memory runs out.
+TEST(RobotErrors, CyclesDeepXmlDeviceFilesAndBadCapsules) {
+  const std::string cycle = R"(<robot name="r"><link name="base"/><link name="a"/><link name="tip"/>
+    <joint name="j1" type="fixed"><parent link="tip"/><child link="a"/></joint>
+    <joint name="j2" type="fixed"><parent link="a"/><child link="tip"/></joint></robot>)";
+  std::string msg = load_error(cycle);
+  EXPECT_NE(msg.find("the joints form a cycle (through joint 'j"), std::string::npos) << msg;
+  // A joint from a link to itself, and a link with two parent joints (found by the fuzzer: urdfdom
+  // rejected them but leaked the links).
+  EXPECT_EQ(load_error(R"(<robot name="r"><link name="base"/><link name="tip"/>
+    <joint name="j" type="fixed"><parent link="tip"/><child link="tip"/></joint></robot>)"),
+            "joint 'j' has link 'tip' as both parent and child");
+  EXPECT_EQ(load_error(R"(<robot name="r"><link name="base"/><link name="a"/><link name="tip"/>
+    <joint name="j1" type="fixed"><parent link="base"/><child link="tip"/></joint>
+    <joint name="j2" type="fixed"><parent link="a"/><child link="tip"/></joint></robot>)"),
+            "link 'tip' is the child of two joints, 'j1' and 'j2'");
+  std::string deep = "<robot name='r'>";
+  for (int i = 0; i < 100000; ++i) deep += "<a>";
+  msg = load_error(deep);
+  EXPECT_EQ(msg, "XML nests more than 256 elements deep at line 1");
+  RobotModel m;
+  EXPECT_EQ(load_robot_model("/dev/zero", "base", "tip", m).message(),
+            "URDF file '/dev/zero' is not a regular file");
+  // A negative radius is pivot's to refuse; a NaN one urdfdom drops with only a log line, which
+  // pivot turns into the error.
+  const std::pair<const char*, const char*> capsules[] = {
+      {"-0.1", "link 'tip' collision 0: cylinder radius must be positive, length not negative"},
+      {"nan", "urdfdom rejected the model: radius [nan] is not a valid float"}};
+  for (const auto& [radius, want] : capsules) {
+    std::string urdf = planar_urdf();
+    const std::string link = "<link name=\"tip\"/>";
+    urdf.replace(urdf.find(link), link.size(),
+                 "<link name=\"tip\"><collision><geometry><cylinder radius=\"" +
+                     std::string(radius) + "\" length=\"0.1\"/></geometry></collision></link>");
+    msg = load_error(urdf);
+    EXPECT_NE(msg.find(want), std::string::npos) << radius << ": " << msg;
+  }
+}
+
+// ../shared/regressions/urdf: a joint cycle (it looped to 2.1 GB) and 100,000 nested elements.
+TEST(RobotErrors, RegressionInputs) {
+  const std::string dir = std::string(PIVOT_SHARED_DIR) + "/regressions/urdf/";
+  RobotModel m;
+  if (load_robot_model(dir + "cycle.urdf", "panda_link0", "panda_fingertip", m)
+          .message()
+          .find("cannot open") != std::string::npos)
+    GTEST_SKIP() << "regression inputs not found at " << dir << " (a user's clone)";
+  const Status cycle = load_robot_model(dir + "cycle.urdf", "panda_link0", "panda_fingertip", m);
+  EXPECT_NE(cycle.message().find("the joints form a cycle (through joint"), std::string::npos)
+      << cycle.message();
+  const Status deep = load_robot_model(dir + "deep_xml.urdf", "panda_link0", "panda_fingertip", m);
+  EXPECT_NE(deep.message().find("deep_xml.urdf: XML nests more than 256 elements deep at line"),
+            std::string::npos)
+      << deep.message();
+}
+
 }  // namespace
 }  // namespace pivot::sim

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -148,6 +149,100 @@ TEST(Scene, BadFilesNameTheField) {
             std::string::npos);
 }
 
+// Every number is bounded before it can reach Embree, the kinematics or OSMesa; counts and image
+// sizes are bounded by what a run can do.
+TEST(Scene, NumbersAndCountsAreBounded) {
+  using nlohmann::json;
+  expect_bad([](json& j) { j["cameras"][0]["cx"] = 1e300; },
+             "cameras[0].cx is 1e+300, outside [-320, 640]");
+  expect_bad([](json& j) { j["cameras"][1]["cy"] = -1e300; },
+             "cameras[1].cy is -1e+300, outside [-240, 480]");
+  expect_bad([](json& j) { j["cameras"][0]["fx"] = 1e-300; },
+             "cameras[0].fx is 1e-300, outside [1, 1e+06]");
+  expect_bad([](json& j) { j["cameras"][0]["width"] = 16384; },
+             "cameras[0].width is 16384, not a whole number of pixels from 1 to 4096");
+  expect_bad([](json& j) { j["cameras"][0]["width"] = 320.7; },
+             "cameras[0].width is 320.69999999999999, not a whole number of pixels");
+  expect_bad([](json& j) { j["cameras"][0]["name"] = ""; },
+             "cameras[0].name must be 1 to 64 letters, digits, '_' or '-'");
+  expect_bad([](json& j) { j["cameras"][0]["name"] = "a\nb"; },
+             "cameras[0].name must be 1 to 64 letters, digits, '_' or '-'");
+  expect_bad([](json& j) { j["cameras"][1]["name"] = j["cameras"][0]["name"]; },
+             "cameras[1].name \"front\" is also cameras[0]'s");
+  expect_bad([](json& j) { j["objects"][0]["scale"][0] = 9223372036854775808.0; },
+             "objects[0].scale[0] is 9.22337e+18, more than the 100 a scene allows");
+  expect_bad([](json& j) { j["objects"][0]["mass"] = 1e9; },
+             "objects[0].mass is 1e+09, more than the 10000 a scene allows");
+  expect_bad([](json& j) { j["shelf"]["depth"] = 1e6; },
+             "shelf.depth is 1e+06, more than the 10 a scene allows");
+  expect_bad([](json& j) { j["objects"][0]["pose"]["position"][0] = 1e200; },
+             "objects[0].pose.position[0] is 1e+200, outside [-100, 100]");
+  expect_bad([](json& j) { j["robot"]["q"][2] = 1e30; },
+             "robot.q[2] is 1e+30, outside [-100, 100]");
+  expect_bad(
+      [](json& j) {
+        j["cameras"] = json::array({j["cameras"][0]}), j["cameras"][0]["name"] = "c0";
+        for (int i = 1; i < 17; ++i) {
+          j["cameras"].push_back(j["cameras"][0]);
+          j["cameras"][i]["name"] = "c" + std::to_string(i);
+        }
+      },
+      "scene.cameras has 17 cameras; a scene holds at most 16");
+  expect_bad(
+      [](json& j) {
+        for (int i = 0; i < 64; ++i) j["objects"].push_back(j["objects"][0]);
+      },
+      "scene.objects has 65 objects; a scene holds at most 64");
+}
+
+// Files that aborted the process in Embree, crashed OSMesa or ran for minutes
+// (../shared/regressions/scene, scene-files, urdf).
+TEST(Scene, RegressionSceneFiles) {
+  const std::string dir = std::string(PIVOT_SHARED_DIR) + "/regressions/";
+  if (!std::ifstream(dir + "scene-files/cx_huge.json"))
+    GTEST_SKIP() << "regression inputs not found at " << dir << " (a user's clone)";
+  const std::pair<const char*, const char*> cases[] = {
+      {"scene-files/cx_huge.json", "cameras[0].cx is 1e+300, outside [-320, 640]"},
+      {"scene-files/fx_tiny.json", "cameras[0].fx is 1e-300, outside [1, 1e+06]"},
+      {"scene-files/cam_16384.json",
+       "cameras[0].width is 16384, not a whole number of pixels from 1 to 4096"},
+      {"scene-files/cams_500.json", "scene.cameras has 500 cameras; a scene holds at most 16"},
+      {"scene-files/objs_3000_apart.json",
+       "scene.objects has 3000 objects; a scene holds at most 64"},
+      {"scene/embree-abort-case_35/scene.json", "cameras[1].cy is -1e+300, outside [-240, 480]"},
+      {"scene/urdf-cycle-hang-case_74/scene.json",
+       "objects[0].scale[0] is 9.22337e+18, more than the 100 a scene allows"},
+  };
+  for (const auto& [file, want] : cases) {
+    Scene s;
+    EXPECT_EQ(load_scene(dir + file, s).message(), dir + file + ": " + want);
+  }
+  // The URDF cases load (the scene is fine) and name their robot beside the scene file.
+  for (const char* file : {"urdf/scene_cycle.json", "urdf/scene_deep_xml.json"}) {
+    Scene s;
+    ASSERT_TRUE(load_scene(dir + file, s).is_ok()) << file;
+    EXPECT_EQ(s.robot.urdf.rfind(dir + "urdf/", 0), 0u) << s.robot.urdf;
+  }
+}
+
+// A relative robot.urdf is the scene file's folder's first, then the data folder's.
+TEST(Scene, RelativeUrdfIsResolvedBesideTheSceneFile) {
+  const std::string dir = std::string(PIVOT_TEST_SCRATCH_DIR) + "/scene_relative_urdf";
+  std::filesystem::create_directories(dir);
+  std::filesystem::remove(dir + "/my_robot.urdf");
+  Scene s;
+  ASSERT_TRUE(sample_scene(5, {}, s).is_ok());
+  s.robot.urdf = "my_robot.urdf";
+  ASSERT_TRUE(save_scene(s, dir + "/scene.json").is_ok());
+  Scene t;
+  ASSERT_TRUE(load_scene(dir + "/scene.json", t).is_ok());
+  EXPECT_EQ(t.robot.urdf, "my_robot.urdf");  // nothing beside it: left for the data folder
+  std::ofstream(dir + "/my_robot.urdf") << "<robot/>";
+  ASSERT_TRUE(load_scene(dir + "/scene.json", t).is_ok());
+  EXPECT_EQ(t.robot.urdf, std::filesystem::absolute(dir + "/my_robot.urdf").lexically_normal());
+  EXPECT_EQ(load_scene("/dev/zero", t).message(), "scene file /dev/zero is not a regular file");
+}
+
 TEST(Scene, ObjectInsideAWallIsRejected) {
   Scene s;
   SamplerOptions opt;
@@ -244,6 +339,12 @@ TEST(Meshes, ObjAndStlLoad) {
   EXPECT_NE(load_mesh(obj, m).message().find("quad.obj:3: face index 9 names no vertex"),
             std::string::npos);
   EXPECT_NE(load_mesh(tmp_path("x.ply"), m).message().find("cannot open mesh"), std::string::npos);
+  // Far-away vertices (finite, but beyond what a ray caster's float bounds handle) and device
+  // files.
+  std::ofstream(obj) << "v 0 0 0\nv 1e30 0 0\nv 0 1 0\nf 1 2 3\n";
+  EXPECT_EQ(load_mesh(obj, m).message(),
+            "mesh " + obj + ": vertex 1 lies more than 1000 m from the origin");
+  EXPECT_EQ(load_mesh("/dev/zero", m).message(), "mesh /dev/zero is not a regular file");
 }
 
 TEST(Meshes, ClosedBoxAndCylinderHaveOutwardNormals) {
