@@ -198,6 +198,22 @@ Status check_call(const EngineData& d, const float* params, int n, const float* 
 
 }  // namespace
 
+namespace {
+
+// Weights that are finite but huge can overflow to inf or NaN: such a result is an error, never a
+// probability.
+Status check_outputs(const float* probabilities, const float* logits, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (!std::isfinite(probabilities[i]) || (logits && std::isnan(logits[i]))) {
+      return Status::error("the model's output for parameter " + std::to_string(i) +
+                           " is not finite (the weights overflow float32)");
+    }
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
 Status Engine::score(const float* params, int n, float* probabilities, float* logits,
                      float* dynamics) {
   EngineData& d = *data_;
@@ -213,7 +229,7 @@ Status Engine::score(const float* params, int n, float* probabilities, float* lo
   const int blocks = (n + internal::kBlock - 1) / internal::kBlock;
   d.n_active = std::min(d.options.threads, blocks);
   d.pool->run(d.n_active, score_share, &d);
-  return Status::ok();
+  return check_outputs(probabilities, logits, n);
 }
 
 Status Engine::score_samples(const float* object_xyz, const float* env_xyz, const float* params,
@@ -240,7 +256,7 @@ Status Engine::score_samples(const float* object_xyz, const float* env_xyz, cons
   d.sample_env_xyz = env_xyz;
   d.n_active = std::min(d.options.threads, (n + internal::kBlock - 1) / internal::kBlock);
   d.pool->run(d.n_active, sample_share, &d);
-  return Status::ok();
+  return check_outputs(probabilities, logits, n);
 }
 
 Isa Engine::isa() const { return data_->isa; }

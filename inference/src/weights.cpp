@@ -1,6 +1,9 @@
 // The .pvw weight file: layout, validation against the config, reading and writing.
 #include "pivot/inference/weights.hpp"
 
+#include <sys/stat.h>
+
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstring>
@@ -8,6 +11,7 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "pivot/logs/crc32.hpp"
@@ -50,12 +54,20 @@ void add_mlp(std::vector<Tensor>* out, const std::string& name, int in, const st
   }
 }
 
+// What a model may ask of the engine: a config past these is refused before anything is allocated
+// (docs/inference.md). Each bounds memory or time per sample.
+constexpr int kMaxWidth = 4096;
+constexpr int kMaxPoints = 16384;                                  // object + environment
+constexpr std::uint64_t kMaxActivations = std::uint64_t{1} << 24;  // per SA level and sample
+constexpr std::uint64_t kMaxBallQuery = std::uint64_t{1} << 26;    // centroids x input points
+
 Status check_widths(const std::string& what, const std::vector<int>& widths) {
   if (widths.empty()) return Status::error("config " + what + " has no layers");
   for (std::size_t i = 0; i < widths.size(); ++i) {
-    if (widths[i] < 1 || widths[i] > (1 << 16)) {
+    if (widths[i] < 1 || widths[i] > kMaxWidth) {
       return Status::error("config " + what + "[" + std::to_string(i) +
-                           "] = " + std::to_string(widths[i]) + " is not a width in 1..65536");
+                           "] = " + std::to_string(widths[i]) + " is not a width in 1.." +
+                           std::to_string(kMaxWidth));
     }
   }
   return Status::ok();
@@ -70,21 +82,42 @@ Status check_sa(const std::string& what, const SetAbstractionConfig& sa, int n_p
     return Status::error("config " + what + ".neighbours = " + std::to_string(sa.neighbours) +
                          " is not in 1..4096");
   }
-  if (!std::isfinite(sa.radius) || sa.radius <= 0.0f) {
+  if (!std::isfinite(sa.radius) || sa.radius <= 0.0f || sa.radius > 100.0f) {
     return Status::error("config " + what + ".radius = " + std::to_string(sa.radius) +
-                         " is not a positive finite length");
+                         " is not a length in (0, 100] m");
   }
-  return check_widths(what + ".mlp", sa.mlp);
+  PIVOT_RETURN_IF_ERROR(check_widths(what + ".mlp", sa.mlp));
+  const std::uint64_t widest =
+      static_cast<std::uint64_t>(*std::max_element(sa.mlp.begin(), sa.mlp.end()));
+  const std::uint64_t activations =
+      static_cast<std::uint64_t>(sa.centroids) * static_cast<std::uint64_t>(sa.neighbours) * widest;
+  if (activations > kMaxActivations) {
+    return Status::error("config " + what + ": " + std::to_string(sa.centroids) + " centroids x " +
+                         std::to_string(sa.neighbours) + " neighbours x " + std::to_string(widest) +
+                         " channels = " + std::to_string(activations) +
+                         " activations per sample, more than the engine's " +
+                         std::to_string(kMaxActivations));
+  }
+  const std::uint64_t queries =
+      static_cast<std::uint64_t>(sa.centroids) * static_cast<std::uint64_t>(n_points);
+  if (queries > kMaxBallQuery) {
+    return Status::error(
+        "config " + what + ": " + std::to_string(sa.centroids) + " centroids over " +
+        std::to_string(n_points) + " points = " + std::to_string(queries) +
+        " ball-query distances per sample, more than " + std::to_string(kMaxBallQuery));
+  }
+  return Status::ok();
 }
 
 Status check_config(const ModelConfig& c) {
   if (c.model != kModelName) {
     return Status::error("config model is \"" + c.model + "\", expected \"" + kModelName + "\"");
   }
-  if (c.n_object_points < 1 || c.n_object_points > (1 << 16) || c.n_env_points < 0 ||
-      c.n_env_points > (1 << 16)) {
+  if (c.n_object_points < 1 || c.n_env_points < 0 ||
+      c.n_object_points + static_cast<std::int64_t>(c.n_env_points) > kMaxPoints) {
     return Status::error("config point counts (" + std::to_string(c.n_object_points) + " object, " +
-                         std::to_string(c.n_env_points) + " env) out of range");
+                         std::to_string(c.n_env_points) + " env) out of range (at least 1 object " +
+                         "point, at most " + std::to_string(kMaxPoints) + " in all)");
   }
   if (c.param_dim < 0 || c.param_dim > 1024) {
     return Status::error("config param_dim = " + std::to_string(c.param_dim) + " out of range");
@@ -197,7 +230,9 @@ Status validate_weights(const WeightFile& w) {
       }
     }
   }
+  std::set<std::string> names;
   for (const Tensor& t : w.tensors) {
+    if (!names.insert(t.name).second) return Status::error("duplicate tensor " + t.name);
     bool known = false;
     for (const Tensor& e : want) known = known || e.name == t.name;
     if (!known) return Status::error("unexpected tensor " + t.name);
@@ -398,6 +433,16 @@ Status save_weights(const WeightFile& w, const std::string& path) {
 }
 
 Status load_weights(const std::string& path, WeightFile* out) {
+  // Only regular files (a device file would be read until memory runs out), up to 1 GiB.
+  constexpr off_t kMaxWeightFileBytes = off_t{1} << 30;
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0) {
+    if (!S_ISREG(st.st_mode))
+      return Status::error("weight file " + path + " is not a regular file");
+    if (st.st_size > kMaxWeightFileBytes)
+      return Status::error("weight file " + path + " is larger than " +
+                           std::to_string(kMaxWeightFileBytes) + " bytes");
+  }
   std::ifstream f(path, std::ios::binary);
   if (!f) return Status::error("cannot open weight file " + path);
   std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(f)),

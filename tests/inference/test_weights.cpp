@@ -243,5 +243,72 @@ TEST(Weights, BadConfigAndDtype) {
             "cannot open weight file " + scratch("does-not-exist.pvw"));
 }
 
+// A config may not ask for more than the engine can hold or compute in reasonable time, and a
+// file may not hold a tensor twice.
+TEST(Weights, ConfigLimitsAndDuplicateTensors) {
+  auto config_error = [](const ModelConfig& c) {
+    WeightFile w;
+    w.config = c;
+    const logs::Status st = validate_weights(w);
+    return st.is_ok() ? std::string("ok") : st.message();
+  };
+  ModelConfig c;
+  c.head = {4097};
+  EXPECT_EQ(config_error(c), "config head[0] = 4097 is not a width in 1..4096");
+  c = ModelConfig{};
+  c.n_object_points = 30000;
+  c.n_env_points = 4096;
+  EXPECT_EQ(config_error(c),
+            "config point counts (30000 object, 4096 env) out of range (at least 1 object point, "
+            "at most 16384 in all)");
+  c = ModelConfig{};
+  c.n_object_points = 8192;
+  c.sa1 = {4096, 0.08f, 64, {64, 64, 128}};
+  EXPECT_EQ(config_error(c),
+            "config sa1: 4096 centroids x 64 neighbours x 128 channels = 33554432 activations per "
+            "sample, more than the engine's 16777216");
+  c.sa1 = {8192, 0.08f, 8, {16}};
+  EXPECT_EQ(config_error(c),
+            "config sa1: 8192 centroids over 8448 points = 69206016 ball-query distances per "
+            "sample, more than 67108864");
+  c = ModelConfig{};
+  c.sa1.radius = 1e30f;
+  EXPECT_EQ(config_error(c).rfind("config sa1.radius = ", 0), 0u);
+  WeightFile w = random_weights(ModelConfig{}, 1);
+  w.tensors.push_back(w.tensors.front());
+  EXPECT_EQ(validate_weights(w).message(), "duplicate tensor " + w.tensors.front().name);
+  EXPECT_EQ(load_weights("/dev/zero", &w).message(), "weight file /dev/zero is not a regular file");
+}
+
+// ../shared/regressions/weights: two self-consistent but huge configs (3.5 GB, minutes) are
+// refused at load; finite but huge weights load, and the engine refuses their non-finite output.
+TEST(Weights, RegressionInputs) {
+  const std::string dir = std::string(PIVOT_SHARED_DIR) + "/regressions/weights/";
+  if (!std::ifstream(dir + "blowup-case_48.pvw"))
+    GTEST_SKIP() << "regression inputs not found at " << dir << " (a user's clone)";
+  WeightFile w;
+  EXPECT_EQ(load_weights(dir + "blowup-case_48.pvw", &w).message(),
+            dir + "blowup-case_48.pvw: config point counts (30000 object, 4096 env) out of range " +
+                "(at least 1 object point, at most 16384 in all)");
+  EXPECT_EQ(load_weights(dir + "hang-case_584.pvw", &w).message(),
+            dir + "hang-case_584.pvw: config point counts (65536 object, 4096 env) out of range " +
+                "(at least 1 object point, at most 16384 in all)");
+  ASSERT_TRUE(load_weights(dir + "ok_nonfinite_output-case_153.pvw", &w).is_ok());
+  std::shared_ptr<const Model> model;
+  ASSERT_TRUE(Model::create(w, &model).is_ok());
+  std::unique_ptr<Engine> engine;
+  ASSERT_TRUE(Engine::create(model, {Isa::kReference, 1, 16}, &engine).is_ok());
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
+  std::vector<float> obj(3 * 64), env(3 * 64), params(12 * 4);
+  for (float& v : obj) v = u(rng);
+  for (float& v : env) v = u(rng);
+  for (float& v : params) v = u(rng);
+  ASSERT_TRUE(engine->set_scene(obj.data(), 64, env.data(), 64).is_ok());
+  std::vector<float> p(4);
+  EXPECT_EQ(engine->score(params.data(), 4, p.data()).message(),
+            "the model's output for parameter 0 is not finite (the weights overflow float32)");
+}
+
 }  // namespace
 }  // namespace pivot::inference

@@ -96,7 +96,8 @@ class Engine {
   /// Scores n parameter vectors (`params`: n × param_dim row-major, the encoding of
   /// docs/inference.md) against the current scene. Writes n probabilities in [0, 1]; `logits` (n)
   /// and `dynamics` (n × 3: dx, dy metres, dyaw radians) when non-null (dynamics needs a model with
-  /// dynamics_head). Errors: no scene set, n < 0 or n > max_batch, a non-finite parameter value.
+  /// dynamics_head). Errors: no scene set, n < 0 or n > max_batch, a non-finite parameter value,
+  /// and a non-finite output (weights that overflow float32): never a NaN probability.
   /// n = 0 is fine. Results do not depend on the thread count. Allocates nothing.
   [[nodiscard]] logs::Status score(const float* params, int n, float* probabilities,
                                    float* logits = nullptr, float* dynamics = nullptr);
