@@ -17,6 +17,7 @@ packages=(
 )
 test_packages=(
   libgtest-dev libgmock-dev nodejs npm
+  time                   # tests/tools/cli_regressions.sh: peak memory of each pivot run
 )
 
 want_tests=0
