@@ -17,6 +17,7 @@ packages=(
 )
 test_packages=(
   libgtest-dev libgmock-dev nodejs npm
+  clang libclang-rt-dev  # tests/fuzz: libFuzzer targets (tools/fuzz.sh)
   time                   # tests/tools/cli_regressions.sh: peak memory of each pivot run
 )
 
