@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -516,6 +517,16 @@ Status read_point_cloud_file(const std::string& path, std::vector<Eigen::Vector3
   std::transform(ext.begin(), ext.end(), ext.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   if (ext != ".pcd" && ext != ".ply") return Status::error(path + ": not a .pcd or .ply file");
+  // Only regular files (a device file would be read until memory runs out), up to 4 GiB.
+  constexpr std::uintmax_t kMaxCloudFileBytes = std::uintmax_t{1} << 32;
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(status)) {
+    if (!std::filesystem::is_regular_file(status))
+      return Status::error(path + ": not a regular file");
+    if (std::filesystem::file_size(path, ec) > kMaxCloudFileBytes)
+      return Status::error(path + ": larger than " + std::to_string(kMaxCloudFileBytes) + " bytes");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) return Status::error(path + ": cannot open");
   std::ostringstream buffer;

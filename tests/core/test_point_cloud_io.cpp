@@ -1,6 +1,7 @@
 // Tests of the PCD and PLY readers on files whose bytes are laid out here by hand, following the
 // published PCD 0.7 and PLY 1.0 descriptions (not written by the readers' code).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdint>
@@ -164,6 +165,17 @@ TEST(PointCloudIo, HeaderCountsAreBoundedByTheFile) {
                                     "property float y\nproperty float z\nend_header\n",
                               "j.ply", points, info)),
             "j.ply: line 8: element 'junk' declares 5 entries but no properties");
+}
+
+// A device file is named, not read until memory runs out.
+TEST(PointCloudIo, DeviceFilesAreRefused) {
+  const std::string dev = std::string(PIVOT_TEST_SCRATCH_DIR) + "/zero.pcd";
+  std::remove(dev.c_str());
+  ASSERT_EQ(::symlink("/dev/zero", dev.c_str()), 0);
+  std::vector<Eigen::Vector3f> points;
+  CloudFileInfo info;
+  EXPECT_EQ(message(read_point_cloud_file(dev, points, info)), dev + ": not a regular file");
+  std::remove(dev.c_str());
 }
 
 // The inputs that once hung or crashed the readers (../shared/regressions/clouds).
