@@ -239,5 +239,39 @@ TEST(Recorder, DecoderNamesWhatIsWrong) {
             std::string::npos);
 }
 
+// What libprotobuf would print on stderr (descriptor errors, invalid UTF-8) goes into the one-line
+// error instead.
+TEST(Recorder, DecoderCapturesLibprotobufsOwnMessages) {
+  ProtobufDecoder decoder;
+  std::string json;
+  google::protobuf::FileDescriptorSet set;
+  auto* file = set.add_file();
+  file->set_name("broken.proto");
+  file->set_package("x");
+  auto* message = file->add_message_type();
+  message->set_name("Y");
+  auto* field = message->add_field();
+  field->set_name("z");
+  field->set_number(1);
+  field->set_type_name(".x.Missing");  // names a type the set does not define
+  const std::string bytes = set.SerializeAsString();
+  const Schema broken{5, "x.Y", "protobuf", Bytes(bytes.begin(), bytes.end())};
+  const std::string msg = decoder.to_json(broken, {}, json).message();
+  EXPECT_NE(msg.find("schema x.Y: file broken.proto does not load: broken.proto x.Y.z: "
+                     "\".x.Missing\" is not defined."),
+            std::string::npos)
+      << msg;
+  EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
+  // A string field holding invalid UTF-8: libprotobuf's ERROR line is captured.
+  const Bytes fds = file_descriptor_set(*foxglove::Log::descriptor());
+  const Schema log{6, "foxglove.Log", "protobuf", fds};
+  const Bytes invalid_utf8 = {0x22, 0x02, 0xC3, 0x28};  // field 4 (name), 2 bytes, not UTF-8
+  const std::string err = decoder.to_json(log, invalid_utf8, json).message();
+  EXPECT_NE(err.find("do not parse as foxglove.Log (libprotobuf: String field 'foxglove.Log."),
+            std::string::npos)
+      << err;
+  EXPECT_EQ(err.find('\n'), std::string::npos) << err;
+}
+
 }  // namespace
 }  // namespace pivot::logs
