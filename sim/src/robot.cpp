@@ -44,6 +44,26 @@ class CaptureHandler : public console_bridge::OutputHandler {
   std::vector<std::string> messages, errors;
 };
 
+// TinyXML steps over a multi-byte UTF-8 character by its lead byte alone, so a truncated sequence
+// at the end of the text makes it read past the buffer (found by fuzz_urdf): the text must be
+// well-formed UTF-8 without NUL bytes before TinyXML sees it.
+Status check_utf8(const std::string& xml) {
+  for (std::size_t i = 0; i < xml.size();) {
+    const auto c = static_cast<unsigned char>(xml[i]);
+    const std::size_t n = c < 0x80                ? 1
+                          : c >= 0xc2 && c < 0xe0 ? 2
+                          : c >= 0xe0 && c < 0xf0 ? 3
+                          : c >= 0xf0 && c < 0xf5 ? 4
+                                                  : 0;
+    bool ok = c != 0 && n > 0 && i + n <= xml.size();
+    for (std::size_t k = 1; ok && k < n; ++k)
+      ok = (static_cast<unsigned char>(xml[i + k]) & 0xc0) == 0x80;
+    if (!ok) return Status::error("the URDF is not UTF-8 text (byte " + std::to_string(i) + ")");
+    i += n;
+  }
+  return Status::ok();
+}
+
 // TinyXML parses nested elements recursively: refuse nesting deeper than this before it does.
 constexpr int kMaxXmlDepth = 256;
 
@@ -132,6 +152,7 @@ Status check_joint_cycles(const TiXmlDocument& doc) {
 
 // XML syntax first (TinyXML knows the line and column), then urdfdom with its reasons captured.
 Status parse_urdf(const std::string& xml, urdf::ModelInterfaceSharedPtr& out) {
+  PIVOT_RETURN_IF_ERROR(check_utf8(xml));
   PIVOT_RETURN_IF_ERROR(check_xml_depth(xml));
   TiXmlDocument doc;
   doc.Parse(xml.c_str(), nullptr, TIXML_ENCODING_UTF8);

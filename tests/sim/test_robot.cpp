@@ -598,6 +598,10 @@ TEST(RobotErrors, CyclesDeepXmlDeviceFilesAndBadCapsules) {
     <joint name="j1" type="fixed"><parent link="base"/><child link="tip"/></joint>
     <joint name="j2" type="fixed"><parent link="a"/><child link="tip"/></joint></robot>)"),
             "link 'tip' is the child of two joints, 'j1' and 'j2'");
+  // A truncated UTF-8 sequence at the end made TinyXML read past the text (found by fuzz_urdf).
+  EXPECT_EQ(load_error("<robot name=\"r\">\xe6\xe6"), "the URDF is not UTF-8 text (byte 16)");
+  EXPECT_EQ(load_error(std::string("<robot name=\"r\">\0</robot>", 25)),
+            "the URDF is not UTF-8 text (byte 16)");
   std::string deep = "<robot name='r'>";
   for (int i = 0; i < 100000; ++i) deep += "<a>";
   msg = load_error(deep);
