@@ -8,6 +8,7 @@ set(PIVOT_LOGS_SOURCES
   src/mcap_stream_reader.cpp
   src/mcap_reader.cpp
   src/mcap_tools.cpp
+  src/mcap_merge.cpp
 )
 add_library(pivot_logs ${PIVOT_LOGS_SOURCES})
 target_include_directories(pivot_logs PUBLIC include)

@@ -28,6 +28,7 @@ pivot_test(test_mcap_conformance SOURCES logs/test_mcap_conformance.cpp LIBS piv
 pivot_test(test_mcap_tools SOURCES logs/test_mcap_tools.cpp LIBS pivot_logs_asan nlohmann_json::nlohmann_json LABELS logs)
 pivot_test(test_mcap_kill SOURCES logs/test_mcap_kill.cpp LIBS pivot_logs nlohmann_json::nlohmann_json LABELS logs)
 pivot_test(test_recorder SOURCES logs/test_recorder.cpp LIBS pivot_schemas nlohmann_json::nlohmann_json LABELS logs)
+pivot_test(test_mcap_merge SOURCES logs/test_mcap_merge.cpp LIBS pivot_logs_asan nlohmann_json::nlohmann_json LABELS logs)
 add_dependencies(test_mcap_kill pivot)
 
 # Perception.
@@ -61,7 +62,7 @@ pivot_test(test_skill_robot SOURCES sim/test_skill_robot.cpp LIBS pivot_sim pivo
   pivot_ipopt_clock LABELS sim)
 
 # Logs written by the tests above are read back by the MCAP project's own TypeScript reader.
-set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_capture test_physics_log test_skill_robot PROPERTIES FIXTURES_SETUP test_logs)
+set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_mcap_merge test_capture test_physics_log test_skill_robot PROPERTIES FIXTURES_SETUP test_logs)
 add_test(NAME node_independent_reader
   COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/node/read_logs.mjs ${PIVOT_TEST_LOG_DIR})
 set_tests_properties(node_independent_reader PROPERTIES FIXTURES_REQUIRED test_logs LABELS logs)

@@ -72,6 +72,11 @@ else
   fails=$((fails + 1))
 fi
 
+# Merging: bad inputs are named.
+expect_error "merge: $dir/none.mcap: no such file or folder" log merge "$dir/m.mcap" "$dir/none.mcap"
+expect_error "merge: the output $dir/good.mcap is also an input" log merge "$dir/good.mcap" "$dir/good.mcap"
+expect_error "bad closing magic" log merge "$dir/m.mcap" "$dir/good.mcap" "$dir/cut.mcap"
+
 # Deterministic: the same seed gives the same log, byte for byte.
 "$pivot" demo --seed 4 --out "$dir/again1/demo.mcap" >/dev/null && "$pivot" demo --seed 4 --out "$dir/again2/demo.mcap" >/dev/null
 if cmp -s "$dir/again1/demo.mcap" "$dir/again2/demo.mcap"; then

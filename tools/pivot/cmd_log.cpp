@@ -1,4 +1,4 @@
-// `pivot log info|validate|recover|cat`: inspect, check and repair MCAP logs.
+// `pivot log info|validate|recover|cat|merge`: inspect, check, repair and merge MCAP logs.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <memory>
@@ -151,6 +151,34 @@ void add_log_commands(CLI::App& app) {
   catc->add_option("--start", *start, "from this log time, seconds (inclusive)");
   catc->add_option("--end", *end, "up to this log time, seconds (exclusive)");
   catc->callback([cpath, topics, start, end] { cat(*cpath, *topics, *start, *end); });
+
+  auto mout = std::make_shared<std::string>();
+  auto minputs = std::make_shared<std::vector<std::string>>();
+  CLI::App* merge = log->add_subcommand(
+      "merge",
+      "Merge logs into one indexed log: schemas and channels deduplicated, messages input by "
+      "input, each in log-time order");
+  merge->add_option("out", *mout, "merged MCAP file to write")->required();
+  merge
+      ->add_option("inputs", *minputs,
+                   "logs to merge, in this order (a folder: its .mcap files in name order)")
+      ->required();
+  merge->callback([mout, minputs] {
+    std::vector<std::string> files;
+    // Both messages name what was wrong (a path, or "merge: ...").
+    if (const logs::Status s = logs::expand_mcap_paths(*minputs, files); !s.is_ok())
+      throw CommandError("merge: " + s.message());
+    logs::MergeReport r;
+    if (const logs::Status s = logs::merge_mcap(files, *mout, r); !s.is_ok())
+      throw CommandError(s.message());
+    std::printf(
+        "merged %llu messages of %llu logs (%llu schemas, %llu channels, %llu attachments, "
+        "%llu metadata) into %s\n",
+        static_cast<unsigned long long>(r.messages), static_cast<unsigned long long>(r.inputs),
+        static_cast<unsigned long long>(r.schemas), static_cast<unsigned long long>(r.channels),
+        static_cast<unsigned long long>(r.attachments), static_cast<unsigned long long>(r.metadata),
+        mout->c_str());
+  });
 }
 
 }  // namespace pivot::tools

@@ -1,4 +1,4 @@
-// Whole-file operations on MCAP logs: summarise, validate, recover a truncated file.
+// Whole-file operations on MCAP logs: summarise, validate, recover a truncated file, merge.
 #pragma once
 
 #include <cstdint>
@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "pivot/logs/mcap_records.hpp"
+#include "pivot/logs/mcap_writer.hpp"
 #include "pivot/logs/status.hpp"
 
 namespace pivot::logs {
@@ -58,5 +59,26 @@ struct RecoveryReport {
 // Copies every intact record of `in` (up to the first truncated or corrupt one) into a complete,
 // indexed file at `out`. Chunks are kept whole or dropped whole.
 Status recover_mcap(const std::string& in, const std::string& out, RecoveryReport& report);
+
+// The MCAP files named by `paths`: a file as it is, a folder as the .mcap files directly in it in
+// name order. Errors: a path that does not exist, a folder without .mcap files.
+Status expand_mcap_paths(const std::vector<std::string>& paths, std::vector<std::string>& files);
+
+struct MergeReport {
+  std::uint64_t inputs = 0, messages = 0, schemas = 0, channels = 0, attachments = 0, metadata = 0;
+};
+
+// Merges complete logs into one indexed log at `out`, written as out + ".tmp" and renamed when
+// complete. Order: the inputs in the order given; within each, its messages in log-time order (ties
+// in file order), then its attachments, then its metadata. So a reader that streams the file sees
+// input order, and an indexed reader, which delivers by log time, sees the same order when the
+// inputs' time ranges follow one another (datagen shards given in seed order do).
+// Deduplicated by content: schemas (name, encoding, data), channels (topic, message encoding,
+// metadata and their schema's content), metadata records (name and map). Each output channel's
+// sequence numbers count from 0 in the order written. Errors: no inputs, `out` among the inputs,
+// an input the indexed reader refuses (its message, with the path: truncated logs need
+// `recover_mcap` first), one topic with different channels in two inputs (both named).
+Status merge_mcap(const std::vector<std::string>& inputs, const std::string& out,
+                  MergeReport& report, const WriterOptions& options = {});
 
 }  // namespace pivot::logs
