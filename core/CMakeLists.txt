@@ -8,6 +8,7 @@ add_library(pivot_core
   src/tsdf.cpp
   src/point_cloud_io.cpp
   src/skill_parameters.cpp
+  src/parameter_encoding.cpp
   src/dense_ldlt.cpp
   src/ipopt_qp.cpp
   src/hfvc_generic.cpp

@@ -10,6 +10,8 @@ add_library(pivot_sim
   src/depth_camera.cpp
   src/point_cloud.cpp
   src/png.cpp
+  src/plot.cpp
+  src/plot_font.cpp
   src/gl_context_osmesa.cpp
   src/render.cpp
   src/capture.cpp

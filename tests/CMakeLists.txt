@@ -39,6 +39,7 @@ pivot_test(test_perception_workspace SOURCES core/test_perception_workspace.cpp 
 
 # The HFVC skill.
 pivot_test(test_skill_parameters SOURCES core/test_skill_parameters.cpp LIBS pivot_core pivot_sim LABELS core)
+pivot_test(test_parameter_encoding SOURCES core/test_parameter_encoding.cpp LIBS pivot_core LABELS core)
 pivot_test(test_hfvc SOURCES core/test_hfvc.cpp LIBS pivot_core pivot_ipopt_clock LABELS core)
 pivot_test(test_hfvc_shelf SOURCES core/test_hfvc_shelf.cpp core/test_hfvc_execution.cpp
   LIBS pivot_core pivot_ipopt_clock
@@ -60,6 +61,7 @@ pivot_test(test_contact SOURCES sim/test_contact.cpp LIBS pivot_sim LABELS sim)
 pivot_test(test_physics_log SOURCES sim/test_physics_log.cpp LIBS pivot_sim pivot_proto LABELS sim)
 pivot_test(test_skill_robot SOURCES sim/test_skill_robot.cpp LIBS pivot_sim pivot_schemas pivot_proto
   pivot_ipopt_clock LABELS sim)
+pivot_test(test_plot SOURCES sim/test_plot.cpp LIBS pivot_sim LABELS sim)
 
 # Logs written by the tests above are read back by the MCAP project's own TypeScript reader.
 set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_mcap_merge test_capture test_physics_log test_skill_robot PROPERTIES FIXTURES_SETUP test_logs)

@@ -5,6 +5,7 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "pivot/sim/plot.hpp"
 #include "pivot/sim/png.hpp"
 
 namespace pivot::train {
@@ -43,26 +44,6 @@ Sweep sweep(const std::vector<float>& p, const std::vector<int>& labels) {
   s.positives = tp;
   s.negatives = fp;
   return s;
-}
-
-void set_pixel(sim::RgbImage& img, int x, int y, const std::uint8_t rgb[3]) {
-  if (x < 0 || y < 0 || x >= img.width || y >= img.height) return;
-  std::uint8_t* px = &img.pixels[3 * (static_cast<std::size_t>(y) * img.width + x)];
-  px[0] = rgb[0], px[1] = rgb[1], px[2] = rgb[2];
-}
-
-// A line of the given thickness between two pixel positions (sampled densely).
-void draw_line(sim::RgbImage& img, double x0, double y0, double x1, double y1,
-               const std::uint8_t rgb[3], int thickness) {
-  const int steps =
-      static_cast<int>(std::ceil(std::max(std::fabs(x1 - x0), std::fabs(y1 - y0)))) + 1;
-  for (int i = 0; i <= steps; ++i) {
-    const double t = static_cast<double>(i) / steps;
-    const int x = static_cast<int>(std::lround(x0 + t * (x1 - x0)));
-    const int y = static_cast<int>(std::lround(y0 + t * (y1 - y0)));
-    for (int dy = -thickness / 2; dy <= thickness / 2; ++dy)
-      for (int dx = -thickness / 2; dx <= thickness / 2; ++dx) set_pixel(img, x + dx, y + dy, rgb);
-  }
 }
 
 }  // namespace
@@ -120,23 +101,23 @@ double area_under(const std::vector<CurvePoint>& c) {
 }
 
 logs::Status plot_curve(const std::vector<CurvePoint>& curve, const std::string& path, int size) {
-  sim::RgbImage img;
-  img.width = img.height = size;
-  img.pixels.assign(3 * static_cast<std::size_t>(size) * size, 255);
+  if (size <= 0) return logs::Status::error(path + ": plot size " + std::to_string(size));
+  sim::RgbImage img = sim::blank_image(size, size);
   const int margin = size / 16;
   const double span = size - 2 * margin;
   auto px = [&](double x) { return margin + x * span; };
   auto py = [&](double y) { return size - 1 - margin - y * span; };
-  const std::uint8_t grid[3] = {220, 220, 220}, axis[3] = {0, 0, 0}, line[3] = {20, 90, 200};
+  const sim::Rgb grid{220, 220, 220}, axis{0, 0, 0}, line{20, 90, 200};
   for (int i = 0; i <= 10; ++i) {
     const double t = i / 10.0;
-    draw_line(img, px(t), py(0), px(t), py(1), grid, 1);
-    draw_line(img, px(0), py(t), px(1), py(t), grid, 1);
+    sim::draw_line(img, px(t), py(0), px(t), py(1), grid, 1);
+    sim::draw_line(img, px(0), py(t), px(1), py(t), grid, 1);
   }
-  draw_line(img, px(0), py(0), px(1), py(0), axis, 2);
-  draw_line(img, px(0), py(0), px(0), py(1), axis, 2);
+  sim::draw_line(img, px(0), py(0), px(1), py(0), axis, 2);
+  sim::draw_line(img, px(0), py(0), px(0), py(1), axis, 2);
   for (std::size_t i = 1; i < curve.size(); ++i) {
-    draw_line(img, px(curve[i - 1].x), py(curve[i - 1].y), px(curve[i].x), py(curve[i].y), line, 3);
+    sim::draw_line(img, px(curve[i - 1].x), py(curve[i - 1].y), px(curve[i].x), py(curve[i].y),
+                   line, 3);
   }
   return sim::write_png(path, img);
 }
