@@ -24,6 +24,9 @@ add_library(pivot_sim
   src/physics_log.cpp
   src/skill_robot.cpp
   src/skill_log.cpp
+  src/datagen.cpp
+  src/datagen_shards.cpp
+  src/datagen_stats.cpp
 )
 target_include_directories(pivot_sim PUBLIC include)
 target_link_libraries(pivot_sim

@@ -62,9 +62,13 @@ pivot_test(test_physics_log SOURCES sim/test_physics_log.cpp LIBS pivot_sim pivo
 pivot_test(test_skill_robot SOURCES sim/test_skill_robot.cpp LIBS pivot_sim pivot_schemas pivot_proto
   pivot_ipopt_clock LABELS sim)
 pivot_test(test_plot SOURCES sim/test_plot.cpp LIBS pivot_sim LABELS sim)
+# Data generation (issue 20): shards, resumption, workers, merge, statistics.
+pivot_test(test_datagen SOURCES sim/test_datagen.cpp LIBS pivot_sim pivot_schemas pivot_proto
+  pivot_ipopt_clock nlohmann_json::nlohmann_json LABELS sim datagen)
+pivot_test(test_datagen_stats SOURCES sim/test_datagen_stats.cpp LIBS pivot_sim LABELS sim datagen)
 
 # Logs written by the tests above are read back by the MCAP project's own TypeScript reader.
-set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_mcap_merge test_capture test_physics_log test_skill_robot PROPERTIES FIXTURES_SETUP test_logs)
+set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_mcap_merge test_capture test_physics_log test_skill_robot test_datagen PROPERTIES FIXTURES_SETUP test_logs)
 add_test(NAME node_independent_reader
   COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/node/read_logs.mjs ${PIVOT_TEST_LOG_DIR})
 set_tests_properties(node_independent_reader PROPERTIES FIXTURES_REQUIRED test_logs LABELS logs)
@@ -78,6 +82,14 @@ add_test(NAME cli_demo COMMAND sh -c "$<TARGET_FILE:pivot> demo --out ${PIVOT_TE
 set_tests_properties(cli_demo PROPERTIES PASS_REGULAR_EXPRESSION "/truth/object .*orientation" FIXTURES_SETUP test_logs)
 add_test(NAME cli_sim_push COMMAND sh -c "$<TARGET_FILE:pivot> sim push --seed 3 --duration 1 --out ${PIVOT_TEST_LOG_DIR}/sim_push.mcap && $<TARGET_FILE:pivot> log validate ${PIVOT_TEST_LOG_DIR}/sim_push.mcap")
 set_tests_properties(cli_sim_push PROPERTIES PASS_REGULAR_EXPRESSION "push: tomato_soup_can moved .*valid" FIXTURES_SETUP test_logs)
+# Data generation from the command line: two workers, a rerun that skips the finished shards, the
+# merge, the statistics and their plots.
+set(PIVOT_DATAGEN_CLI_DIR ${CMAKE_BINARY_DIR}/test-scratch/cli_datagen)
+set(PIVOT_DATAGEN_CLI_ARGS --out ${PIVOT_DATAGEN_CLI_DIR}/shards --first-seed 31 --scenes 3 --shard-scenes 2 --params-per-scene 2)
+string(JOIN " " PIVOT_DATAGEN_CLI_ARGS ${PIVOT_DATAGEN_CLI_ARGS})
+add_test(NAME cli_datagen COMMAND sh -c "rm -rf ${PIVOT_DATAGEN_CLI_DIR} && $<TARGET_FILE:pivot> datagen ${PIVOT_DATAGEN_CLI_ARGS} --workers 2 && $<TARGET_FILE:pivot> datagen ${PIVOT_DATAGEN_CLI_ARGS} && $<TARGET_FILE:pivot> log merge ${PIVOT_TEST_LOG_DIR}/cli_datagen_merged.mcap ${PIVOT_DATAGEN_CLI_DIR}/shards && $<TARGET_FILE:pivot> log validate ${PIVOT_TEST_LOG_DIR}/cli_datagen_merged.mcap && $<TARGET_FILE:pivot> datagen stats ${PIVOT_TEST_LOG_DIR}/cli_datagen_merged.mcap --plots-dir ${PIVOT_DATAGEN_CLI_DIR}/plots && test -s ${PIVOT_DATAGEN_CLI_DIR}/plots/fig8_type.png && test -s ${PIVOT_DATAGEN_CLI_DIR}/plots/fig9_object.png && echo cli_datagen_ok")
+set_tests_properties(cli_datagen PROPERTIES LABELS datagen FIXTURES_SETUP test_logs
+  PASS_REGULAR_EXPRESSION "2 written, 0 already complete.*0 written, 2 already complete.*merged [0-9]+ messages of 2 logs.*valid.*by parameter type.*wrote 8 plots.*cli_datagen_ok")
 # `pivot train|serve|score` run their own binaries; `pivot` itself links neither libtorch nor Fast DDS.
 add_test(NAME cli_forwarding COMMAND sh -c "$<TARGET_FILE:pivot> train --help | head -3 && $<TARGET_FILE:pivot> score --help | head -3 && if ldd $<TARGET_FILE:pivot> | grep -E 'libtorch|libc10|fastrtps'; then echo linked; else echo pivot_is_lean; fi")
 set_tests_properties(cli_forwarding PROPERTIES PASS_REGULAR_EXPRESSION "train.*score.*pivot_is_lean")
@@ -94,7 +106,7 @@ pivot_test(test_inference_errors SOURCES inference/test_engine_errors.cpp LIBS p
 pivot_test(test_inference_no_alloc SOURCES inference/test_no_alloc.cpp LIBS pivot_inference LABELS inference)
 
 # Training (libtorch): dataset shards, generated dataset, metrics, the torch model against the engine.
-pivot_test(test_train_dataset SOURCES train/test_dataset.cpp LIBS pivot_train pivot_schemas LABELS train)
+pivot_test(test_train_dataset SOURCES train/test_dataset.cpp LIBS pivot_train pivot_schemas pivot_sim pivot_ipopt_clock LABELS train)
 pivot_test(test_train_metrics SOURCES train/test_metrics.cpp LIBS pivot_train pivot_sim LABELS train)
 pivot_test(test_train_torch_model SOURCES train/test_torch_model.cpp LIBS pivot_train pivot_inference LABELS train)
 pivot_test(test_train_trainer SOURCES train/test_trainer.cpp LIBS pivot_train pivot_inference pivot_sim LABELS train)

@@ -8,6 +8,7 @@ add_executable(pivot
   pivot/cmd_push.cpp
   pivot/cmd_perceive.cpp
   pivot/cmd_skill.cpp
+  pivot/cmd_datagen.cpp
 )
 target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim pivot_core pivot_ipopt_clock
   CLI11::CLI11)

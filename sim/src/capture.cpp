@@ -61,9 +61,11 @@ std::array<float, 4> label_colour(Label label) {
 namespace {
 
 // Static shelf, dynamic objects and robot links, in one Embree scene.
-Status build_depth_scene(const std::vector<Body>& bodies, int threads, DepthScene& ds) {
+Status build_depth_scene(const std::vector<Body>& bodies, const CaptureOptions& options,
+                         DepthScene& ds) {
   DepthSceneOptions o;
-  o.threads = threads;
+  o.threads = options.threads;
+  o.embree_config = options.embree_config;
   PIVOT_RETURN_IF_ERROR(ds.init(o));
   for (const Body& b : bodies) {
     const bool fixed = b.label == Label::kShelfBottom || b.label == Label::kShelfWall;
@@ -98,7 +100,7 @@ Status capture_scene(const Scene& scene, const CaptureOptions& options, SceneCap
   out.bodies.insert(out.bodies.end(), links.begin(), links.end());
 
   DepthScene ds;
-  PIVOT_RETURN_IF_ERROR(build_depth_scene(out.bodies, options.threads, ds));
+  PIVOT_RETURN_IF_ERROR(build_depth_scene(out.bodies, options, ds));
   const DepthNoise noise = scene.depth_noise ? DepthNoise{} : DepthNoise::off();
   std::vector<PointCloud> clouds(scene.cameras.size());
   for (std::size_t i = 0; i < scene.cameras.size(); ++i) {

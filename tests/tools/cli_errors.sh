@@ -72,7 +72,13 @@ else
   fails=$((fails + 1))
 fi
 
-# Merging: bad inputs are named.
+# Data generation and merging: bad options and inputs are named.
+expect_error "datagen: --out is required" datagen --scenes 3
+expect_error "datagen: --scenes must be 1 or more" datagen --out "$dir/dg"
+expect_error "datagen: shard 5 is past the last one (2 shards of 2 scenes cover 4 scenes)" datagen --out "$dir/dg" --scenes 4 --shard-scenes 2 --shard 5
+expect_error "params_per_scene is -1, not 0 (all) or more" datagen --out "$dir/dg" --scenes 1 --params-per-scene -1
+expect_error "needs 0 < min <= max" datagen --out "$dir/dg" --scenes 1 --scale-min 1.4
+expect_error "datagen stats: $dir/none: no such file or folder" datagen stats "$dir/none"
 expect_error "merge: $dir/none.mcap: no such file or folder" log merge "$dir/m.mcap" "$dir/none.mcap"
 expect_error "merge: the output $dir/good.mcap is also an input" log merge "$dir/good.mcap" "$dir/good.mcap"
 expect_error "bad closing magic" log merge "$dir/m.mcap" "$dir/good.mcap" "$dir/cut.mcap"

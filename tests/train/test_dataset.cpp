@@ -13,6 +13,7 @@
 #include "pivot/RunInfo.pb.h"
 #include "pivot/inference/sampling.hpp"
 #include "pivot/logs/recorder.hpp"
+#include "pivot/sim/datagen.hpp"
 #include "pivot/train/dataset.hpp"
 #include "pivot/train/prepare.hpp"
 #include "pivot/train/synthetic.hpp"
@@ -144,6 +145,45 @@ TEST(Dataset, BadShardsNameTheProblem) {
     const std::string e = read_error(scratch("cut.mcap"));
     EXPECT_EQ(e.rfind(scratch("cut.mcap") + ": ", 0), 0u) << e;
     EXPECT_NE(e, "ok");
+  }
+}
+
+// The simulator's data generation writes shards the trainer reads: every sample passes its checks
+// and carries what the generator stored.
+TEST(Dataset, ReadsTheSimulatorsShards) {
+  sim::DatagenOptions o;
+  o.out_dir = scratch("datagen");
+  std::filesystem::remove_all(o.out_dir);
+  o.first_seed = 12;
+  o.scenes = 1;
+  o.scene.params_per_scene = 3;
+  sim::DatagenReport report;
+  ASSERT_TRUE(sim::generate_dataset(o, report).is_ok());
+  ASSERT_EQ(report.shards.size(), 1u);
+  const std::string path = report.shards[0].spec.path;
+  std::vector<sim::DatagenSample> stored;
+  ASSERT_TRUE(sim::read_datagen_samples(
+                  path,
+                  [&](sim::DatagenSample&& x) {
+                    stored.push_back(std::move(x));
+                    return true;
+                  },
+                  true)
+                  .is_ok());
+  std::vector<Sample> read;
+  const Status s = read_dataset({path}, read);
+  ASSERT_TRUE(s.is_ok()) << s.message();
+  ASSERT_EQ(read.size(), 3u);
+  ASSERT_EQ(read.size(), stored.size());
+  for (std::size_t i = 0; i < read.size(); ++i) {
+    EXPECT_EQ(read[i].scene_id, 12u);
+    EXPECT_EQ(read[i].param, stored[i].param);
+    EXPECT_EQ(read[i].label, stored[i].label);
+    EXPECT_EQ(read[i].object_xyz, stored[i].object_xyz);
+    EXPECT_EQ(read[i].env_xyz, stored[i].env_xyz);
+    EXPECT_TRUE(read[i].has_reached_delta);
+    EXPECT_EQ(read[i].object_name, stored[i].object_name);
+    EXPECT_GE(read[i].n_object(), 256);  // enough for the model's 256 without repeats
   }
 }
 

@@ -46,7 +46,8 @@ void add_push_command(CLI::App& sim);
 void push_object(const pivot::sim::Scene& scene, pivot::logs::Recorder& rec, std::uint64_t t0_ns,
                  double speed, double duration, const std::string& png_dir = "");
 
-void add_skill_command(CLI::App& app);  // cmd_skill.cpp; skill_run.hpp has its pieces
+void add_skill_command(CLI::App& app);    // cmd_skill.cpp; skill_run.hpp has its pieces
+void add_datagen_command(CLI::App& app);  // cmd_datagen.cpp
 
 // The scene a command runs on: the scene file when one is named, else one sampled from `seed`.
 void scene_from_file_or_seed(const std::string& scene_file, std::uint64_t seed,

@@ -2,6 +2,7 @@
 // shelf, the objects and the robot's links, the fused world-frame cloud, and debug images.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "pivot/perception.hpp"
@@ -16,6 +17,9 @@ struct CaptureOptions {
   int threads = 2;            // ray-casting threads
   double crop_margin = 0.03;  // metres around the shelf's outer box kept in the fused cloud
   double voxel_size = 0.003;  // metres; 0 keeps every point
+  // Embree's device configuration (rtcNewDevice): e.g. "threads=1" to build the scene's BVH on
+  // the calling thread alone, for programs that run one scene per process on every core.
+  std::string embree_config;
 };
 
 struct SceneCapture {
