@@ -90,6 +90,14 @@ string(JOIN " " PIVOT_DATAGEN_CLI_ARGS ${PIVOT_DATAGEN_CLI_ARGS})
 add_test(NAME cli_datagen COMMAND sh -c "rm -rf ${PIVOT_DATAGEN_CLI_DIR} && $<TARGET_FILE:pivot> datagen ${PIVOT_DATAGEN_CLI_ARGS} --workers 2 && $<TARGET_FILE:pivot> datagen ${PIVOT_DATAGEN_CLI_ARGS} && $<TARGET_FILE:pivot> log merge ${PIVOT_TEST_LOG_DIR}/cli_datagen_merged.mcap ${PIVOT_DATAGEN_CLI_DIR}/shards && $<TARGET_FILE:pivot> log validate ${PIVOT_TEST_LOG_DIR}/cli_datagen_merged.mcap && $<TARGET_FILE:pivot> datagen stats ${PIVOT_TEST_LOG_DIR}/cli_datagen_merged.mcap --plots-dir ${PIVOT_DATAGEN_CLI_DIR}/plots && test -s ${PIVOT_DATAGEN_CLI_DIR}/plots/fig8_type.png && test -s ${PIVOT_DATAGEN_CLI_DIR}/plots/fig9_object.png && echo cli_datagen_ok")
 set_tests_properties(cli_datagen PROPERTIES LABELS datagen FIXTURES_SETUP test_logs
   PASS_REGULAR_EXPRESSION "2 written, 0 already complete.*0 written, 2 already complete.*merged [0-9]+ messages of 2 logs.*valid.*by parameter type.*wrote 8 plots.*cli_datagen_ok")
+# A one-node Slurm cluster runs tools/slurm/datagen.sbatch as a job array (skipped without Slurm).
+add_test(NAME slurm_datagen COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/slurm_datagen.sh
+  $<TARGET_FILE:pivot> ${CMAKE_SOURCE_DIR}/tools/slurm/datagen.sbatch ${CMAKE_BINARY_DIR}/test-scratch/slurm)
+set_tests_properties(slurm_datagen PROPERTIES LABELS "slurm;datagen" SKIP_RETURN_CODE 77 TIMEOUT 400)
+# The Kubernetes Indexed Job's command line, run here as the Job controller would run it.
+add_test(NAME k8s_manifest COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/k8s_manifest.sh
+  $<TARGET_FILE:pivot> ${CMAKE_SOURCE_DIR}/tools/k8s/datagen-job.yaml ${CMAKE_BINARY_DIR}/test-scratch/k8s)
+set_tests_properties(k8s_manifest PROPERTIES LABELS datagen PASS_REGULAR_EXPRESSION "k8s_manifest_ok")
 # `pivot train|serve|score` run their own binaries; `pivot` itself links neither libtorch nor Fast DDS.
 add_test(NAME cli_forwarding COMMAND sh -c "$<TARGET_FILE:pivot> train --help | head -3 && $<TARGET_FILE:pivot> score --help | head -3 && if ldd $<TARGET_FILE:pivot> | grep -E 'libtorch|libc10|fastrtps'; then echo linked; else echo pivot_is_lean; fi")
 set_tests_properties(cli_forwarding PROPERTIES PASS_REGULAR_EXPRESSION "train.*score.*pivot_is_lean")

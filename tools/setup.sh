@@ -17,6 +17,7 @@ packages=(
 )
 test_packages=(
   libgtest-dev libgmock-dev nodejs npm
+  slurm-wlm munge  # the one-node Slurm cluster of tests/tools/slurm_datagen.sh
 )
 
 want_tests=0
