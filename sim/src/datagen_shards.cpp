@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <new>
 #include <sstream>
 
@@ -297,9 +298,10 @@ std::string shard_done_line(const ShardResult& r) {
   ::_exit(0);
 }
 
-// Applies one worker line to the report and progress; false for a line it does not know.
+// Applies one worker line to the report and progress (a shard's error into shard_errors, by shard
+// index); false for a line it does not know.
 bool apply_line(const std::string& line, const std::vector<ShardSpec>& specs, DatagenReport& report,
-                DatagenProgress& progress, std::string& first_error) {
+                DatagenProgress& progress, std::map<std::uint64_t, std::string>& shard_errors) {
   std::istringstream in(line);
   char kind = 0;
   in >> kind;
@@ -318,8 +320,7 @@ bool apply_line(const std::string& line, const std::vector<ShardSpec>& specs, Da
     in >> i;
     std::string message;
     std::getline(in, message);
-    if (first_error.empty() && i < specs.size())
-      first_error = specs[i].path + ": " + message.substr(message.empty() ? 0 : 1);
+    if (i < specs.size()) shard_errors[specs[i].index] = message.substr(message.empty() ? 0 : 1);
     return bool(in) || !message.empty();
   }
   if (kind != 'd') return false;
@@ -347,6 +348,8 @@ bool apply_line(const std::string& line, const std::vector<ShardSpec>& specs, Da
 Status generate_in_workers(const DatagenOptions& o, const std::vector<ShardSpec>& specs,
                            DatagenReport& report, DatagenProgress& progress,
                            const ProgressCallback& on_progress) {
+  // The next shard to take, shared by the workers (a lock-free atomic works across processes).
+  static_assert(std::atomic<std::uint64_t>::is_always_lock_free);
   void* shared = ::mmap(nullptr, sizeof(std::atomic<std::uint64_t>), PROT_READ | PROT_WRITE,
                         MAP_SHARED | MAP_ANONYMOUS, -1, 0);
   if (shared == MAP_FAILED) return Status::error(std::string("mmap: ") + std::strerror(errno));
@@ -369,6 +372,7 @@ Status generate_in_workers(const DatagenOptions& o, const std::vector<ShardSpec>
   }
   ::close(fds[1]);
   std::string first_error;
+  std::map<std::uint64_t, std::string> shard_errors;
   if (children.empty()) first_error = std::string("fork: ") + std::strerror(errno);
   FILE* in = ::fdopen(fds[0], "r");
   char* buffer = nullptr;
@@ -376,7 +380,7 @@ Status generate_in_workers(const DatagenOptions& o, const std::vector<ShardSpec>
   while (in && ::getline(&buffer, &capacity, in) > 0) {
     std::string line(buffer);
     if (!line.empty() && line.back() == '\n') line.pop_back();
-    if (!apply_line(line, specs, report, progress, first_error) && first_error.empty())
+    if (!apply_line(line, specs, report, progress, shard_errors) && first_error.empty())
       first_error = "a worker sent \"" + line + "\"";
     if (on_progress) on_progress(progress);
   }
@@ -394,6 +398,14 @@ Status generate_in_workers(const DatagenOptions& o, const std::vector<ShardSpec>
                     std::to_string(WEXITSTATUS(status));
   }
   ::munmap(shared, sizeof *next);
+  // The lowest shard's error first, whichever worker reported first.
+  if (!shard_errors.empty()) {
+    const auto& [index, message] = *shard_errors.begin();
+    const std::string more = shard_errors.size() > 1
+                                 ? " (and " + std::to_string(shard_errors.size() - 1) + " more)"
+                                 : "";
+    return Status::error("datagen: shard " + std::to_string(index) + ": " + message + more);
+  }
   if (!first_error.empty()) return Status::error("datagen: " + first_error);
   return Status::ok();
 }
@@ -581,14 +593,16 @@ Status generate_dataset(const DatagenOptions& o, DatagenReport& report,
   }
   for (const ShardSpec& spec : specs) {
     ShardResult r;
-    PIVOT_RETURN_IF_ERROR(write_shard(o, spec, r, [&](std::uint64_t samples, std::uint64_t pos) {
+    const auto on_scene = [&](std::uint64_t samples, std::uint64_t pos) {
       ++progress.scenes_done;
       ++progress.scenes_run;
       progress.samples += samples;
       progress.samples_run += samples;
       progress.positives += pos;
       if (on_progress) on_progress(progress);
-    }));
+    };
+    PIVOT_RETURN_IF_ERROR(write_shard(o, spec, r, on_scene)
+                              .with_context("datagen: shard " + std::to_string(spec.index)));
     if (r.state == ShardResult::State::kAlreadyComplete) {
       progress.scenes_done += r.scenes;
       progress.samples += r.samples;

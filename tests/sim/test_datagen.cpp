@@ -303,6 +303,21 @@ TEST(Datagen, FinishedShardsAreSkippedAndDamagedOnesRedone) {
   EXPECT_EQ(bytes_of(second), want_second);
 }
 
+TEST(Datagen, AShardErrorIsReportedWithItsIndexByOneProcessOrMany) {
+  const std::string dir = scratch("refused");
+  for (const auto& e : fs::directory_iterator(reference_dir())) fs::copy(e.path(), dir);
+  for (int workers : {1, 2}) {
+    DatagenOptions o = small(dir);
+    o.scene.params_per_scene = 2;
+    o.workers = workers;
+    DatagenReport report;
+    const Status s = generate_dataset(o, report);
+    EXPECT_EQ(s.message().rfind("datagen: shard 0: ", 0), 0u) << s.message();
+    EXPECT_NE(s.message().find("was made with params_per_scene = 3, not 2"), std::string::npos)
+        << s.message();
+  }
+}
+
 TEST(Datagen, AWriterKilledMidShardIsRedoneToTheSameBytes) {
   const std::string dir = scratch("killed");
   DatagenOptions o = small(dir);
