@@ -44,3 +44,7 @@ pivot_target_defaults(bench_hfvc)
 add_executable(bench_skill bench_skill.cpp)  # HFVC skill executions per minute, success per type
 target_link_libraries(bench_skill PRIVATE pivot_sim pivot_core pivot_ipopt_clock)
 pivot_target_defaults(bench_skill)
+
+add_executable(bench_datagen bench_datagen.cpp)  # data generation end to end, 1 and 2 processes
+target_link_libraries(bench_datagen PRIVATE pivot_sim pivot_ipopt_clock)
+pivot_target_defaults(bench_datagen)
