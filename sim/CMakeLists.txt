@@ -10,6 +10,8 @@ add_library(pivot_sim
   src/depth_camera.cpp
   src/point_cloud.cpp
   src/png.cpp
+  src/plot.cpp
+  src/plot_font.cpp
   src/gl_context_osmesa.cpp
   src/render.cpp
   src/capture.cpp
@@ -22,6 +24,9 @@ add_library(pivot_sim
   src/physics_log.cpp
   src/skill_robot.cpp
   src/skill_log.cpp
+  src/datagen.cpp
+  src/datagen_shards.cpp
+  src/datagen_stats.cpp
 )
 target_include_directories(pivot_sim PUBLIC include)
 target_link_libraries(pivot_sim

@@ -19,6 +19,7 @@ test_packages=(
   libgtest-dev libgmock-dev nodejs npm
   clang libclang-rt-dev  # tests/fuzz: libFuzzer targets (tools/fuzz.sh)
   time                   # tests/tools/cli_regressions.sh: peak memory of each pivot run
+  slurm-wlm munge  # the one-node Slurm cluster of tests/tools/slurm_datagen.sh
 )
 
 want_tests=0
