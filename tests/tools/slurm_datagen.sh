@@ -143,7 +143,9 @@ done
 echo "slurm: node $host idle with $cpus CPUs (slurmctld port $ctld_port, slurmd $slurmd_port)"
 
 # The pivot the tasks run: the real one, except that array task 1's first attempt is killed once
-# its shard has bytes on disk, as a node failure would kill it.
+# its own shard (seeds 23–24, the second of the four below) has bytes on disk, as a node failure
+# would kill it. (Waiting for any task's shard raced: task 0's could fill first, and task 1 was
+# killed before it had written anything, so its retry had no partial shard to redo.)
 wrapper="$dir/pivot-killed-once"
 cat >"$wrapper" <<WRAP
 #!/usr/bin/env bash
@@ -152,7 +154,7 @@ if [[ "\$SLURM_ARRAY_TASK_ID" == 1 && ! -e "$dir/killed-once" ]]; then
   "$pivot" "\$@" &
   pid=\$!
   for _ in \$(seq 1 3000); do
-    for f in "$dir"/out/*.tmp; do [[ -s "\$f" ]] && break 2; done
+    [[ -s "$dir/out/seeds-000000000023-000000000024.mcap.tmp" ]] && break
     sleep 0.01
   done
   kill -KILL "\$pid"
