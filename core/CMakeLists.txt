@@ -12,6 +12,7 @@ add_library(pivot_core
   src/dense_ldlt.cpp
   src/ipopt_qp.cpp
   src/hfvc_generic.cpp
+  src/hfvc_contacts.cpp
   src/hfvc_shelf.cpp
   src/hfvc_force_qp.cpp
   src/hfvc_execution.cpp

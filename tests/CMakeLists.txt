@@ -69,6 +69,9 @@ pivot_test(test_plot SOURCES sim/test_plot.cpp LIBS pivot_sim LABELS sim)
 pivot_test(test_datagen SOURCES sim/test_datagen.cpp LIBS pivot_sim pivot_schemas pivot_proto
   pivot_ipopt_clock nlohmann_json::nlohmann_json LABELS sim datagen)
 pivot_test(test_datagen_stats SOURCES sim/test_datagen_stats.cpp LIBS pivot_sim LABELS sim datagen)
+# The force QP's verdicts on sampled executions against a second solver (Ipopt with MUMPS).
+pivot_test(test_skill_force_feasibility SOURCES sim/test_skill_force_feasibility.cpp
+  LIBS pivot_sim pivot_ipopt_clock PkgConfig::IPOPT LABELS sim)
 
 # Logs written by the tests above are read back by the MCAP project's own TypeScript reader.
 set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_mcap_merge test_capture test_physics_log test_skill_robot test_datagen PROPERTIES FIXTURES_SETUP test_logs)

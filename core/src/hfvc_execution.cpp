@@ -52,18 +52,65 @@ Status observe(SkillRobot& robot, HandObservation& o) {
   return Status::ok();
 }
 
+HfvcSplit split_for(MotionType motion, const ExecutionOptions& options) {
+  switch (motion) {
+    case MotionType::kSlide:
+      return options.split_slide;
+    case MotionType::kPush:
+      return options.split_push;
+    case MotionType::kPivot:
+      return options.split_pivot;
+    case MotionType::kTopple:
+      return options.split_topple;
+  }
+  return HfvcSplit::kMaximal;
+}
+
+// What became of an executed parameter (ExecutionOutcome), from its result and labels.
+ExecutionOutcome classify(const ExecutionTask& task, const ExecutionResult& r) {
+  if (r.within_tolerance) return ExecutionOutcome::kSuccess;
+  if (r.precondition_satisfied) return ExecutionOutcome::kMostOfTheWay;
+  if (r.end == ExecutionEnd::kRejected) return ExecutionOutcome::kRejected;
+  if (r.end == ExecutionEnd::kNoContact) return ExecutionOutcome::kNoContact;
+  const ObjectPrimitive& o = task.object;
+  const PoseComparison moved = compare_object_poses(o, r.X_WO_start, r.X_WO_reached);
+  const PoseComparison asked = compare_object_poses(o, r.X_WO_start, task.parameter.subgoal.X_WO);
+  if (!r.same_stable_pose) {
+    if (asked.same_stable_pose || !moved.same_stable_pose)
+      return ExecutionOutcome::kWrongStablePose;
+    return ExecutionOutcome::kDidNotTopple;
+  }
+  if (moved.position_error < 0.005 && moved.rotation_error < 3 * M_PI / 180)
+    return ExecutionOutcome::kNoMotion;
+  if (r.control_steps > 0 && 3 * r.contact_lost_steps >= r.control_steps)
+    return ExecutionOutcome::kLostContact;
+  if (r.rotation_error > r.start_rotation_error + 1e-9 && r.rotation_error > 10 * M_PI / 180)
+    return ExecutionOutcome::kUnwantedYaw;
+  return ExecutionOutcome::kPartial;
+}
+
 void finish(const ExecutionTask& task, const Eigen::Isometry3d& X_WO, double time,
             const ExecutionOptions& options, ExecutionResult& result) {
-  const PoseComparison c = compare_object_poses(task.object, X_WO, task.parameter.subgoal.X_WO);
+  const Eigen::Isometry3d& X_WG = task.parameter.subgoal.X_WO;
+  const PoseComparison c = compare_object_poses(task.object, X_WO, X_WG);
+  const PoseComparison start = compare_object_poses(task.object, result.X_WO_start, X_WG);
   result.X_WO_reached = X_WO;
   result.position_error = c.position_error;
   result.rotation_error = c.rotation_error;
   result.add = c.add;
   result.same_stable_pose = c.same_stable_pose;
+  result.start_position_error = start.position_error;
+  result.start_rotation_error = start.rotation_error;
+  result.start_add = start.add;
   result.duration = time;
-  result.precondition_satisfied = c.position_error <= options.position_tolerance &&
-                                  c.rotation_error <= options.rotation_tolerance &&
-                                  c.same_stable_pose;
+  const bool executed =
+      result.end != ExecutionEnd::kRejected && result.end != ExecutionEnd::kNoContact;
+  result.within_tolerance = executed && c.position_error <= options.position_tolerance &&
+                            c.rotation_error <= options.rotation_tolerance && c.same_stable_pose;
+  result.precondition_satisfied =
+      result.within_tolerance ||
+      (executed && c.same_stable_pose && c.add <= options.label_remaining * start.add);
+  result.outcome = classify(task, result);
 }
 
 // The approach: straight along the contact's inward normal until the hand feels the object.
@@ -139,6 +186,32 @@ std::string approach_obstruction(const ObjectPrimitive& object,
              " mm from the " + plane_role_name(plane.role) + " (needs " + mm(needed) + " mm)";
   }
   return {};
+}
+
+const char* execution_outcome_name(ExecutionOutcome outcome) {
+  switch (outcome) {
+    case ExecutionOutcome::kSuccess:
+      return "success";
+    case ExecutionOutcome::kMostOfTheWay:
+      return "most of the way";
+    case ExecutionOutcome::kRejected:
+      return "rejected";
+    case ExecutionOutcome::kNoContact:
+      return "no contact";
+    case ExecutionOutcome::kWrongStablePose:
+      return "wrong stable pose";
+    case ExecutionOutcome::kDidNotTopple:
+      return "did not topple";
+    case ExecutionOutcome::kNoMotion:
+      return "no motion";
+    case ExecutionOutcome::kLostContact:
+      return "lost contact";
+    case ExecutionOutcome::kUnwantedYaw:
+      return "unwanted yaw";
+    case ExecutionOutcome::kPartial:
+      return "partial";
+  }
+  return "?";
 }
 
 const char* execution_end_name(ExecutionEnd end) {
@@ -258,6 +331,9 @@ Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const Executio
   hfvc_task.n_OH = -parameter.contact.n_O;
   hfvc_task.X_WG = parameter.subgoal.X_WO;
   hfvc_task.hand_patch_half_size = robot.hand_patch_half_size();
+  if (options.update_contacts) hfvc_task.planes = task.planes;
+  hfvc_task.modes = options.modes;
+  hfvc_task.split = split_for(parameter.motion, options);
   PIVOT_RETURN_IF_ERROR(synthesizer.set_task(hfvc_task));
 
   // The loop: synthesise, command, step, until the errors stop improving.
@@ -306,7 +382,8 @@ Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const Executio
     }
     // The step is executed: its synthesis counts (the one that ended the loop does not).
     ++result.control_steps;
-    result.force_controlled_steps += report.n_force;
+    result.force_controlled_steps += report.n_force > 0 ? 1 : 0;
+    if (o.wrench_W.head<3>().norm() < options.contact_force) ++result.contact_lost_steps;
     if (!synthesis.is_ok()) ++result.synthesis_failures;
     if (report.force_infeasible) ++result.infeasible_force_steps;
     PIVOT_RETURN_IF_ERROR(robot.command(command));

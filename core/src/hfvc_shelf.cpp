@@ -2,6 +2,7 @@
 #include "pivot/hfvc_shelf.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -30,30 +31,7 @@ bool finite_pose(const Eigen::Isometry3d& X) { return X.matrix().allFinite(); }
 
 }  // namespace
 
-std::vector<Vector3d> primitive_support_points(const ObjectPrimitive& object) {
-  std::vector<Vector3d> points;
-  const Vector3d h = 0.5 * object.dimensions;
-  if (object.type == PrimitiveType::kCuboid) {
-    for (int i = 0; i < 8; ++i)
-      points.emplace_back((i & 1 ? 1 : -1) * h.x(), (i & 2 ? 1 : -1) * h.y(),
-                          (i & 4 ? 1 : -1) * h.z());
-  } else {
-    for (int rim = 0; rim < 2; ++rim)
-      for (int k = 0; k < 8; ++k) {
-        const double a = k * M_PI / 4.0;
-        points.emplace_back(h.x() * std::cos(a), h.x() * std::sin(a), rim ? h.z() : -h.z());
-      }
-  }
-  return points;
-}
-
 namespace {
-
-bool inside_patch(const EnvironmentPlane& plane, const Vector3d& p_W, double margin) {
-  const Vector3d d = p_W - plane.centre_W;
-  return std::abs(d.dot(plane.axis_u_W)) <= plane.half_size.x() + margin &&
-         std::abs(d.dot(plane.axis_v_W)) <= plane.half_size.y() + margin;
-}
 
 // Rotation vector of R (axis × angle).
 Vector3d rotation_log(const Matrix3d& R) {
@@ -83,64 +61,6 @@ Matrix3d primitive_inertia(const ObjectPrimitive& object, double mass) {
 
 }  // namespace
 
-Vector3d contact_position(const EnvironmentContact& c, const Eigen::Isometry3d& X_WO) {
-  if (c.mode != ContactMode::kSliding) return c.p_W;
-  const Vector3d p = X_WO * c.p_O;
-  return p - c.n_W * c.n_W.dot(p - c.p_W);
-}
-
-const char* contact_mode_name(ContactMode mode) {
-  switch (mode) {
-    case ContactMode::kSticking:
-      return "sticking";
-    case ContactMode::kSliding:
-      return "sliding";
-    case ContactMode::kSeparating:
-      return "separating";
-  }
-  return "?";
-}
-
-Status find_environment_contacts(const ObjectPrimitive& object, const Eigen::Isometry3d& X_WO,
-                                 const Eigen::Isometry3d& X_WG,
-                                 std::span<const EnvironmentPlane> planes,
-                                 const ContactModeOptions& options,
-                                 std::vector<EnvironmentContact>& out) {
-  out.clear();
-  if (!finite_pose(X_WO) || !finite_pose(X_WG))
-    return Status::error("environment contacts: non-finite object or subgoal pose");
-  if (planes.empty()) return Status::error("environment contacts: no environment planes");
-  const double margin = object.dimensions.maxCoeff();
-  for (const Vector3d& p_O : primitive_support_points(object)) {
-    const Vector3d p_W = X_WO * p_O, p_WG = X_WG * p_O;
-    for (std::size_t i = 0; i < planes.size(); ++i) {
-      const EnvironmentPlane& plane = planes[i];
-      const double d = plane.normal_W.dot(p_W) - plane.offset;
-      if (std::abs(d) > options.contact_distance || !inside_patch(plane, p_W, margin)) continue;
-      EnvironmentContact c;
-      c.p_W = p_W - d * plane.normal_W;
-      c.p_O = p_O;
-      c.n_W = plane.normal_W;
-      c.mu = plane.role == PlaneRole::kFloor ? options.floor_friction : options.wall_friction;
-      c.plane = static_cast<int>(i);
-      // The mode: where the same material point is at the subgoal.
-      const double d_goal = plane.normal_W.dot(p_WG) - plane.offset;
-      Vector3d t = p_WG - p_W;
-      t -= plane.normal_W * plane.normal_W.dot(t);
-      if (d_goal > options.separation_distance) {
-        c.mode = ContactMode::kSeparating;
-      } else if (t.norm() > options.sliding_distance) {
-        c.mode = ContactMode::kSliding;
-        c.slide_W = t.normalized();
-      } else {
-        c.mode = ContactMode::kSticking;
-      }
-      out.push_back(c);
-    }
-  }
-  return Status::ok();
-}
-
 HfvcSynthesizer::HfvcSynthesizer(HfvcOptions options)
     : options_(options),
       velocity_qp_(
@@ -165,6 +85,12 @@ Status HfvcSynthesizer::set_task(const HfvcTask& task) {
   if (!finite_pose(task.X_WG)) return Status::error("HFVC task: non-finite subgoal pose");
   if (!(task.hand_patch_half_size >= 0) || !std::isfinite(task.hand_patch_half_size))
     return Status::error("HFVC task: hand_patch_half_size must be non-negative");
+  for (const EnvironmentPlane& p : task.planes)
+    if (!p.normal_W.allFinite() || !std::isfinite(p.offset) || !p.centre_W.allFinite() ||
+        !p.axis_u_W.allFinite() || !p.axis_v_W.allFinite() || !p.half_size.allFinite() ||
+        std::abs(p.normal_W.norm() - 1.0) > 1e-6)
+      return Status::error(
+          "HFVC task: an environment plane is not finite (or its normal is not a unit vector)");
   for (const EnvironmentContact& c : task.contacts)
     if (!c.p_W.allFinite() || !c.p_O.allFinite() || !c.n_W.allFinite() || !c.slide_W.allFinite() ||
         !(c.mu >= 0) || !std::isfinite(c.mu) || std::abs(c.n_W.norm() - 1.0) > 1e-6)
@@ -178,6 +104,11 @@ Status HfvcSynthesizer::set_task(const HfvcTask& task) {
   n_OH_ = task.n_OH;
   X_WG_ = task.X_WG;
   patch_ = task.hand_patch_half_size;
+  object_ = task.object;
+  planes_ = task.planes;
+  modes_ = task.modes;
+  split_ = task.split;
+  task_ = task;
   has_task_ = true;
   return Status::ok();
 }
@@ -218,7 +149,7 @@ Status HfvcSynthesizer::velocity_step(const Eigen::Isometry3d& X_WO, HfvcStepRep
   }
   // Independent rows only (redundant contacts would leave Ipopt too few degrees of freedom).
   Eigen::JacobiSVD<MatrixXd> svd(A.topRows(rows), Eigen::ComputeFullV);
-  svd.setThreshold(1e-10);
+  svd.setThreshold(options_.rank_tolerance);
   const int rank = static_cast<int>(svd.rank());
   const MatrixXd V = svd.matrixV();
 
@@ -318,8 +249,10 @@ Status HfvcSynthesizer::force_step(const Eigen::Isometry3d& X_WO, HfvcStepReport
   in.inertia_W = R * inertia_O_ * R.transpose();
   in.gravity = options_.gravity;
   in.pyramid_sides = options_.pyramid_sides;
-  in.hand_friction = options_.hand_friction;
-  in.min_hand_normal_force = options_.min_hand_normal_force;
+  in.hand_friction = options_.hand_friction * (1.0 - options_.hand_friction_margin);
+  in.min_hand_normal_force =
+      std::max(options_.min_hand_normal_force,
+               options_.hand_normal_force_per_weight * mass_ * options_.gravity);
   in.desired_normal_force = options_.desired_normal_force;
   in.max_acceleration = options_.max_acceleration;
 
@@ -333,14 +266,13 @@ Status HfvcSynthesizer::force_step(const Eigen::Isometry3d& X_WO, HfvcStepReport
     report.lambda = result.x.head(L.generator_column);
     report.kkt_stationarity = internal::qp_stationarity(qp, result);
     report.max_violation = internal::qp_violation(qp, result.x);
-    // The hand's wrench about its contact point, along the force direction.
-    Vector6d w = Vector6d::Zero();
+    // The hand's wrench about its contact point.
+    Vector6d& w = report.hand_wrench;
     for (int j = 0; j < L.hand_points; ++j) {
       const Vector3d f = result.x.segment<3>(L.hand_column + 3 * j);
       w.head<3>() += f;
       w.tail<3>() += (in.hand_r_W[j] - r_h).cross(f);
     }
-    report.force_magnitude = report.force_direction.dot(w);
   }
   if (!result.converged) return Status::error("HFVC force QP: " + result.status);
   const double residual = result.x.tail(6).cwiseAbs().maxCoeff();
@@ -352,62 +284,113 @@ Status HfvcSynthesizer::force_step(const Eigen::Isometry3d& X_WO, HfvcStepReport
   return Status::ok();
 }
 
+// Step 2, maximum velocity control: the force direction closest to the contact normal and
+// orthogonal to the velocity. It is a pure force (no torque): the normal with its component along
+// the hand's linear velocity removed, which is then orthogonal to the whole twist whatever its
+// rotation (and keeps metres and radians from being compared).
+int HfvcSynthesizer::maximal_split(const Eigen::Isometry3d& X_WO, const HfvcStepReport& report,
+                                   Matrix6d& T) const {
+  Vector6d t = Vector6d::Zero();
+  t.head<3>() = X_WO.linear() * n_OH_;
+  const double speed = report.V_WH.head<3>().norm();
+  if (speed > 1e-12) {
+    const Vector3d v = report.V_WH.head<3>() / speed;
+    t.head<3>() -= t.head<3>().dot(v) * v;
+  }
+  T.setIdentity();
+  if (t.norm() < options_.parallel_tolerance) return 6;  // pushing along the normal
+  const Vector6d f = t.normalized();
+  T.topRows<5>() = complement_basis(f).transpose();
+  T.row(5) = f.transpose();
+  return 5;
+}
+
+// Step 2, Hou & Mason's split: the hand twists of the object's free motions (the null space of
+// the environment contacts' velocity rows) are velocity-controlled, their complement is not.
+int HfvcSynthesizer::minimal_split(const Eigen::Isometry3d& X_WO, Matrix6d& T) const {
+  const Vector3d p_WO = X_WO.translation();
+  MatrixXd A(3 * contacts_.size() + 1, 6);
+  int rows = 0;
+  for (const EnvironmentContact& c : contacts_) {
+    if (c.mode == ContactMode::kSeparating) continue;
+    Eigen::Matrix<double, 3, 6> J;
+    J << Matrix3d::Identity(), -skew(contact_position(c, X_WO) - p_WO);
+    if (c.mode == ContactMode::kSticking) {
+      A.middleRows(rows, 3) = J;
+      rows += 3;
+    } else {
+      A.row(rows++) = c.n_W.transpose() * J;
+    }
+  }
+  MatrixXd U = Matrix6d::Identity();  // the object's free motions
+  if (rows > 0) {
+    Eigen::JacobiSVD<MatrixXd> svd(A.topRows(rows), Eigen::ComputeFullV);
+    svd.setThreshold(options_.rank_tolerance);
+    U = svd.matrixV().rightCols(6 - svd.rank());
+  }
+  const int n_v = static_cast<int>(U.cols());
+  if (n_v == 0) {
+    T.setIdentity();
+    return 0;
+  }
+  // Their hand twists about the contact point, J_h U with J_h = [I −[r_h]×; 0 I].
+  Matrix6d J_h = Matrix6d::Identity();
+  J_h.topRightCorner<3, 3>() = -skew(X_WO.linear() * p_OH_);
+  const MatrixXd M = J_h * U;
+  Eigen::HouseholderQR<MatrixXd> qr(M);
+  const Matrix6d Q = qr.householderQ() * Matrix6d::Identity();
+  T = Q.transpose();
+  return n_v;
+}
+
 Status HfvcSynthesizer::synthesize(const Eigen::Isometry3d& X_WO, HfvcCommand& command,
                                    HfvcStepReport& report) {
   report = HfvcStepReport{};
   if (!has_task_) return Status::error("HFVC: synthesize() before set_task()");
   if (!finite_pose(X_WO)) return Status::error("HFVC: non-finite object pose");
+  if (!planes_.empty())
+    PIVOT_RETURN_IF_ERROR(
+        find_environment_contacts(object_, X_WO, X_WG_, planes_, modes_, contacts_));
   if (Status v = velocity_step(X_WO, report); !v.is_ok()) {
     command = HfvcCommand{};  // hold still
     return v;
   }
 
-  // Step 2: the force direction, closest to the contact normal and orthogonal to the velocity.
-  // It is a pure force (no torque): the normal with its component along the hand's linear
-  // velocity removed, which is then orthogonal to the whole twist whatever its rotation (and
-  // keeps metres and radians from being compared).
-  Vector6d n6 = Vector6d::Zero();
-  n6.head<3>() = X_WO.linear() * n_OH_;
-  const double speed = report.V_WH.head<3>().norm();
-  Vector6d t = n6;
-  if (speed > 1e-12) {
-    const Vector3d v = report.V_WH.head<3>() / speed;
-    t.head<3>() -= n6.head<3>().dot(v) * v;
-  }
-  const double sine = t.norm();
+  // Step 2: the split.
   command = HfvcCommand{};
-  if (sine < options_.parallel_tolerance) {
-    // Pushing along the normal: velocity control in all six directions.
-    command.n_velocity = 6;
-    command.T.setIdentity();
-    command.eta = report.V_WH;
-    return Status::ok();
-  }
-  report.n_force = 1;
-  report.force_direction = t.normalized();
-  const MatrixXd B = complement_basis(report.force_direction);
-  command.n_velocity = 5;
-  command.T.topRows<5>() = B.transpose();
-  command.T.row(5) = report.force_direction.transpose();
-  command.eta.head<5>() = B.transpose() * report.V_WH;
+  const int n_v = split_ == HfvcSplit::kMinimal ? minimal_split(X_WO, command.T)
+                                                : maximal_split(X_WO, report, command.T);
+  command.n_velocity = n_v;
+  command.eta = command.T * report.V_WH;  // the force part is replaced below
+  if (n_v == 6) return Status::ok();
+  report.n_force = 6 - n_v;
 
-  // Step 3: the force magnitude. When no force balances the object the least-violating one is
+  // Step 3: the force magnitudes. When no force balances the object the least-violating one is
   // commanded (and the step reported failed); when Ipopt fails, pure velocity control.
   const Status force = force_step(X_WO, report);
-  if (!force.is_ok() && report.solver_status.rfind("infeasible:", 0) == 0) {
-    command.eta(5) = report.force_magnitude;
-    report.force_infeasible = true;
-    return force;
-  }
-  if (!force.is_ok()) {
+  const bool infeasible = !force.is_ok() && report.solver_status.rfind("infeasible:", 0) == 0;
+  if (!force.is_ok() && !infeasible) {
     command.n_velocity = 6;
     command.T.setIdentity();
     command.eta = report.V_WH;
     report.n_force = 0;
     return force;
   }
-  command.eta(5) = report.force_magnitude;
-  return Status::ok();
+  command.eta.tail(6 - n_v) = command.T.bottomRows(6 - n_v) * report.hand_wrench;
+  if (n_v == 5) {
+    report.force_direction = command.T.row(5).transpose();
+    report.force_magnitude = command.eta(5);
+  } else {
+    const Vector6d w = command.desired_wrench();
+    report.force_magnitude = w.norm();
+    if (report.force_magnitude > 0) report.force_direction = w / report.force_magnitude;
+  }
+  report.force_infeasible = infeasible;
+  return force;
+}
+
+const char* hfvc_split_name(HfvcSplit split) {
+  return split == HfvcSplit::kMinimal ? "minimal" : "maximal";
 }
 
 }  // namespace pivot

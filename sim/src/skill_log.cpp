@@ -111,6 +111,13 @@ pivot::SkillResult result_message(const ExecutionTask& task, int index, const Ex
   m.set_control_steps(r.control_steps);
   m.set_force_controlled_steps(r.force_controlled_steps);
   m.set_synthesis_failures(r.synthesis_failures);
+  m.set_within_tolerance(r.within_tolerance);
+  m.set_outcome(execution_outcome_name(r.outcome));
+  m.set_start_position_error(r.start_position_error);
+  m.set_start_rotation_error(r.start_rotation_error);
+  m.set_start_add(r.start_add);
+  m.set_contact_lost_steps(r.contact_lost_steps);
+  m.set_infeasible_force_steps(r.infeasible_force_steps);
   return m;
 }
 

@@ -235,6 +235,58 @@ TEST(HfvcShelf, StandingCylinderTouchesAtEightRimPoints) {
   EXPECT_NEAR(min_gap, 2 * 0.03 * std::sin(M_PI / 8), 1e-12);
 }
 
+// A cylinder (r 3.4 cm, h 10 cm) tipped 20° about x and turned 22.5° about its own axis, resting
+// on its rim: its support point is the analytic one, c − (h/2)·sign(n·a)·a − r·n⊥/|n⊥| with n⊥
+// the floor normal's part across the axis, and it is the only floor contact. The eight fixed rim
+// points miss it (the nearest lies 22.5° away, r(1 − cos 22.5°)·sin 20° = 0.9 mm higher, as one of
+// two points either side).
+TEST(HfvcShelf, TippedCylinderTouchesAtItsExactSupportPoint) {
+  const double r = 0.034, h = 0.10, tilt = 20 * M_PI / 180;
+  ObjectPrimitive cyl;
+  cyl.type = PrimitiveType::kCylinder;
+  cyl.dimensions = Vector3d(2 * r, 2 * r, h);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(tilt, Vector3d::UnitX()).toRotationMatrix() *
+                            Eigen::AngleAxisd(M_PI / 8, Vector3d::UnitZ()).toRotationMatrix();
+  const Vector3d a = R.col(2), n = Vector3d::UnitZ();
+  const Vector3d across = (n - n.dot(a) * a).normalized();
+  // The centre's height puts the analytic support point on the floor.
+  const double height = 0.5 * h * std::abs(n.dot(a)) + r * (n - n.dot(a) * a).norm();
+  cyl.X_WO = Isometry3d::Identity();
+  cyl.X_WO.linear() = R;
+  cyl.X_WO.translation() = Vector3d(0, 0.08, height);
+  const Vector3d support = cyl.X_WO.translation() - 0.5 * h * a - r * across;
+  ASSERT_NEAR(support.z(), 0.0, 1e-12);
+
+  std::vector<EnvironmentContact> contacts;
+  ContactModeOptions tight;
+  tight.contact_distance = 5e-4;  // the fixed rim points are 0.9 mm above the floor
+  ASSERT_TRUE(
+      find_environment_contacts(cyl, cyl.X_WO, cyl.X_WO, {kPlanes.data(), 1}, tight, contacts)
+          .is_ok());
+  ASSERT_EQ(contacts.size(), 1u);
+  EXPECT_LT((contacts[0].p_W - support).norm(), 1e-12);
+  EXPECT_LT((cyl.X_WO * contacts[0].p_O - support).norm(), 1e-12);
+  EXPECT_EQ(contacts[0].mode, ContactMode::kSticking);
+
+  tight.exact_cylinder_support = false;
+  ASSERT_TRUE(
+      find_environment_contacts(cyl, cyl.X_WO, cyl.X_WO, {kPlanes.data(), 1}, tight, contacts)
+          .is_ok());
+  EXPECT_TRUE(contacts.empty());
+
+  // Lying on its side, it touches along a line: one point on each rim, both on the floor.
+  cyl.X_WO.linear() = Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix() *
+                      Eigen::AngleAxisd(0.3, Vector3d::UnitZ()).toRotationMatrix();
+  cyl.X_WO.translation() = Vector3d(0, 0.08, r);
+  ASSERT_TRUE(find_environment_contacts(cyl, cyl.X_WO, cyl.X_WO, {kPlanes.data(), 1}, {}, contacts)
+                  .is_ok());
+  ASSERT_EQ(contacts.size(), 2u);
+  for (const EnvironmentContact& c : contacts) {
+    EXPECT_NEAR((cyl.X_WO * c.p_O).z(), 0.0, 1e-12);
+    EXPECT_NEAR(std::abs(c.p_O.z()), 0.5 * h, 1e-12);
+  }
+}
+
 TEST(HfvcShelf, EnvironmentContactsRejectBadInput) {
   const ObjectPrimitive box = box_at({0.06, 0.05, 0.045}, {0, 0.05, 0.0225});
   std::vector<EnvironmentContact> contacts(3);
@@ -618,6 +670,47 @@ TEST(HfvcShelf, SlidingForceStepsOpposeTheSlip) {
   }
 }
 
+// The largest tangential-to-normal ratio among the hand's corner forces (the last four 3-vectors
+// of report.lambda for a patch), about the hand's normal n_W (into the object).
+double hand_friction_use(const HfvcStepReport& report, const Vector3d& n_W, int points) {
+  double worst = 0;
+  for (int k = 0; k < points; ++k) {
+    const Vector3d f = report.lambda.segment<3>(report.lambda.size() - 3 * (points - k));
+    const double normal = f.dot(n_W);
+    const double tangential = (f - normal * n_W).norm();
+    worst = std::max(worst, normal > 1e-9 ? tangential / normal : (tangential > 1e-9 ? 1e9 : 0));
+  }
+  return worst;
+}
+
+// The hand drags the box along the wall by friction. Minimising the hand's force puts its corner
+// forces on the edge of the (inscribed) friction pyramid; with a margin m every corner stays within
+// μ(1 − m) of its normal force, so an unmodelled torque or a noisy normal does not make it slip.
+TEST(HfvcShelf, HandFrictionMarginKeepsTheCornersInsideTheirCones) {
+  Case c = sliding_force_cases()[1];  // the patch
+  ASSERT_GT(c.task.hand_patch_half_size, 0);
+  const Vector3d n_W = c.X_WO.linear() * c.task.n_OH;
+  double use[2] = {0, 0};
+  const double margins[2] = {0.0, 0.3};
+  for (int i = 0; i < 2; ++i) {
+    SCOPED_TRACE(margins[i]);
+    HfvcOptions o;
+    o.hand_friction_margin = margins[i];
+    HfvcSynthesizer synthesizer(o);
+    ASSERT_TRUE(synthesizer.set_task(c.task).is_ok());
+    HfvcCommand command;
+    HfvcStepReport report;
+    const logs::Status s = synthesizer.synthesize(c.X_WO, command, report);
+    ASSERT_TRUE(s.is_ok()) << s.message();
+    use[i] = hand_friction_use(report, n_W, 4);
+    EXPECT_LE(use[i], o.hand_friction * (1 - margins[i]) + 1e-6);
+    check_force_step(c, synthesizer, command, report);
+  }
+  // Without a margin the drag does use the cone's edge: the margin is what moved it inside.
+  EXPECT_GT(use[0], 0.85 * HfvcOptions{}.hand_friction);
+  EXPECT_LT(use[1], use[0] - 0.2);
+}
+
 // Two cases no force balances: a 1 kN frictionless push sideways (the floor's friction and the
 // bounded accelerations take a few newtons); dragging the box sideways (+x) by friction at a
 // point on its front face, where the hand's tangential force turns the box about z unless the
@@ -654,6 +747,151 @@ TEST(HfvcShelf, InfeasibleForceStepIsReported) {
       EXPECT_LT((command.T.row(5).transpose() - report.force_direction).norm(), 1e-12);
     } else {
       EXPECT_EQ(command.n_velocity, 6);
+    }
+  }
+}
+
+// ---------------------------------------------------------------- the split
+
+// The minimal split of a box sliding on the floor, pushed at its front face: the floor's four
+// sliding rows leave it x, y and yaw, so the hand is velocity-controlled along exactly the hand
+// twists of those three motions and force-controlled in the rest (z and the two tilts); the
+// commanded wrench is the force QP's hand wrench projected on the force directions.
+TEST(HfvcShelf, MinimalSplitControlsVelocityAlongTheFreeMotionsOnly) {
+  for (double patch : {0.0, 0.01}) {
+    SCOPED_TRACE(patch);
+    Case c = push_case(patch, 0.0, {-0.015, -0.025, -0.01});
+    c.task.split = HfvcSplit::kMinimal;
+    HfvcSynthesizer synthesizer;
+    ASSERT_TRUE(synthesizer.set_task(c.task).is_ok());
+    HfvcCommand command;
+    HfvcStepReport report;
+    const logs::Status s = synthesizer.synthesize(c.X_WO, command, report);
+    ASSERT_TRUE(s.is_ok() || report.force_infeasible) << s.message();
+    ASSERT_EQ(command.n_velocity, 3);
+    EXPECT_EQ(report.n_force, 3);
+    EXPECT_TRUE(orthonormal(command.T));
+    // The free motions' hand twists about the contact point: x, y and a turn about z.
+    const Vector3d r = c.X_WO.linear() * c.task.p_OH;
+    std::vector<Vector6d> free(3, Vector6d::Zero());
+    free[0](0) = 1;
+    free[1](1) = 1;
+    free[2].head<3>() = Vector3d::UnitZ().cross(r);
+    free[2](5) = 1;
+    const auto Tv = command.T.topRows(3), Tf = command.T.bottomRows(3);
+    for (const Vector6d& u : free) {
+      EXPECT_LT((Tv.transpose() * (Tv * u) - u).norm(), 1e-9 * u.norm());
+      EXPECT_LT((Tf * u).norm(), 1e-9 * u.norm());
+    }
+    EXPECT_LT((command.desired_twist() - report.V_WH).norm(), 1e-12);
+    EXPECT_LT((command.desired_wrench() - Tf.transpose() * (Tf * report.hand_wrench)).norm(),
+              1e-12);
+    // The maximal split of the same step: 5 + 1, or 6 when the normal is along the motion.
+    c.task.split = HfvcSplit::kMaximal;
+    ASSERT_TRUE(synthesizer.set_task(c.task).is_ok());
+    (void)synthesizer.synthesize(c.X_WO, command, report);
+    EXPECT_GE(command.n_velocity, 5);
+  }
+}
+
+// With nothing to touch the box is free: velocity control in all six directions, no force step.
+TEST(HfvcShelf, MinimalSplitOfAFreeObjectIsPureVelocityControl) {
+  Case c = push_case(0.01);
+  c.task.contacts.clear();
+  c.task.split = HfvcSplit::kMinimal;
+  HfvcSynthesizer synthesizer;
+  ASSERT_TRUE(synthesizer.set_task(c.task).is_ok());
+  HfvcCommand command;
+  HfvcStepReport report;
+  ASSERT_TRUE(synthesizer.synthesize(c.X_WO, command, report).is_ok());
+  EXPECT_EQ(command.n_velocity, 6);
+  EXPECT_EQ(report.n_force, 0);
+  EXPECT_EQ(report.iterations, 0);
+  EXPECT_LT((command.desired_twist() - report.V_WH).norm(), 1e-12);
+}
+
+// ---------------------------------------------------------------- contacts found at every step
+
+// A box sliding along the left wall has turned 5° away from it about its back corner, so its
+// front wall corners have left the wall by 4.4 mm. Holding the contacts found when it was flush
+// (two-sided sliding rows at all four wall corners) forbids the turn back; contacts found again
+// at the current pose keep the back corners only, and the commanded twist turns the box back
+// towards the subgoal's yaw while it slides.
+TEST(HfvcShelf, ContactsFoundAgainLetTheObjectTurnBackToAWall) {
+  const Case flush = wall_slide_case(0.01);
+  const double yaw = 5 * M_PI / 180;
+  const Vector3d corner = flush.task.object.X_WO * Vector3d(-0.03, 0.025, -0.0225);
+  const Isometry3d X_WO = turned_about(flush.task.object.X_WO, corner, Vector3d::UnitZ(), -yaw);
+  int at_wall = 0;
+  for (const EnvironmentContact& e : flush.task.contacts) at_wall += e.plane == 1;
+  ASSERT_EQ(at_wall, 4);
+
+  HfvcTask fixed = flush.task, found = flush.task;
+  found.planes = kPlanes;
+  for (HfvcTask* task : {&fixed, &found}) task->split = HfvcSplit::kMinimal;
+  HfvcSynthesizer a, b;
+  ASSERT_TRUE(a.set_task(fixed).is_ok());
+  ASSERT_TRUE(b.set_task(found).is_ok());
+  HfvcCommand command;
+  HfvcStepReport held, again;
+  (void)a.synthesize(X_WO, command, held);
+  (void)b.synthesize(X_WO, command, again);
+  // The desired twist turns the box back (+z) as it slides (+y).
+  ASSERT_GT(again.V_WO_desired(5), 0.05);
+  EXPECT_LT(std::abs(held.V_WO(5)), 1e-9);
+  EXPECT_GT(again.V_WO(5), 0.8 * again.scale * again.V_WO_desired(5));
+  EXPECT_GT(again.V_WO(1), 0);
+  at_wall = 0;
+  for (const EnvironmentContact& e : b.contacts()) {
+    if (e.plane != 1) continue;
+    ++at_wall;
+    EXPECT_LT((X_WO * e.p_O - corner).head<2>().norm(), 1e-9);  // the back corners only
+  }
+  EXPECT_EQ(at_wall, 2);
+}
+
+// Two contacts a millimetre apart on planes 0.2° apart (a wall seen twice, or a corner near the
+// seam of two boards) give two rows whose difference is noise. As two constraints they tie the
+// turn to the slide by that noise (here the wrong way round); as one (rank tolerance 10⁻²) the
+// box slides and turns towards the subgoal.
+TEST(HfvcShelf, NearlyCoincidentRowsAreOneConstraint) {
+  Case c = wall_slide_case(0.01);
+  c.task.X_WG = turned_about(c.task.X_WG, c.task.X_WG.translation(), Vector3d::UnitZ(), 0.3);
+  c.task.contacts.clear();
+  for (const Vector3d& p_O : {Vector3d(-0.03, -0.025, -0.0225), Vector3d(0.03, -0.025, -0.0225),
+                              Vector3d(-0.03, 0.025, -0.0225), Vector3d(0.03, 0.025, -0.0225)}) {
+    EnvironmentContact e;
+    e.p_O = p_O;
+    e.p_W = c.task.object.X_WO * p_O;
+    e.n_W = Vector3d::UnitZ();
+    e.mode = ContactMode::kSliding;
+    e.slide_W = Vector3d::UnitY();
+    c.task.contacts.push_back(e);
+  }
+  EnvironmentContact wall = c.task.contacts[0];
+  wall.n_W = Vector3d::UnitX();
+  c.task.contacts.push_back(wall);
+  wall.p_O.y() += 0.001;
+  wall.p_W.y() += 0.001;
+  const double tilt = -0.2 * M_PI / 180;
+  wall.n_W = Vector3d(std::cos(tilt), std::sin(tilt), 0);
+  c.task.contacts.push_back(wall);
+  for (double tolerance : {1e-10, 1e-2}) {
+    SCOPED_TRACE(tolerance);
+    HfvcOptions o;
+    o.rank_tolerance = tolerance;
+    HfvcSynthesizer synthesizer(o);
+    ASSERT_TRUE(synthesizer.set_task(c.task).is_ok());
+    HfvcCommand command;
+    HfvcStepReport report;
+    (void)synthesizer.synthesize(c.X_WO, command, report);
+    const double turn = report.V_WO(5) / report.V_WO_desired(5) / report.scale;
+    const double slide = report.V_WO(1) / report.V_WO_desired(1) / report.scale;
+    EXPECT_NEAR(slide, 1.0, 0.1);
+    if (tolerance < 1e-6) {
+      EXPECT_LT(turn, 0.0);  // bent the wrong way by the noise between the rows
+    } else {
+      EXPECT_GT(turn, 0.6);
     }
   }
 }

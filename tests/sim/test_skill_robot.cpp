@@ -194,35 +194,48 @@ TEST(SkillExecution, TopplesATallBoxOverItsBackEdge) {
   }
 }
 
-TEST(SkillExecution, PivotsABoxByAnOffCentrePushThroughInfeasibleForceSteps) {
+TEST(SkillExecution, PivotsABoxByAnOffCentrePush) {
   // Pushed into the shelf left of its centre, a box turns clockwise (the push's moment about the
   // floor's friction centre, −z) and reaches the −30° subgoal; pushed right of its centre it
-  // reaches the +30° one, its mirror image, with the same errors. Once the face has turned
-  // off square the force step finds no exactly balancing forces (the patch cannot hold the
-  // moment) and commands the least-violating force for most of the motion; the skill goes on
-  // (the termination rule judges the progress) and ends by that rule.
+  // reaches the +30° one, its mirror image, with the same errors. Under the pivot's minimal split
+  // (velocity control along the box's free motions on the floor, force in the rest) every force
+  // step balances. Under maximum velocity control the force step finds no exactly balancing
+  // forces once the face has turned off square (the patch cannot hold the moment) and commands
+  // the least-violating force for most of the motion; the skill goes on (the termination rule
+  // judges the progress) and ends by that rule.
   const Vector3d size(0.06, 0.05, 0.05);
   const Scene scene = shelf_with(ObjectShape::kCuboid, size, 0.2, 0.0, 0.05);
-  std::array<SkillRun, 2> runs;
-  for (int side = 0; side < 2; ++side) {
-    int run_length = 0, longest = 0;
-    const ExecutionObserver watch = [&](const ExecutionStep& s) {
-      if (s.report == nullptr) return;
-      run_length = s.report->force_infeasible ? run_length + 1 : 0;
-      longest = std::max(longest, run_length);
-    };
-    const double x = side == 0 ? -0.015 : 0.015;
-    runs[side] = run(scene, side == 0 ? kPlusY - 1 : kPlusY + 1, 3, Vector3d(x, -0.025, -0.01), {},
-                     {}, watch);
-    const ExecutionResult& r = runs[side].result;
-    EXPECT_EQ(runs[side].parameter.motion, MotionType::kPivot);
-    EXPECT_TRUE(r.precondition_satisfied) << r.reason;
-    EXPECT_EQ(r.end, ExecutionEnd::kStalled) << r.reason;
-    EXPECT_GT(longest, ExecutionOptions{}.max_synthesis_failures);
-    EXPECT_EQ(r.infeasible_force_steps, r.synthesis_failures);
+  for (HfvcSplit split : {HfvcSplit::kMinimal, HfvcSplit::kMaximal}) {
+    SCOPED_TRACE(hfvc_split_name(split));
+    ExecutionOptions options;
+    options.split_pivot = split;
+    options.max_synthesis_failures = 20;  // infeasible force steps do not count towards it
+    std::array<SkillRun, 2> runs;
+    for (int side = 0; side < 2; ++side) {
+      int run_length = 0, longest = 0;
+      const ExecutionObserver watch = [&](const ExecutionStep& s) {
+        if (s.report == nullptr) return;
+        run_length = s.report->force_infeasible ? run_length + 1 : 0;
+        longest = std::max(longest, run_length);
+      };
+      const double x = side == 0 ? -0.015 : 0.015;
+      runs[side] = run(scene, side == 0 ? kPlusY - 1 : kPlusY + 1, 3, Vector3d(x, -0.025, -0.01),
+                       {}, options, watch);
+      const ExecutionResult& r = runs[side].result;
+      EXPECT_EQ(runs[side].parameter.motion, MotionType::kPivot);
+      EXPECT_TRUE(r.within_tolerance) << r.reason;
+      EXPECT_EQ(r.end, ExecutionEnd::kStalled) << r.reason;
+      EXPECT_EQ(r.infeasible_force_steps, r.synthesis_failures);
+      if (split == HfvcSplit::kMinimal) {
+        EXPECT_EQ(r.infeasible_force_steps, 0);
+        EXPECT_EQ(r.force_controlled_steps, r.control_steps);
+      } else {
+        EXPECT_GT(longest, options.max_synthesis_failures);
+      }
+    }
+    EXPECT_NEAR(runs[0].result.position_error, runs[1].result.position_error, 1e-4);
+    EXPECT_NEAR(runs[0].result.rotation_error, runs[1].result.rotation_error, 1e-3);
   }
-  EXPECT_NEAR(runs[0].result.position_error, runs[1].result.position_error, 1e-4);
-  EXPECT_NEAR(runs[0].result.rotation_error, runs[1].result.rotation_error, 1e-3);
 }
 
 TEST(SkillExecution, InfeasibleParametersFailCleanlyWithAReason) {

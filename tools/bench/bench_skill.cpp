@@ -10,13 +10,21 @@
 // wall (side, back or divider: the segments of the appendix's Figure 8), and the success ratio
 // over the executions that got past the approach check.
 //
+// Both labels everywhere: "label" is the precondition label (in the subgoal's stable pose, most of
+// the way there: docs/skills.md), "strict" the planner's 1.5 cm and 10°. Beside the tables by type,
+// object and start, what became of the executions (ExecutionOutcome: the failure classes) per type,
+// and the segments physics clearly allows: pushes from directly behind (translation, no planar
+// rotation, the contact normal within 25° of the motion), top-slides without rotation, cylinder
+// topples.
+//
 // With --detail, one line per execution before the summary (scene seed, parameter index, type,
-// end, label, errors, steps, and for translations how squarely the hand is behind the motion:
-// 1 pushes, −1 would have to pull), for looking into failures with `pivot skill --seed S
-// --param K`.
+// end, outcome, both labels, errors, steps, and for translations how squarely the hand is behind
+// the motion: 1 pushes, −1 would have to pull), for looking into failures with `pivot skill
+// --seed S --param K`.
 //
 //   bench_skill [--scenes N] [--per-scene K] [--first-seed S] [--threads T] [--truth] [--no-arm]
-//               [--detail]
+//               [--detail] [--set NAME=VALUE]...
+// --set turns one execution option by name (set_option below), for before/after measurements.
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -45,21 +53,99 @@ struct Options {
   int scenes = 100, per_scene = 20, threads = 2;
   std::uint64_t first_seed = 1;
   bool truth = false, arm = true, detail = false;
+  ExecutionOptions execution;
 };
+
+// --set NAME=VALUE: the execution options that the before/after measurements of docs/skills.md
+// turn, by name. False when the name is unknown or the value is not a number.
+bool set_option(ExecutionOptions& e, const std::string& assignment) {
+  const std::size_t eq = assignment.find('=');
+  if (eq == std::string::npos) return false;
+  const std::string name = assignment.substr(0, eq);
+  char* end = nullptr;
+  const double v = std::strtod(assignment.c_str() + eq + 1, &end);
+  if (end == assignment.c_str() + eq + 1 || *end != '\0' || !std::isfinite(v)) return false;
+  const std::map<std::string, double*> doubles{
+      {"hand_friction_margin", &e.hfvc.hand_friction_margin},
+      {"hand_normal_force_per_weight", &e.hfvc.hand_normal_force_per_weight},
+      {"min_hand_normal_force", &e.hfvc.min_hand_normal_force},
+      {"label_remaining", &e.label_remaining},
+      {"rank_tolerance", &e.hfvc.rank_tolerance},
+  };
+  if (const auto it = doubles.find(name); it != doubles.end()) {
+    *it->second = v;
+    return true;
+  }
+  const std::map<std::string, bool*> flags{
+      {"exact_cylinder_support", &e.modes.exact_cylinder_support},
+      {"update_contacts", &e.update_contacts},
+  };
+  if (const auto it = flags.find(name); it != flags.end() && (v == 0 || v == 1)) {
+    *it->second = v != 0;
+    return true;
+  }
+  // Splits: 0 maximal, 1 minimal.
+  const std::map<std::string, HfvcSplit*> splits{{"split_slide", &e.split_slide},
+                                                 {"split_push", &e.split_push},
+                                                 {"split_pivot", &e.split_pivot},
+                                                 {"split_topple", &e.split_topple}};
+  if (const auto it = splits.find(name); it != splits.end() && (v == 0 || v == 1)) {
+    *it->second = v != 0 ? HfvcSplit::kMinimal : HfvcSplit::kMaximal;
+    return true;
+  }
+  return false;
+}
 
 struct Outcome {
   std::string type;
   ExecutionEnd end = ExecutionEnd::kRejected;
-  bool satisfied = false;
+  ExecutionOutcome outcome = ExecutionOutcome::kRejected;
+  bool satisfied = false, strict = false;
   double add = 0.0;
   double sim_seconds = 0.0;
-  int steps = 0, failures = 0;
+  int steps = 0, failures = 0, infeasible = 0;
   int parameter = -1, force_steps = 0;
   double position_error = 0.0, rotation_error = 0.0;  // m, rad: reached vs subgoal
   double behind = 0.0;  // −n·t̂: 1 when the hand is square behind the translation, −1 in front
   std::string object;   // catalogue name
-  bool near_wall = false;
+  bool near_wall = false, cylinder = false, rotates = false;  // planar rotation or topple
 };
+
+// "no motion" → "no-motion": one word a column in --detail.
+std::string dashed(std::string name) {
+  std::replace(name.begin(), name.end(), ' ', '-');
+  return name;
+}
+
+// One execution as one line through the workers' pipes.
+void write_outcome(FILE* w, int scene, const Outcome& x) {
+  std::fprintf(w, "x %d %s %d %d %d %d %.17g %.17g %d %d %d %d %d %.17g %.17g %.17g %s %d %d %d\n",
+               scene, x.type.c_str(), static_cast<int>(x.end), static_cast<int>(x.outcome),
+               x.satisfied ? 1 : 0, x.strict ? 1 : 0, x.add, x.sim_seconds, x.steps, x.failures,
+               x.infeasible, x.parameter, x.force_steps, x.position_error, x.rotation_error,
+               x.behind, x.object.c_str(), x.near_wall ? 1 : 0, x.cylinder ? 1 : 0,
+               x.rotates ? 1 : 0);
+}
+
+bool read_outcome(const char* line, int& scene, Outcome& x) {
+  char type[64], object[64];
+  int end, outcome, sat, strict, near, cylinder, rotates;
+  if (std::sscanf(line, "x %d %63s %d %d %d %d %lg %lg %d %d %d %d %d %lg %lg %lg %63s %d %d %d",
+                  &scene, type, &end, &outcome, &sat, &strict, &x.add, &x.sim_seconds, &x.steps,
+                  &x.failures, &x.infeasible, &x.parameter, &x.force_steps, &x.position_error,
+                  &x.rotation_error, &x.behind, object, &near, &cylinder, &rotates) != 20)
+    return false;
+  x.type = type;
+  x.object = object;
+  x.end = static_cast<ExecutionEnd>(end);
+  x.outcome = static_cast<ExecutionOutcome>(outcome);
+  x.satisfied = sat != 0;
+  x.strict = strict != 0;
+  x.near_wall = near != 0;
+  x.cylinder = cylinder != 0;
+  x.rotates = rotates != 0;
+  return true;
+}
 
 // Whether the object (its true primitive) starts within `gap` of a wall's patch.
 bool near_a_wall(const sim::Scene& scene, double gap) {
@@ -109,7 +195,7 @@ void run_scene(std::uint64_t seed, const Options& o, std::vector<Outcome>& out, 
   std::vector<int> order(parameters.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
   std::shuffle(order.begin(), order.end(), rng);
-  HfvcSynthesizer synthesizer;
+  HfvcSynthesizer synthesizer(o.execution.hfvc);
   const bool near_wall = near_a_wall(scene, 0.01);
   const int n = std::min<int>(o.per_scene, static_cast<int>(order.size()));
   for (int k = 0; k < n; ++k) {
@@ -118,19 +204,25 @@ void run_scene(std::uint64_t seed, const Options& o, std::vector<Outcome>& out, 
     robot->set_observed_frame(object.X_WO);
     ExecutionTask task{object, planes, parameters[order[k]], scene.objects[0].mass};
     ExecutionResult result;
-    if (!execute_hfvc(task, *robot, {}, synthesizer, result).is_ok()) continue;
+    if (!execute_hfvc(task, *robot, o.execution, synthesizer, result).is_ok()) continue;
     Outcome x;
     x.type = parameter_type_name(task.parameter);
     x.end = result.end;
+    x.outcome = result.outcome;
     x.satisfied = result.precondition_satisfied;
+    x.strict = result.within_tolerance;
     x.add = result.add;
     x.sim_seconds = result.duration;
     x.steps = result.control_steps;
     x.failures = result.synthesis_failures;
+    x.infeasible = result.infeasible_force_steps;
     x.parameter = order[k];
     x.force_steps = result.force_controlled_steps;
     x.object = scene.objects[0].name;
     x.near_wall = near_wall;
+    x.cylinder = scene.objects[0].shape == sim::ObjectShape::kCylinder;
+    x.rotates = task.parameter.subgoal.kind != SubgoalKind::kTranslate ||
+                task.parameter.subgoal.planar_rotation != 0;
     x.position_error = result.position_error;
     x.rotation_error = result.rotation_error;
     const Eigen::Vector3d t = task.parameter.subgoal.translation_W;
@@ -160,10 +252,15 @@ int main(int argc, char** argv) {
       o.arm = false;
     } else if (!std::strcmp(argv[i], "--detail")) {
       o.detail = true;
+    } else if (!std::strcmp(argv[i], "--set") && i + 1 < argc) {
+      if (!set_option(o.execution, argv[++i])) {
+        std::fprintf(stderr, "bench_skill: --set %s: not NAME=NUMBER with a known NAME\n", argv[i]);
+        return 2;
+      }
     } else {
       std::fprintf(stderr,
                    "usage: bench_skill [--scenes N] [--per-scene K] [--first-seed S] "
-                   "[--threads T] [--truth] [--no-arm] [--detail]\n");
+                   "[--threads T] [--truth] [--no-arm] [--detail] [--set NAME=VALUE]...\n");
       return 2;
     }
   }
@@ -184,12 +281,7 @@ int main(int argc, char** argv) {
         std::vector<Outcome> out;
         int skip = 0;
         run_scene(o.first_seed + s, o, out, skip);
-        for (const Outcome& x : out)
-          std::fprintf(w, "x %d %s %d %d %.17g %.17g %d %d %d %d %.17g %.17g %.17g %s %d\n", s,
-                       x.type.c_str(), static_cast<int>(x.end), x.satisfied ? 1 : 0, x.add,
-                       x.sim_seconds, x.steps, x.failures, x.parameter, x.force_steps,
-                       x.position_error, x.rotation_error, x.behind, x.object.c_str(),
-                       x.near_wall ? 1 : 0);
+        for (const Outcome& x : out) write_outcome(w, s, x);
         std::fprintf(w, "scene %d %d\n", s, skip);
         std::fflush(w);
       }
@@ -213,15 +305,10 @@ int main(int argc, char** argv) {
         --live;
         continue;
       }
-      char type[64], object[64];
-      int s, end, sat, steps, failures, parameter, force_steps, skip, near;
-      double add, sim, position_error, rotation_error, behind;
-      if (std::sscanf(line, "x %d %63s %d %d %lg %lg %d %d %d %d %lg %lg %lg %63s %d", &s, type,
-                      &end, &sat, &add, &sim, &steps, &failures, &parameter, &force_steps,
-                      &position_error, &rotation_error, &behind, object, &near) == 15) {
-        per_scene[s].push_back({type, static_cast<ExecutionEnd>(end), sat != 0, add, sim, steps,
-                                failures, parameter, force_steps, position_error, rotation_error,
-                                behind, object, near != 0});
+      int s, skip;
+      Outcome x;
+      if (read_outcome(line, s, x)) {
+        per_scene[s].push_back(x);
       } else if (std::sscanf(line, "scene %d %d", &s, &skip) == 2) {
         skipped += skip;
         ++done;
@@ -240,35 +327,51 @@ int main(int argc, char** argv) {
   std::vector<Outcome> all;
   for (const auto& v : per_scene) all.insert(all.end(), v.begin(), v.end());
   if (o.detail) {
-    std::printf("%-6s %5s %-14s %-17s %5s %8s %8s %6s %6s %8s %7s\n", "seed", "param", "type",
-                "end", "label", "pos mm", "rot deg", "steps", "force", "failed", "behind");
+    std::printf("%-6s %5s %-14s %-17s %-17s %5s %6s %8s %8s %6s %6s %8s %7s %s\n", "seed", "param",
+                "type", "end", "outcome", "label", "strict", "pos mm", "rot deg", "steps", "force",
+                "infeas.", "behind", "object");
     for (std::size_t s = 0; s < per_scene.size(); ++s)
       for (const Outcome& x : per_scene[s])
-        std::printf("%-6llu %5d %-14s %-17s %5d %8.1f %8.1f %6d %6d %8d %7.2f\n",
+        std::printf("%-6llu %5d %-14s %-17s %-17s %5d %6d %8.1f %8.1f %6d %6d %8d %7.2f %s\n",
                     static_cast<unsigned long long>(o.first_seed + s), x.parameter, x.type.c_str(),
-                    execution_end_name(x.end), x.satisfied ? 1 : 0, 1e3 * x.position_error,
-                    x.rotation_error * 180 / M_PI, x.steps, x.force_steps, x.failures, x.behind);
+                    dashed(execution_end_name(x.end)).c_str(),
+                    dashed(execution_outcome_name(x.outcome)).c_str(), x.satisfied ? 1 : 0,
+                    x.strict ? 1 : 0, 1e3 * x.position_error, x.rotation_error * 180 / M_PI,
+                    x.steps, x.force_steps, x.infeasible, x.behind, x.object.c_str());
   }
   struct Tally {
-    int n = 0, executed = 0, satisfied = 0;
+    int n = 0, executed = 0, satisfied = 0, strict = 0;
     double add = 0;
   };
-  std::map<std::string, Tally> by_type, by_object, by_wall;
+  std::map<std::string, Tally> by_type, by_object, by_wall, by_case;
+  std::map<std::string, std::map<ExecutionOutcome, int>> outcomes;
   std::map<std::string, int> by_end;
   Tally total;
   double sim_seconds = 0;
-  long steps = 0, failures = 0;
+  long steps = 0, failures = 0, infeasible = 0;
   for (const Outcome& x : all) {
-    for (Tally* t : {&by_type[x.type], &by_object[x.object],
-                     &by_wall[x.near_wall ? "near a wall" : "away from walls"], &total}) {
+    std::vector<Tally*> tallies{&by_type[x.type], &by_object[x.object],
+                                &by_wall[x.near_wall ? "near a wall" : "away from walls"], &total};
+    const bool translation =
+        x.type.find("push") != std::string::npos || x.type.find("slide") != std::string::npos;
+    if (translation && !x.rotates && x.behind >= std::cos(25 * M_PI / 180))
+      tallies.push_back(&by_case["push from behind"]);
+    if (x.type == "top-slide" && !x.rotates) tallies.push_back(&by_case["top-slide, no rot."]);
+    if (x.cylinder && x.type.find("topple") != std::string::npos)
+      tallies.push_back(&by_case["cylinder topple"]);
+    for (Tally* t : tallies) {
       ++t->n;
       if (x.end != ExecutionEnd::kRejected) ++t->executed;
       if (x.satisfied) ++t->satisfied, t->add += x.add;
+      if (x.strict) ++t->strict;
     }
+    ++outcomes[x.type][x.outcome];
+    ++outcomes["all"][x.outcome];
     ++by_end[execution_end_name(x.end)];
     sim_seconds += x.sim_seconds;
     steps += x.steps;
     failures += x.failures;
+    infeasible += x.infeasible;
   }
   std::printf(
       "%zu executions over %d scenes (%d skipped: no perception or no subgoal), %s, "
@@ -277,24 +380,47 @@ int main(int argc, char** argv) {
       o.arm ? "on" : "off", o.threads);
   std::printf(
       "wall %.1f s: %.0f executions/min; %.1f simulated s, %ld HFVC steps (%.0f steps/s), "
-      "%ld failed syntheses\n",
-      wall, 60.0 * all.size() / wall, sim_seconds, steps, steps / wall, failures);
+      "%ld failed syntheses, %ld with an infeasible force step (%.1f%% of steps)\n",
+      wall, 60.0 * all.size() / wall, sim_seconds, steps, steps / wall, failures, infeasible,
+      steps ? 100.0 * infeasible / steps : 0.0);
   std::printf("ends:");
   for (const auto& [end, n] : by_end) std::printf("  %s %d", end.c_str(), n);
+  std::printf("\n");
+  // Both labels over the executed parameters (and the label over all drawn ones); the ADD over
+  // executions whose precondition label held, as Figure 8.
   const auto row = [](const std::string& name, const Tally& t) {
-    std::printf("%-16s %6d %9d %8.1f%% %9.1f%% %9.1f\n", name.c_str(), t.n, t.executed,
-                t.n ? 100.0 * t.satisfied / t.n : 0.0,
-                t.executed ? 100.0 * t.satisfied / t.executed : 0.0,
+    const auto pct = [](int a, int b) { return b ? 100.0 * a / b : 0.0; };
+    std::printf("%-20s %6d %9d %9.1f%% %9.1f%% %9.1f%% %8.1f\n", name.c_str(), t.n, t.executed,
+                pct(t.satisfied, t.n), pct(t.satisfied, t.executed), pct(t.strict, t.executed),
                 t.satisfied ? 1e3 * t.add / t.satisfied : 0.0);
   };
-  for (const auto* table : {&by_type, &by_object, &by_wall}) {
-    std::printf("\n%-16s %6s %9s %9s %10s %9s\n",
+  for (const auto* table : {&by_type, &by_object, &by_wall, &by_case}) {
+    std::printf("\n%-20s %6s %9s %10s %10s %10s %8s\n",
                 table == &by_type     ? "type"
                 : table == &by_object ? "object"
-                                      : "start",
-                "n", "executed", "success", "of exec.", "ADD mm");
+                : table == &by_wall   ? "start"
+                                      : "physics allows",
+                "n", "executed", "label", "of exec.", "strict", "ADD mm");
     for (const auto& [name, t] : *table) row(name, t);
-    row("all", total);
+    if (table != &by_case) row("all", total);
+  }
+  // What became of the executed parameters, per type.
+  constexpr ExecutionOutcome kShown[] = {
+      ExecutionOutcome::kSuccess,      ExecutionOutcome::kMostOfTheWay,
+      ExecutionOutcome::kPartial,      ExecutionOutcome::kNoMotion,
+      ExecutionOutcome::kLostContact,  ExecutionOutcome::kUnwantedYaw,
+      ExecutionOutcome::kDidNotTopple, ExecutionOutcome::kWrongStablePose,
+      ExecutionOutcome::kNoContact};
+  std::printf("\n%-14s", "outcome");
+  for (ExecutionOutcome c : kShown) std::printf(" %9.9s", execution_outcome_name(c));
+  std::printf("\n");
+  for (const auto& [type, counts] : outcomes) {
+    std::printf("%-14s", type.c_str());
+    for (ExecutionOutcome c : kShown) {
+      const auto it = counts.find(c);
+      std::printf(" %9d", it == counts.end() ? 0 : it->second);
+    }
+    std::printf("\n");
   }
   return 0;
 }

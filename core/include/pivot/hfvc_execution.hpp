@@ -58,6 +58,16 @@ class SkillRobot {
 struct ExecutionOptions {
   HfvcOptions hfvc;
   ContactModeOptions modes;
+  // Find the contacts and their modes again at every control step (HfvcTask::planes); false:
+  // once, at the contact, for the whole skill.
+  bool update_contacts = true;
+  // The velocity/force split per motion (the parameter's MotionType), as measured best on
+  // bench_skill's 130 scenes (docs/skills.md): slides and pivots leave the motions the contacts
+  // forbid to force control, pushes and topples keep maximum velocity control.
+  HfvcSplit split_slide = HfvcSplit::kMinimal;
+  HfvcSplit split_push = HfvcSplit::kMaximal;
+  HfvcSplit split_pivot = HfvcSplit::kMinimal;
+  HfvcSplit split_topple = HfvcSplit::kMaximal;
   double standoff = 0.015;              // m: the approach starts this far off the surface
   double clearance = 0.002;             // m: the fingertip's room required at the approach start
   double approach_speed = 0.05;         // m/s
@@ -74,9 +84,32 @@ struct ExecutionOptions {
   // end the skill after this many (0.5 s). An infeasible force step is not one: it commands the
   // least-violating force, and whether that moves the object is the termination rule's to judge.
   int max_synthesis_failures = 50;
-  double position_tolerance = 0.015;                // m: the planner's (appendix C)
+  // The strict label, within_tolerance: the planner's goal test (appendix C).
+  double position_tolerance = 0.015;                // m
   double rotation_tolerance = 0.17453292519943295;  // rad (10°)
+  // The precondition label (docs/skills.md, "The label"): the reached pose is in the subgoal's
+  // stable pose (B.4: "otherwise the preconditions would not be satisfied") and the object was
+  // brought most of the way there: its ADD to the subgoal (the appendix's error measure, Figures 8
+  // and 9) is at most label_remaining times the ADD it started with.
+  double label_remaining = 0.5;
 };
+
+// What became of an execution, for tables of failures: which are physics and which are ours.
+enum class ExecutionOutcome {
+  kSuccess,          // within the planner's tolerance (the strict label)
+  kMostOfTheWay,     // the precondition label holds, but not the strict one
+  kRejected,         // never executed (no room for the hand, unreachable)
+  kNoContact,        // the approach never touched the object
+  kWrongStablePose,  // ended in a stable pose that is neither the start's nor the subgoal's, or
+                     // tipped over on a motion that keeps its stable pose
+  kDidNotTopple,     // a topple whose object stayed in its starting stable pose
+  kNoMotion,         // moved less than 5 mm and 3°
+  kLostContact,      // the hand felt no force for a third of the steps or more: it would have to
+                     // pull, or the object got away from it
+  kUnwantedYaw,      // turned farther from the subgoal's rotation than it started, past tolerance
+  kPartial,          // moved towards the subgoal, but not most of the way
+};
+[[nodiscard]] const char* execution_outcome_name(ExecutionOutcome outcome);
 
 enum class ExecutionEnd {
   kStalled,  // the termination rule fired (the normal end)
@@ -89,21 +122,31 @@ enum class ExecutionEnd {
 
 struct ExecutionResult {
   ExecutionEnd end = ExecutionEnd::kRejected;
-  std::string reason;                   // why it ended, for people
-  bool precondition_satisfied = false;  // reached the subgoal within tolerance, in its stable pose
+  std::string reason;  // why it ended, for people
+  // The precondition label: in the subgoal's stable pose, most of the way there by ADD (see
+  // ExecutionOptions::label_remaining), or within the strict tolerance. The one the precondition
+  // model learns.
+  bool precondition_satisfied = false;
+  // The strict label: within position_tolerance and rotation_tolerance of the subgoal, in its
+  // stable pose (the planner's goal test).
+  bool within_tolerance = false;
+  ExecutionOutcome outcome = ExecutionOutcome::kRejected;
   Eigen::Isometry3d X_WO_start = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_WO_reached = Eigen::Isometry3d::Identity();
   double position_error = 0.0;  // m, reached vs subgoal
   double rotation_error = 0.0;  // rad, over the primitive's symmetries
   double add = 0.0;             // m: mean distance of the primitive's support points
   bool same_stable_pose = false;
-  double duration = 0.0;                           // s, approach and HFVC
-  double approach_duration = 0.0;                  // s
-  int control_steps = 0;                           // HFVC steps executed (the last synthesis,
-                                                   // which ended the loop, is not)
-  int synthesis_failures = 0;                      // of those, with a failed synthesis (any reason)
-  int infeasible_force_steps = 0;                  // of the failed, least-violating force commanded
-  int force_controlled_steps = 0;                  // steps with one force direction
+  // The same errors of the start pose, against the subgoal.
+  double start_position_error = 0.0, start_rotation_error = 0.0, start_add = 0.0;
+  double duration = 0.0;           // s, approach and HFVC
+  double approach_duration = 0.0;  // s
+  int control_steps = 0;           // HFVC steps executed (the last synthesis,
+                                   // which ended the loop, is not)
+  int synthesis_failures = 0;      // of those, with a failed synthesis (any reason)
+  int infeasible_force_steps = 0;  // of the failed, least-violating force commanded
+  int force_controlled_steps = 0;  // steps with force-controlled directions
+  int contact_lost_steps = 0;      // steps whose measured hand force was below contact_force
   std::vector<EnvironmentContact> contacts;        // with their modes
   Eigen::Vector3d p_OH = Eigen::Vector3d::Zero();  // where the hand touched, in O
 };

@@ -46,8 +46,22 @@ struct EnvironmentContact {
   Eigen::Vector3d slide_W = Eigen::Vector3d::Zero();  // sliding: unit tangent, current → subgoal
 };
 
-// The primitive's support points in O: a cuboid's 8 corners, 8 points on each rim of a cylinder.
+// The primitive's support points in O: a cuboid's 8 corners, 8 points on each rim of a cylinder
+// (from O x, 45° apart).
 [[nodiscard]] std::vector<Eigen::Vector3d> primitive_support_points(const ObjectPrimitive& object);
+
+// The points in O of the primitive at X_WO that can touch a plane of normal n_W (unit): a
+// cuboid's 8 corners; for a cylinder 8 points on each rim, 45° apart, starting from the rim's
+// point nearest the plane. When the rim is tilted to the plane (its height varies by more than
+// flat_tolerance, m) that is the exact support point of the tilted cylinder (the centre −
+// (h/2)·sign(n·a)·a − r·(n's part across the axis a, normalised)); when it lies flat, the point
+// nearest the plane at the subgoal X_WG (the point a topple pivots about), so that the flat rim is
+// spread evenly from there.
+[[nodiscard]] std::vector<Eigen::Vector3d> plane_support_points(const ObjectPrimitive& object,
+                                                                const Eigen::Isometry3d& X_WO,
+                                                                const Eigen::Isometry3d& X_WG,
+                                                                const Eigen::Vector3d& n_W,
+                                                                double flat_tolerance);
 
 struct ContactModeOptions {
   double contact_distance = 0.004;     // m: a support point this close to a plane touches it
@@ -55,14 +69,18 @@ struct ContactModeOptions {
   double sliding_distance = 0.003;     // m: moved farther along its plane: sliding
   double wall_friction = 0.1;          // published defaults: walls, floor (FACTS.md)
   double floor_friction = 0.5;
+  // Cylinders touch at plane_support_points (the exact support point); false: at the 8 fixed
+  // rim points of primitive_support_points, between which a tipping cylinder's support falls.
+  bool exact_cylinder_support = true;
 };
 
 // Where the contact is when the object is at X_WO (see EnvironmentContact).
 [[nodiscard]] Eigen::Vector3d contact_position(const EnvironmentContact& contact,
                                                const Eigen::Isometry3d& X_WO);
 
-// The object's contacts with the planes at X_WO (cuboids: corners; cylinders: 8 points on each
-// rim), each with its mode for the motion to X_WG (comparing the point's place at both poses).
+// The object's contacts with the planes at X_WO (plane_support_points within contact_distance of
+// a plane, inside its patch), plane by plane, each with its mode for the motion to X_WG
+// (comparing the point's place at both poses).
 // Errors: non-finite poses, no planes.
 [[nodiscard]] logs::Status find_environment_contacts(const ObjectPrimitive& object,
                                                      const Eigen::Isometry3d& X_WO,
@@ -71,22 +89,43 @@ struct ContactModeOptions {
                                                      const ContactModeOptions& options,
                                                      std::vector<EnvironmentContact>& out);
 
+// How the hand's six directions are split between velocity and force control.
+enum class HfvcSplit : std::uint8_t {
+  // Appendix B.2's maximum velocity control: 5 velocity directions and 1 force direction (the
+  // contact normal made orthogonal to the hand's velocity), or 6 velocity directions when the
+  // normal is within ~6° of the motion (a push).
+  kMaximal,
+  // Hou & Mason's split: velocity control along the hand twists of the object's free motions
+  // under its environment contacts (n_av of them), force control in the rest.
+  kMinimal,
+};
+[[nodiscard]] const char* hfvc_split_name(HfvcSplit split);
+
 struct HfvcOptions {
   double max_hand_speed = 0.05;         // m/s, linear speed of the hand's contact point
   double max_hand_angular_speed = 0.5;  // rad/s
   double slow_distance = 0.01;          // m: within this position error the speed ramps down
   double slow_angle = 0.1;              // rad: likewise for rotation
   double hand_regularisation = 1e-4;    // weight of ‖v_h‖² in step 1 (makes it unique)
-  double parallel_tolerance = 0.1;      // |n − (n·v̂)v̂| below this (v̂: the hand's linear
-                                        // velocity direction): pure velocity control
-  double desired_normal_force = 1.0;    // N, on each non-separating environment contact
-  double hand_friction = 1.0;           // the fingers' (FACTS.md)
-  double min_hand_normal_force = 0.2;   // N (a light object cannot take more without
-                                        // accelerating away)
-  int pyramid_sides = 8;                // friction pyramid, inscribed in the cone
-  double acceleration_cone = 0.2;       // rad, half-angle of the cone around v_o
-  double max_acceleration = 2.0;        // m/s² (rad/s² over the object's size) per generator
-  double gravity = 9.81;                // m/s², along −z_W
+  // Step 1 keeps the constraint rows' directions whose singular value is at least this share of
+  // the largest: near-coincident rows (a floor corner and a wall corner a millimetre apart) are
+  // one constraint, not two that the twist must bend to satisfy to the last digit.
+  double rank_tolerance = 1e-2;
+  double parallel_tolerance = 0.1;    // |n − (n·v̂)v̂| below this (v̂: the hand's linear
+                                      // velocity direction): pure velocity control
+  double desired_normal_force = 1.0;  // N, on each non-separating environment contact
+  double hand_friction = 1.0;         // the fingers' (FACTS.md)
+  // The force QP keeps the hand's force this share inside its friction cone (it plans with
+  // hand_friction · (1 − margin)), so that the patch does not sit on the edge of slipping.
+  double hand_friction_margin = 0.0;
+  // The floor of the hand's total normal force: the larger of min_hand_normal_force and this
+  // share of the object's weight (a light object cannot take more without accelerating away).
+  double min_hand_normal_force = 0.2;  // N
+  double hand_normal_force_per_weight = 0.0;
+  int pyramid_sides = 8;           // friction pyramid, inscribed in the cone
+  double acceleration_cone = 0.2;  // rad, half-angle of the cone around v_o
+  double max_acceleration = 2.0;   // m/s² (rad/s² over the object's size) per generator
+  double gravity = 9.81;           // m/s², along −z_W
   bool velocity_step_by_ipopt = false;
   IpoptLinearSolver linear_solver = IpoptLinearSolver::kDense;
 };
@@ -97,9 +136,13 @@ struct HfvcStepReport {
   Vector6d V_WO = Vector6d::Zero();          // the object twist the constraints allow, scaled
   Vector6d V_WH = Vector6d::Zero();          // the hand twist, scaled
   double scale = 0.0;                        // applied to step 1's answer
-  int n_force = 0;                           // 0 or 1
+  int n_force = 0;                           // force-controlled directions, 0..6
+  // The commanded wrench's direction and magnitude: the one force direction of the maximal
+  // split (with a signed magnitude), or the unit wrench T_fᵀη_f / |T_fᵀη_f| and its norm.
   Vector6d force_direction = Vector6d::Zero();
   double force_magnitude = 0.0;  // N
+  // The hand's wrench on the object from the force QP, about the hand's contact point (W).
+  Vector6d hand_wrench = Vector6d::Zero();
   Eigen::VectorXd lambda;  // contact forces (W): non-separating contacts, then the hand's point(s)
   double position_error = 0.0, rotation_error = 0.0;  // to the subgoal, m and rad
   int iterations = 0;                                 // Ipopt's, over the step's QPs
@@ -116,14 +159,21 @@ struct ForceQpWorkspace;
 }  // namespace internal
 
 // One skill's fixed data: the object (mass kg; inertia from its primitive at uniform density),
-// its environment contacts with their modes, the hand's contact point p_OH and the contact normal
-// n_OH pointing into the object (unit), both in O, the subgoal X_WG, and the hand's contact: a
-// sticking point (hand_patch_half_size 0) or a sticking square patch of that half side (m) in
-// the contact's tangent plane, which also transmits torque (four point contacts at its corners).
+// its environment contacts with their modes (or the planes to find them in at every step), the
+// hand's contact point p_OH and the contact normal n_OH pointing into the object (unit), both in O,
+// the subgoal X_WG, and the hand's contact: a sticking point (hand_patch_half_size 0) or a sticking
+// square patch of that half side (m) in the contact's tangent plane, which also transmits torque
+// (four point contacts at its corners).
 struct HfvcTask {
   ObjectPrimitive object;
   double mass = 0.0;
   std::vector<EnvironmentContact> contacts;
+  // The environment's planes. When given, the contacts are found again at every step from the
+  // pose estimate (find_environment_contacts with `modes`), so that a contact that has separated
+  // no longer holds the object back and one that has formed takes part; `contacts` is not used.
+  std::vector<EnvironmentPlane> planes;
+  ContactModeOptions modes;
+  HfvcSplit split = HfvcSplit::kMaximal;
   Eigen::Vector3d p_OH = Eigen::Vector3d::Zero();
   Eigen::Vector3d n_OH = Eigen::Vector3d::UnitX();
   Eigen::Isometry3d X_WG = Eigen::Isometry3d::Identity();
@@ -158,11 +208,16 @@ class HfvcSynthesizer {
                                         HfvcStepReport& report);
 
   [[nodiscard]] const HfvcOptions& options() const { return options_; }
+  [[nodiscard]] const HfvcTask& task() const { return task_; }
+  // The contacts of the last step (or of the task, before the first step).
   [[nodiscard]] const std::vector<EnvironmentContact>& contacts() const { return contacts_; }
 
  private:
   logs::Status velocity_step(const Eigen::Isometry3d& X_WO, HfvcStepReport& report);
   logs::Status force_step(const Eigen::Isometry3d& X_WO, HfvcStepReport& report);
+  // The split's basis T (rows: velocity directions first); returns their count.
+  int maximal_split(const Eigen::Isometry3d& X_WO, const HfvcStepReport& report, Matrix6d& T) const;
+  int minimal_split(const Eigen::Isometry3d& X_WO, Matrix6d& T) const;
 
   HfvcOptions options_;
   std::unique_ptr<internal::IpoptQp> velocity_qp_, force_qp_;
@@ -175,6 +230,11 @@ class HfvcSynthesizer {
   Eigen::Vector3d p_OH_ = Eigen::Vector3d::Zero(), n_OH_ = Eigen::Vector3d::UnitX();
   Eigen::Isometry3d X_WG_ = Eigen::Isometry3d::Identity();
   double patch_ = 0.0;
+  HfvcTask task_;
+  ObjectPrimitive object_;
+  std::vector<EnvironmentPlane> planes_;
+  ContactModeOptions modes_;
+  HfvcSplit split_ = HfvcSplit::kMaximal;
 };
 
 }  // namespace pivot
