@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 
 #include "commands.hpp"
 #include "pivot/hfvc_execution.hpp"
@@ -24,22 +25,39 @@ void check(const logs::Status& s, const std::string& what) {
   if (!s.is_ok()) throw CommandError(what + ": " + s.message());
 }
 
-// A parameter's appeal before any precondition model is in the loop: a push or slide into the
-// shelf (away from the robot, no planar rotation) at a contact on the face behind the motion,
-// facing the robot, low on the face.
+// A parameter's appeal before any precondition model is in the loop: first what a push's
+// precondition needs (bench_skill: pushes from directly behind succeed most often): a face square
+// to the motion, within 5°, with no planar rotation; or a pivot. The hand drags the object along
+// the translation through its sticking patch, so a contact off the line of motion through the
+// centre adds a moment about the centre (its lever, (p − c) × t̂ along z): against the subgoal's
+// rotation (or with none asked) it turns the object the wrong way. Then a push or slide into the
+// shelf (away from the robot) at a contact on the face behind the motion, facing the robot, low
+// on the face.
 double appeal(const HfvcParameter& p, const EnvironmentAxes& axes, const ObjectPrimitive& object) {
+  constexpr double kSquareCos = 0.99619469809174555;  // cos 5°
+  const Eigen::Vector3d p_W = object.X_WO * p.contact.p_OC;
+  const Eigen::Vector3d c_W = object.X_WO.translation();
   double score = 0;
   if (p.subgoal.kind == SubgoalKind::kTranslate) {
+    const Eigen::Vector3d t = p.subgoal.translation_W.normalized();
+    const double rotation = p.subgoal.planar_rotation;
     score += 2;
-    if (p.subgoal.planar_rotation == 0) score += 1;
-    score += 2 * p.subgoal.translation_W.normalized().dot(axes.y_W);
+    if (rotation == 0) score += 1;
+    score += 2 * t.dot(axes.y_W);
     // The hand pushes along −n: a face behind the motion.
     const Eigen::Vector3d n_W = object.X_WO.linear() * p.contact.n_O;
-    score += 3 * (-n_W).dot(p.subgoal.translation_W.normalized());
+    const double square = (-n_W).dot(t);
+    score += 3 * square;
+    if (square >= kSquareCos && rotation == 0) score += 20;
+    if (p.motion == MotionType::kPivot) score += 10;
+    const double lever = (p_W - c_W).cross(t).dot(axes.z_W);  // m
+    score -= (lever * rotation > 0 ? 50 : 200) * std::abs(lever);
   }
+  // Topples pushed from the front or a side rarely tip the object over (bench_skill: the box
+  // slides instead); from the top they do more often.
+  if (p.subgoal.kind == SubgoalKind::kRotate90 && p.side != ContactSide::kTop) score -= 5;
   if (p.side == ContactSide::kFront) score += 2;
-  const Eigen::Vector3d p_W = object.X_WO * p.contact.p_OC;
-  score -= 10 * (p_W - object.X_WO.translation()).dot(axes.z_W);  // per metre above the centre
+  score -= 10 * (p_W - c_W).dot(axes.z_W);  // per metre above the centre
   return score;
 }
 
@@ -47,20 +65,24 @@ double appeal(const HfvcParameter& p, const EnvironmentAxes& axes, const ObjectP
 
 int best_looking_parameter(const std::vector<HfvcParameter>& parameters,
                            const ObjectPrimitive& object,
-                           const std::vector<EnvironmentPlane>& planes) {
+                           const std::vector<EnvironmentPlane>& planes,
+                           const std::function<bool(const HfvcParameter&)>& reachable) {
   EnvironmentAxes axes;
   if (parameters.empty() || !environment_axes(planes, axes).is_ok()) return -1;
   // Only parameters whose approach has room for the skills' fingertip.
   const sim::FingertipSpec tip = sim::skill_fingertip();
   const double r = 0.5 * tip.box_size.z(), patch = 0.5 * tip.box_size.head<2>().minCoeff();
-  int best = -1;
-  double best_appeal = -1e300;
+  std::vector<std::pair<double, int>> ranked;  // appeal, index
   for (std::size_t i = 0; i < parameters.size(); ++i) {
     if (!approach_obstruction(object, planes, parameters[i], r, patch, {}).empty()) continue;
-    const double a = appeal(parameters[i], axes, object);
-    if (a > best_appeal + 1e-12) best = static_cast<int>(i), best_appeal = a;
+    ranked.emplace_back(appeal(parameters[i], axes, object), static_cast<int>(i));
   }
-  return best;
+  // Most appealing first; among equals (to 1e-12), the first generated.
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first + 1e-12; });
+  for (const auto& [a, i] : ranked)
+    if (!reachable || reachable(parameters[i])) return i;
+  return -1;
 }
 
 void prepare_skill(const sim::Scene& scene, const SkillRunOptions& options, SkillOutcome& out) {
@@ -84,12 +106,24 @@ void prepare_skill(const sim::Scene& scene, const SkillRunOptions& options, Skil
   check(generate_parameters(out.object, out.planes, {}, out.parameters), "parameters");
   if (out.parameters.empty())
     throw CommandError("skill: no subgoal survived the environment filter");
+  // The arm must reach the approach start (as execute_hfvc places the hand: the fingertip's
+  // radius and the standoff off the contact, along its normal), from its home configuration.
+  const auto reachable = [&](const HfvcParameter& p) {
+    std::unique_ptr<sim::SimSkillRobot> robot;
+    if (!sim::SimSkillRobot::create(scene, {}, robot).is_ok()) return false;
+    const Eigen::Vector3d n_W = out.object.X_WO.linear() * p.contact.n_O;
+    const Eigen::Vector3d p_start = out.object.X_WO * p.contact.p_OC +
+                                    n_W * (robot->hand_radius() + ExecutionOptions{}.standoff);
+    return robot->place_hand(p_start, -n_W).is_ok();
+  };
   out.index = options.parameter >= 0
                   ? options.parameter
-                  : best_looking_parameter(out.parameters, out.object, out.planes);
+                  : best_looking_parameter(out.parameters, out.object, out.planes, reachable);
   if (options.parameter < 0 && out.index < 0) {
     if (options.list_only) return;
-    throw CommandError("skill: every parameter's approach is blocked by the environment");
+    throw CommandError(
+        "skill: no parameter can be executed: every one's approach is blocked by the environment "
+        "or out of the arm's reach");
   }
   if (out.index < 0 || out.index >= static_cast<int>(out.parameters.size()))
     throw CommandError("skill: --param " + std::to_string(options.parameter) + " is not in 0.." +
@@ -140,11 +174,12 @@ void print_skill_outcome(const SkillOutcome& o) {
   std::printf("skill: contact mode: %d sticking, %d sliding, %d separating\n", modes[0], modes[1],
               modes[2]);
   std::printf(
-      "skill: %s (%s); precondition %s: position error %.1f mm, rotation %.1f deg, ADD %.1f mm, "
-      "%s stable pose; %.2f s (approach %.2f s), %d control steps, %d with force control, %d "
-      "failed syntheses\n",
-      execution_end_name(r.end), r.reason.c_str(),
-      r.precondition_satisfied ? "satisfied" : "not satisfied", r.position_error * 1e3,
+      "skill: %s (%s); %s: precondition %s, %s the planner's tolerance: position error %.1f mm, "
+      "rotation %.1f deg, ADD %.1f mm, %s stable pose; %.2f s (approach %.2f s), %d control "
+      "steps, %d with force control, %d failed syntheses\n",
+      execution_end_name(r.end), r.reason.c_str(), execution_outcome_name(r.outcome),
+      r.precondition_satisfied ? "satisfied" : "not satisfied",
+      r.within_tolerance ? "within" : "not within", r.position_error * 1e3,
       r.rotation_error * 180 / M_PI, r.add * 1e3, r.same_stable_pose ? "same" : "different",
       r.duration, r.approach_duration, r.control_steps, r.force_controlled_steps,
       r.synthesis_failures);

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -42,8 +43,11 @@ void prepare_skill(const pivot::sim::Scene& scene, const SkillRunOptions& option
 SkillOutcome run_skill(const pivot::sim::Scene& scene, const SkillRunOptions& options,
                        pivot::logs::Recorder* recorder, std::uint64_t t0_ns);
 void print_skill_outcome(const SkillOutcome& outcome);
+// The most appealing parameter (docs/skills.md, "Best-looking") whose approach has room and, when
+// `reachable` is given, for which it returns true; -1 when none.
 int best_looking_parameter(const std::vector<HfvcParameter>& parameters,
                            const ObjectPrimitive& object,
-                           const std::vector<EnvironmentPlane>& planes);
+                           const std::vector<EnvironmentPlane>& planes,
+                           const std::function<bool(const HfvcParameter&)>& reachable = {});
 
 }  // namespace pivot::tools
