@@ -334,6 +334,9 @@ Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const Executio
   if (options.update_contacts) hfvc_task.planes = task.planes;
   hfvc_task.modes = options.modes;
   hfvc_task.split = split_for(parameter.motion, options);
+  if (parameter.motion == MotionType::kTopple && parameter.side != ContactSide::kTop &&
+      task.object.type == PrimitiveType::kCuboid)
+    hfvc_task.hand_normal_force_per_weight = options.side_topple_normal_force_per_weight;
   PIVOT_RETURN_IF_ERROR(synthesizer.set_task(hfvc_task));
 
   // The loop: synthesise, command, step, until the errors stop improving.

@@ -85,6 +85,8 @@ Status HfvcSynthesizer::set_task(const HfvcTask& task) {
   if (!finite_pose(task.X_WG)) return Status::error("HFVC task: non-finite subgoal pose");
   if (!(task.hand_patch_half_size >= 0) || !std::isfinite(task.hand_patch_half_size))
     return Status::error("HFVC task: hand_patch_half_size must be non-negative");
+  if (!std::isfinite(task.hand_normal_force_per_weight))
+    return Status::error("HFVC task: hand_normal_force_per_weight must be finite");
   for (const EnvironmentPlane& p : task.planes)
     if (!p.normal_W.allFinite() || !std::isfinite(p.offset) || !p.centre_W.allFinite() ||
         !p.axis_u_W.allFinite() || !p.axis_v_W.allFinite() || !p.half_size.allFinite() ||
@@ -250,9 +252,7 @@ Status HfvcSynthesizer::force_step(const Eigen::Isometry3d& X_WO, HfvcStepReport
   in.gravity = options_.gravity;
   in.pyramid_sides = options_.pyramid_sides;
   in.hand_friction = options_.hand_friction * (1.0 - options_.hand_friction_margin);
-  in.min_hand_normal_force =
-      std::max(options_.min_hand_normal_force,
-               options_.hand_normal_force_per_weight * mass_ * options_.gravity);
+  in.min_hand_normal_force = hand_normal_force_floor();
   in.desired_normal_force = options_.desired_normal_force;
   in.max_acceleration = options_.max_acceleration;
 
@@ -387,6 +387,13 @@ Status HfvcSynthesizer::synthesize(const Eigen::Isometry3d& X_WO, HfvcCommand& c
   }
   report.force_infeasible = infeasible;
   return force;
+}
+
+double HfvcSynthesizer::hand_normal_force_floor() const {
+  const double per_weight = task_.hand_normal_force_per_weight >= 0
+                                ? task_.hand_normal_force_per_weight
+                                : options_.hand_normal_force_per_weight;
+  return std::max(options_.min_hand_normal_force, per_weight * mass_ * options_.gravity);
 }
 
 const char* hfvc_split_name(HfvcSplit split) {

@@ -711,6 +711,44 @@ TEST(HfvcShelf, HandFrictionMarginKeepsTheCornersInsideTheirCones) {
   EXPECT_LT(use[1], use[0] - 0.2);
 }
 
+// The hand's normal-force floor scales with the object's weight, from the options or, for one
+// skill, from its task: the tipping box is pressed with at least m g when asked, and the task's
+// share overrides the options'.
+TEST(HfvcShelf, HandNormalFloorScalesWithTheObjectsWeight) {
+  const Case base = tip_case(0.0);
+  const Vector3d n_W = base.X_WO.linear() * base.task.n_OH;
+  const double weight = base.task.mass * HfvcOptions{}.gravity;
+  struct Setting {
+    double options_share, task_share, expected_floor;
+  };
+  const Setting settings[] = {{0.0, -1.0, HfvcOptions{}.min_hand_normal_force},
+                              {1.0, -1.0, weight},
+                              {0.0, 1.0, weight},
+                              {1.0, 0.0, HfvcOptions{}.min_hand_normal_force}};
+  ASSERT_GT(weight, 2 * HfvcOptions{}.min_hand_normal_force);
+  for (const Setting& setting : settings) {
+    SCOPED_TRACE(testing::Message() << setting.options_share << " " << setting.task_share);
+    HfvcOptions o;
+    o.hand_normal_force_per_weight = setting.options_share;
+    Case c = base;
+    c.task.hand_normal_force_per_weight = setting.task_share;
+    HfvcSynthesizer synthesizer(o);
+    ASSERT_TRUE(synthesizer.set_task(c.task).is_ok());
+    EXPECT_NEAR(synthesizer.hand_normal_force_floor(), setting.expected_floor, 1e-12);
+    HfvcCommand command;
+    HfvcStepReport report;
+    // The floor is a hard constraint: it holds in the least-violating answer too.
+    const logs::Status s = synthesizer.synthesize(c.X_WO, command, report);
+    ASSERT_TRUE(s.is_ok() || report.force_infeasible) << s.message();
+    ASSERT_GT(report.lambda.size(), 0);
+    const int points = c.task.hand_patch_half_size > 0 ? 4 : 1;
+    double normal = 0;
+    for (int k = 0; k < points; ++k)
+      normal += report.lambda.segment<3>(report.lambda.size() - 3 * (points - k)).dot(n_W);
+    EXPECT_GE(normal, setting.expected_floor - 1e-6);
+  }
+}
+
 // Two cases no force balances: a 1 kN frictionless push sideways (the floor's friction and the
 // bounded accelerations take a few newtons); dragging the box sideways (+x) by friction at a
 // point on its front face, where the hand's tangential force turns the box about z unless the

@@ -320,8 +320,7 @@ ForceCase record(const HfvcSynthesizer& synthesizer, const Eigen::Isometry3d& X_
     h.mu = o.hand_friction * (1.0 - o.hand_friction_margin);
     c.points.push_back(h);
   }
-  c.hand_floor =
-      std::max(o.min_hand_normal_force, o.hand_normal_force_per_weight * task.mass * o.gravity);
+  c.hand_floor = synthesizer.hand_normal_force_floor();
   c.mass = task.mass;
   const Vector3d d = task.object.dimensions;
   if (task.object.type == PrimitiveType::kCuboid) {

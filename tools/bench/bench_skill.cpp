@@ -71,6 +71,7 @@ bool set_option(ExecutionOptions& e, const std::string& assignment) {
       {"min_hand_normal_force", &e.hfvc.min_hand_normal_force},
       {"label_remaining", &e.label_remaining},
       {"rank_tolerance", &e.hfvc.rank_tolerance},
+      {"side_topple_normal_force_per_weight", &e.side_topple_normal_force_per_weight},
   };
   if (const auto it = doubles.find(name); it != doubles.end()) {
     *it->second = v;

@@ -68,6 +68,13 @@ struct ExecutionOptions {
   HfvcSplit split_push = HfvcSplit::kMaximal;
   HfvcSplit split_pivot = HfvcSplit::kMinimal;
   HfvcSplit split_topple = HfvcSplit::kMaximal;
+  // The hand's normal-force floor, as a share of the object's weight, for a cuboid toppled from a
+  // front or side face (HfvcTask::hand_normal_force_per_weight; other parameters keep
+  // HfvcOptions'): the least balancing force leaves the box on the edge of tipping, and pressing
+  // harder on a vertical face adds tipping moment (on the top face it would add to the floor's
+  // load instead; cylinders did worse with it). Measured on bench_skill's 130 scenes
+  // (docs/skills.md).
+  double side_topple_normal_force_per_weight = 1.0;
   double standoff = 0.015;              // m: the approach starts this far off the surface
   double clearance = 0.002;             // m: the fingertip's room required at the approach start
   double approach_speed = 0.05;         // m/s

@@ -174,6 +174,8 @@ struct HfvcTask {
   std::vector<EnvironmentPlane> planes;
   ContactModeOptions modes;
   HfvcSplit split = HfvcSplit::kMaximal;
+  // When non-negative, replaces HfvcOptions::hand_normal_force_per_weight for this skill.
+  double hand_normal_force_per_weight = -1.0;
   Eigen::Vector3d p_OH = Eigen::Vector3d::Zero();
   Eigen::Vector3d n_OH = Eigen::Vector3d::UnitX();
   Eigen::Isometry3d X_WG = Eigen::Isometry3d::Identity();
@@ -209,6 +211,8 @@ class HfvcSynthesizer {
 
   [[nodiscard]] const HfvcOptions& options() const { return options_; }
   [[nodiscard]] const HfvcTask& task() const { return task_; }
+  // The floor of the hand's total normal force in the force QP (N), for the task's object.
+  [[nodiscard]] double hand_normal_force_floor() const;
   // The contacts of the last step (or of the task, before the first step).
   [[nodiscard]] const std::vector<EnvironmentContact>& contacts() const { return contacts_; }
 
