@@ -84,9 +84,15 @@ std::string printable(std::string_view text) {
 // A token from the file, quoted and cut to 40 bytes for an error message.
 std::string q(std::string_view token) {
   constexpr std::size_t kMax = 40;
-  if (token.size() <= kMax) return "'" + std::string(token) + "'";
-  return "'" + std::string(token.substr(0, kMax)) + "...' (" + std::to_string(token.size()) +
-         " bytes)";
+  // Appended piece by piece: GCC 12 at -O3 misreads `"'" + std::string(...)` as an overlapping
+  // copy (-Wrestrict, a known false positive) and -Werror stops the Release build.
+  std::string out = "'";
+  out.append(token.substr(0, kMax));
+  if (token.size() <= kMax) return out += "'";
+  out += "...' (";
+  out += std::to_string(token.size());
+  out += " bytes)";
+  return out;
 }
 
 Status at_line(const std::string& name, int line, const std::string& what) {
