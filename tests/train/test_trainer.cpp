@@ -140,6 +140,21 @@ TEST(Trainer, LearnsTheGeneratedRuleAndTheEngineReproducesTheExport) {
   }
 }
 
+// The No-Params ablation: the same network and data with the parameter inputs zeroed. The rule
+// depends on the parameter, so a model that cannot see it falls well short of one that can, and
+// all it is shown of a parameter is zeros.
+TEST(Trainer, NoParamsAblationCannotLearnTheParametersRule) {
+  TrainOptions o = trained().options;
+  o.no_params = true;
+  o.plots_dir.clear();
+  const TrainResult r = train_model(trained().samples, tiny_config(), o, nullptr);
+  ASSERT_FALSE(r.test_inputs.empty());
+  for (const NetInput& in : r.test_inputs)
+    for (float v : in.q) ASSERT_EQ(v, 0.0f);
+  const double with_params = trained().result.epochs.back().test.accuracy;
+  EXPECT_LT(r.epochs.back().test.accuracy, with_params - 0.05);
+}
+
 // The bf16 paths on the trained model: within 1e-2 of torch's fp32 probabilities, the same
 // decision at 0.5 for at least 99.5% of 1,000 prepared samples. A path this CPU lacks is skipped.
 class TrainedBf16 : public ::testing::TestWithParam<inference::Isa> {

@@ -102,6 +102,14 @@ void run(TrainArgs& a) {
       "%zu training, %zu test samples; final test accuracy %.4f precision %.4f recall %.4f "
       "loss %.4f\n",
       r.n_train, r.n_test, m.accuracy, m.precision, m.recall, m.loss);
+  // Beside them, what a classifier that ignores its input gets on the same test set.
+  const double positives = m.n > 0 ? static_cast<double>(m.tp + m.fn) / m.n : 0.0;
+  const double tpr = m.tp + m.fn > 0 ? static_cast<double>(m.tp) / (m.tp + m.fn) : 0.0;
+  const double tnr = m.tn + m.fp > 0 ? static_cast<double>(m.tn) / (m.tn + m.fp) : 0.0;
+  std::printf(
+      "test: balanced accuracy %.4f; positives %.1f%%, so the trivial classifier (always the "
+      "majority class) scores accuracy %.4f\n",
+      0.5 * (tpr + tnr), 100 * positives, std::max(positives, 1 - positives));
   std::printf("wrote %s%s%s\n", a.out.c_str(), a.plots_dir.empty() ? "" : " and plots in ",
               a.plots_dir.c_str());
 }
@@ -139,6 +147,8 @@ void add_train_command(CLI::App& app) {
   c->add_option("--test-scale-high", args->options.split.high,
                 "Objects with any axis scale above this are held out")
       ->capture_default_str();
+  c->add_flag("--no-params", args->options.no_params,
+              "The No-Params ablation: train and test with the parameter inputs zeroed");
   c->add_option("--make-dataset", args->make_dataset,
                 "Instead of training, write the generated dataset into this directory");
   c->add_option("--scenes", args->synthetic.scenes, "Generated dataset: scenes")

@@ -175,6 +175,7 @@ TrainResult train_model(const std::vector<Sample>& samples, const inference::Mod
     std::mt19937_64 test_rng(o.seed ^ 0x7e57u);
     for (std::size_t i = 0; i < test_ids.size(); ++i) {
       prepare_input(samples[test_ids[i]], config, test_rng, test_inputs[i]);
+      if (o.no_params) test_inputs[i].q.fill(0.0f);
       result.test_labels.push_back(samples[test_ids[i]].label);
     }
   }
@@ -202,6 +203,7 @@ TrainResult train_model(const std::vector<Sample>& samples, const inference::Mod
       for (std::size_t i = 0; i < count; ++i) {
         const Sample& s = samples[train_ids[k * batch + i]];
         prepare_input(s, config, rng, inputs[i]);
+        if (o.no_params) inputs[i].q.fill(0.0f);
         train_labels.push_back(s.label);
       }
       const BatchTensors b = make_batch(inputs, 0, count, config);

@@ -38,6 +38,9 @@ struct TrainOptions {
   std::string plots_dir;         // PR and ROC PNGs of the final test predictions (empty: none)
   int threads = 0;               // torch intra-op threads (0: torch's default)
   double dynamics_weight = 1.0;  // weight of the reached-delta loss (dynamics head only)
+  // The No-Params ablation (Table 5): the parameter inputs are zeroed in training and testing, so
+  // the network sees the points only and can learn no more than a scene's base rate.
+  bool no_params = false;
   bool keep_test_inputs = false;        // return the prepared test inputs (for tests)
   std::string version = "pivot train";  // written into the weight file's config
 };
