@@ -332,6 +332,7 @@ int hull_hull(const ConvexHull& A, const Eigen::Isometry3d& X_WA, const ConvexHu
     if (s >= margin) return 0;
     if (s > best_b) best_b = s, face_b = static_cast<int>(f);
   }
+  if (face_a < 0 || face_b < 0) return 0;  // no finite separation along any face axis
   // Edge pairs.
   double best_e = -1e300;
   Vector3d axis_e = Vector3d::Zero();
@@ -447,6 +448,8 @@ int hull_hull(const ConvexHull& A, const Eigen::Isometry3d& X_WA, const ConvexHu
 
 int collide(const Shape& a, const Eigen::Isometry3d& X_WA, const Shape& b,
             const Eigen::Isometry3d& X_WB, double margin, std::vector<ContactPoint>& out) {
+  // A non-finite pose or margin has no contacts (NaN separations would pick no reference face).
+  if (!X_WA.matrix().allFinite() || !X_WB.matrix().allFinite() || !std::isfinite(margin)) return 0;
   // Bounding-sphere rejection (hull origins may be off-centre: radii are about the origin).
   if ((X_WA.translation() - X_WB.translation()).norm() >
       a.bounding_radius() + b.bounding_radius() + margin)

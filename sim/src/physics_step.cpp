@@ -334,11 +334,86 @@ Status solver_step(const PhysicsModel& model, PhysicsData& d, double h) {
   return Status::ok();
 }
 
+namespace {
+
+// The state a step must leave unchanged when it fails (the solver's workspace and warm starts
+// aside), kept in the data's own buffers so that a warm step allocates nothing.
+void save_state(PhysicsData& d) {
+  PhysicsData::Saved& s = d.saved;
+  s.time = d.time;
+  s.X_WB.assign(d.X_WB.begin(), d.X_WB.end());
+  s.V_WB.assign(d.V_WB.begin(), d.V_WB.end());
+  s.contacts.assign(d.contacts.begin(), d.contacts.end());
+  s.X_WRef = d.X_WRef;
+  s.applied = d.applied_wrench_W;
+  s.external = d.external_wrench_fingertip_W;
+  s.diagnostics = d.diagnostics;
+}
+
+void restore_state(PhysicsData& d) {
+  const PhysicsData::Saved& s = d.saved;
+  d.time = s.time;
+  d.X_WB.assign(s.X_WB.begin(), s.X_WB.end());
+  d.V_WB.assign(s.V_WB.begin(), s.V_WB.end());
+  d.contacts.assign(s.contacts.begin(), s.contacts.end());
+  d.X_WRef = s.X_WRef;
+  d.applied_wrench_W = s.applied;
+  d.external_wrench_fingertip_W = s.external;
+  d.diagnostics = s.diagnostics;
+}
+
+// A state the solver can step: sized for this model, finite, rotations proper, speeds below
+// kMaxSpeed (a body at 1e160 m/s leaves the solver with a NaN rotation).
+constexpr double kMaxSpeed = 1e4;  // m/s, rad/s
+
+Status check_state(const PhysicsModel& model, const PhysicsData& d) {
+  const std::size_t n = model.bodies().size();
+  if (d.X_WB.size() != n || d.V_WB.size() != n || d.external_wrench_W.size() != n ||
+      d.v.size() != n || d.H_inv.size() != n)
+    return Status::error("physics step: the data has " + std::to_string(d.X_WB.size()) +
+                         " bodies, the model " + std::to_string(n) +
+                         " (data made from another model?)");
+  if (model.arm() != nullptr && d.q.size() != model.arm()->nq)
+    return Status::error("physics step: the data's arm configuration does not fit the model");
+  for (std::size_t b = 0; b < n; ++b) {
+    const std::string& name = model.bodies()[b].name;
+    if (!d.X_WB[b].matrix().allFinite() || !d.V_WB[b].allFinite())
+      return Status::error("physics step: body '" + name + "' has a non-finite pose or velocity");
+    const Eigen::Matrix3d R = d.X_WB[b].linear();
+    if ((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() > 1e-6 ||
+        R.determinant() < 0)
+      return Status::error("physics step: body '" + name + "' has a rotation that is not proper");
+    if (d.V_WB[b].cwiseAbs().maxCoeff() > kMaxSpeed)
+      return Status::error("physics step: body '" + name + "' moves faster than 1e4 m/s or rad/s");
+  }
+  if (!d.X_WRef.matrix().allFinite())
+    return Status::error("physics step: the fingertip's reference pose is not finite");
+  return Status::ok();
+}
+
+}  // namespace
+
 Status step(const PhysicsModel& model, PhysicsData& d) {
   const auto& opt = model.options();
   if (opt.substeps < 1) return Status::error("substeps must be at least 1");
+  PIVOT_RETURN_IF_ERROR(check_state(model, d));
   const double h = opt.control_dt / opt.substeps;
-  for (int s = 0; s < opt.substeps; ++s) PIVOT_RETURN_IF_ERROR(solver_step(model, d, h));
+  // A failed substep leaves the state as it was before the first (not after the last good one).
+  save_state(d);
+  for (int s = 0; s < opt.substeps; ++s) {
+    Status sub = solver_step(model, d, h);
+    if (sub.is_ok()) {
+      for (std::size_t b = 0; b < d.X_WB.size() && sub.is_ok(); ++b)
+        if (!d.X_WB[b].matrix().allFinite() || d.V_WB[b].cwiseAbs().maxCoeff() > kMaxSpeed)
+          sub = Status::error("physics step: body '" + model.bodies()[b].name +
+                              "' left the solver with a non-finite pose or a speed past 1e4 m/s "
+                              "(forces too large for the time step?); the state is unchanged");
+    }
+    if (!sub.is_ok()) {
+      restore_state(d);
+      return sub;
+    }
+  }
   d.step_count++;
   const int f = model.fingertip();
   if (model.arm() && opt.arm_follows && f >= 0) {

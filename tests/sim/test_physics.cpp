@@ -410,6 +410,63 @@ TEST(Physics, ArmFollowsTheFingertipAndItsTorquesAreJacobianTransposeTimesTheWre
   EXPECT_LT((tau_fd - d.tau).cwiseAbs().maxCoeff(), 1e-5 * (1 + d.tau.cwiseAbs().maxCoeff()));
 }
 
+// A bad state is an error, never a crash, and a failed step changes nothing.
+TEST(Physics, BadStateIsAnErrorAndAFailedStepChangesNothing) {
+  World w = ground_world(PhysicsOptions{});
+  ASSERT_TRUE(w.model.add_box("box", {0.1, 0.08, 0.05}, 0.5, at(0, 0, 0.025), &w.box).is_ok());
+  PhysicsData good(w.model);
+  ASSERT_TRUE(step(w.model, good).is_ok());
+
+  // A non-finite pose: the public collide() finds no contacts (it used to read faces[-1]) and
+  // the step refuses the state.
+  std::vector<ContactPoint> points;
+  const Eigen::Isometry3d nan_pose = at(std::nan(""), 0, 0.025);
+  const Shape& box_shape = w.model.geometries()[w.model.bodies()[w.box].geometry].shape;
+  const Shape& ground_shape = w.model.geometries()[w.model.bodies()[w.ground].geometry].shape;
+  EXPECT_EQ(collide(box_shape, nan_pose, ground_shape, at(0, 0, -0.05), 0.01, points), 0);
+  EXPECT_TRUE(points.empty());
+  PhysicsData d = good;
+  d.X_WB[w.box] = nan_pose;
+  EXPECT_EQ(step(w.model, d).message(),
+            "physics step: body 'box' has a non-finite pose or velocity");
+
+  // A scaled rotation, a velocity past the bound.
+  d = good;
+  d.X_WB[w.box].linear() *= 2.0;
+  EXPECT_EQ(step(w.model, d).message(),
+            "physics step: body 'box' has a rotation that is not proper");
+  d = good;
+  d.V_WB[w.box][0] = 1e160;
+  EXPECT_EQ(step(w.model, d).message(),
+            "physics step: body 'box' moves faster than 1e4 m/s or rad/s");
+
+  // Data made for another model.
+  World other = ground_world(PhysicsOptions{});
+  PhysicsData foreign(other.model);
+  EXPECT_EQ(step(w.model, foreign).message(),
+            "physics step: the data has 0 bodies, the model 1 (data made from another model?)");
+
+  // A force the solver cannot integrate (1e300 N for one step, several substeps): the step fails
+  // and the state is the one before its first substep, not its last good one.
+  PhysicsOptions substeps;
+  substeps.substeps = 4;
+  World s = ground_world(substeps);
+  ASSERT_TRUE(s.model.add_box("box", {0.1, 0.08, 0.05}, 0.5, at(0, 0, 0.025), &s.box).is_ok());
+  PhysicsData e(s.model);
+  ASSERT_TRUE(step(s.model, e).is_ok());
+  const PhysicsData before = e;
+  e.external_wrench_W[s.box][0] = 1e300;
+  const logs::Status failed = step(s.model, e);
+  EXPECT_FALSE(failed.is_ok());
+  EXPECT_NE(failed.message().find("the state is unchanged"), std::string::npos) << failed.message();
+  EXPECT_EQ(e.time, before.time);
+  EXPECT_EQ(e.X_WB[s.box].matrix(), before.X_WB[s.box].matrix());
+  EXPECT_EQ(e.V_WB[s.box], before.V_WB[s.box]);
+  // And stepping on from there works once the force is gone.
+  e.external_wrench_W[s.box].setZero();
+  EXPECT_TRUE(step(s.model, e).is_ok());
+}
+
 TEST(Physics, BadInputGetsAClearErrorAndLeavesTheStateAlone) {
   World w = ground_world(PhysicsOptions{});
   EXPECT_EQ(w.model.add_box("flat", {0.1, 0.0, 0.05}, 0.5, at(0, 0, 0.1)).message(),

@@ -67,7 +67,8 @@ struct ContactPoint {
 // Appends to `out` the contact manifold of A at X_WA and B at X_WB: every point whose gap is below
 // `margin`, at most 4 per pair for face contacts (the points spanning the largest area, deepest
 // first), 2 for an edge resting on a face, 1 for an edge crossing an edge or a sphere. Returns the
-// number of points added. Sphere-sphere is not supported (returns 0).
+// number of points added. Sphere-sphere is not supported (returns 0); nor are non-finite poses or
+// margins (0: a bad state has no contacts; the physics step refuses such a state itself).
 int collide(const Shape& a, const Eigen::Isometry3d& X_WA, const Shape& b,
             const Eigen::Isometry3d& X_WB, double margin, std::vector<ContactPoint>& out);
 

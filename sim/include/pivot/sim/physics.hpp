@@ -238,6 +238,16 @@ struct PhysicsData {
   std::vector<ContactPoint> points;
   std::vector<Matrix6d> H_inv;
   std::vector<Vector6d> v, v_sweep;
+  // The state at the start of a step, put back when a substep fails.
+  struct Saved {
+    double time = 0.0;
+    std::vector<Eigen::Isometry3d> X_WB;
+    std::vector<Vector6d> V_WB;
+    std::vector<Contact> contacts;
+    Eigen::Isometry3d X_WRef = Eigen::Isometry3d::Identity();
+    Vector6d applied = Vector6d::Zero(), external = Vector6d::Zero();
+    PhysicsDiagnostics diagnostics;
+  } saved;
   // The subspace step's workspace: per contact its basis (columns of P) and first variable, the
   // reduced matrix, right-hand side and step (grown, never shrunk).
   struct Subspace {
@@ -255,7 +265,9 @@ struct PhysicsData {
 Status set_command(const PhysicsModel& model, PhysicsData& data, const HfvcCommand& command);
 
 // Advances by one control step (options.substeps solver steps), then moves the arm. Errors
-// (nothing changes): a non-finite external wrench, or a state that is no longer finite.
+// (nothing changes, whichever substep failed): data not made for this model, a non-finite or
+// improper pose, a non-finite velocity or one past 1e4 m/s (rad/s), a non-finite external wrench,
+// or a state the solver left non-finite or past that speed.
 Status step(const PhysicsModel& model, PhysicsData& data);
 // One solver step of h seconds.
 Status solver_step(const PhysicsModel& model, PhysicsData& data, double h);
