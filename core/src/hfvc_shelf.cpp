@@ -59,6 +59,28 @@ Matrix3d primitive_inertia(const ObjectPrimitive& object, double mass) {
   return Vector3d(lateral, lateral, 0.5 * mass * r * r).asDiagonal();
 }
 
+// The environment contacts' constraints on the object twist V_WO (about p_WO) at X_WO: a
+// sticking contact's point does not move (3 rows), a sliding one does not move along its normal
+// (1 row), a separating one adds none. Written into the top rows of A (6 columns, at least 3 rows
+// per contact); returns their count.
+int environment_velocity_rows(const std::vector<EnvironmentContact>& contacts,
+                              const Eigen::Isometry3d& X_WO, MatrixXd& A) {
+  const Vector3d p_WO = X_WO.translation();
+  int rows = 0;
+  for (const EnvironmentContact& c : contacts) {
+    if (c.mode == ContactMode::kSeparating) continue;
+    Eigen::Matrix<double, 3, 6> J;
+    J << Matrix3d::Identity(), -skew(contact_position(c, X_WO) - p_WO);
+    if (c.mode == ContactMode::kSticking) {
+      A.middleRows(rows, 3) = J;
+      rows += 3;
+    } else {
+      A.row(rows++) = c.n_W.transpose() * J;
+    }
+  }
+  return rows;
+}
+
 }  // namespace
 
 HfvcSynthesizer::HfvcSynthesizer(HfvcOptions options)
@@ -125,20 +147,10 @@ Status HfvcSynthesizer::velocity_step(const Eigen::Isometry3d& X_WO, HfvcStepRep
   report.rotation_error = report.V_WO_desired.tail<3>().norm();
 
   // Constraint rows: sticking contacts 3, sliding 1 (normal), the hand's sticking point 3.
-  MatrixXd A(3 * contacts_.size() + 6, 12);
-  int rows = 0;
-  for (const EnvironmentContact& c : contacts_) {
-    if (c.mode == ContactMode::kSeparating) continue;
-    Eigen::Matrix<double, 3, 6> J;
-    J << Matrix3d::Identity(), -skew(contact_position(c, X_WO) - p_WO);
-    if (c.mode == ContactMode::kSticking) {
-      A.block(rows, 0, 3, 12) << J, Eigen::Matrix<double, 3, 6>::Zero();
-      rows += 3;
-    } else {
-      A.block(rows, 0, 1, 12) << c.n_W.transpose() * J, Eigen::Matrix<double, 1, 6>::Zero();
-      rows += 1;
-    }
-  }
+  MatrixXd A = MatrixXd::Zero(3 * contacts_.size() + 6, 12);
+  MatrixXd E(3 * contacts_.size(), 6);
+  int rows = environment_velocity_rows(contacts_, X_WO, E);
+  A.topLeftCorner(rows, 6) = E.topRows(rows);
   const Vector3d r_h = X_WO.linear() * p_OH_;
   A.block(rows, 0, 3, 12) << Matrix3d::Identity(), -skew(r_h), -Matrix3d::Identity(),
       Matrix3d::Zero();
@@ -308,20 +320,8 @@ int HfvcSynthesizer::maximal_split(const Eigen::Isometry3d& X_WO, const HfvcStep
 // Step 2, Hou & Mason's split: the hand twists of the object's free motions (the null space of
 // the environment contacts' velocity rows) are velocity-controlled, their complement is not.
 int HfvcSynthesizer::minimal_split(const Eigen::Isometry3d& X_WO, Matrix6d& T) const {
-  const Vector3d p_WO = X_WO.translation();
-  MatrixXd A(3 * contacts_.size() + 1, 6);
-  int rows = 0;
-  for (const EnvironmentContact& c : contacts_) {
-    if (c.mode == ContactMode::kSeparating) continue;
-    Eigen::Matrix<double, 3, 6> J;
-    J << Matrix3d::Identity(), -skew(contact_position(c, X_WO) - p_WO);
-    if (c.mode == ContactMode::kSticking) {
-      A.middleRows(rows, 3) = J;
-      rows += 3;
-    } else {
-      A.row(rows++) = c.n_W.transpose() * J;
-    }
-  }
+  MatrixXd A(3 * contacts_.size(), 6);
+  const int rows = environment_velocity_rows(contacts_, X_WO, A);
   MatrixXd U = Matrix6d::Identity();  // the object's free motions
   if (rows > 0) {
     Eigen::JacobiSVD<MatrixXd> svd(A.topRows(rows), Eigen::ComputeFullV);
