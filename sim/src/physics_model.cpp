@@ -9,6 +9,14 @@ namespace {
 
 bool finite_pose(const Eigen::Isometry3d& X) { return X.matrix().allFinite(); }
 
+// A rigid pose: finite, with a proper rotation (no scale, shear or reflection).
+bool rigid_pose(const Eigen::Isometry3d& X) {
+  if (!finite_pose(X)) return false;
+  const Eigen::Matrix3d R = X.linear();
+  return (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() <= 1e-6 &&
+         R.determinant() > 0;
+}
+
 Status check_positive(const std::string& what, double value) {
   if (!std::isfinite(value) || value <= 0)
     return Status::error(what + " must be positive and finite (got " + std::to_string(value) + ")");
@@ -54,10 +62,36 @@ void hull_mass_properties(const ConvexHull& h, double& volume, Eigen::Vector3d& 
 
 PhysicsModel::PhysicsModel(PhysicsOptions options) : options_(std::move(options)) {}
 
+Status check_physics_options(const PhysicsOptions& o) {
+  const auto bad = [](const std::string& what) {
+    return Status::error("physics options: " + what);
+  };
+  if (!(o.control_dt > 0) || !std::isfinite(o.control_dt))
+    return bad("control_dt must be positive and finite");
+  if (o.substeps < 1 || o.substeps > 1000) return bad("substeps must be in 1..1000");
+  if (!o.gravity.allFinite()) return bad("gravity must be finite");
+  if (!(o.contact_margin >= 0) || !std::isfinite(o.contact_margin))
+    return bad("contact_margin must be finite and non-negative");
+  if (!(o.stabilisation >= 0 && o.stabilisation <= 1))
+    return bad("stabilisation must be in [0, 1]");
+  if (!(o.normal_compliance >= 0) || !std::isfinite(o.normal_compliance))
+    return bad("normal_compliance must be finite and non-negative");
+  if (o.max_iterations < 1) return bad("max_iterations must be at least 1");
+  if (!(o.tolerance > 0) || !std::isfinite(o.tolerance))
+    return bad("tolerance must be positive and finite");
+  const FrictionDefaults& f = o.friction;
+  for (double mu : {f.shelf_wall, f.shelf_bottom, f.object, f.finger})
+    if (!(mu >= 0) || !std::isfinite(mu))
+      return bad("friction coefficients must be finite and non-negative");
+  if (o.cylinder_segments < 3) return bad("cylinder_segments must be at least 3");
+  return Status::ok();
+}
+
 Status PhysicsModel::add_static_box(const std::string& name, const Eigen::Isometry3d& X_WG,
                                     const Eigen::Vector3d& size, Material material, int* index) {
   PIVOT_RETURN_IF_ERROR(check_size(name, size));
-  if (!finite_pose(X_WG)) return Status::error(name + ": pose is not finite");
+  if (!rigid_pose(X_WG))
+    return Status::error(name + ": pose is not finite or its rotation is not proper");
   Geometry g;
   g.name = name;
   g.shape.type = ShapeType::kHull;
@@ -77,7 +111,11 @@ Status PhysicsModel::add_body(const std::string& name, Shape shape, const Eigen:
                               const Eigen::Vector3d& com_O, const Eigen::Isometry3d& X_WO,
                               int* body) {
   PIVOT_RETURN_IF_ERROR(check_positive(name + ": mass", mass));
-  if (!finite_pose(X_WO)) return Status::error(name + ": pose is not finite");
+  if (mass < kMinBodyMass || mass > kMaxBodyMass)
+    return Status::error(name + ": mass must be within 1e-6 to 1e4 kg (got " +
+                         std::to_string(mass) + ")");
+  if (!rigid_pose(X_WO))
+    return Status::error(name + ": pose is not finite or its rotation is not proper");
   Geometry g;
   g.name = name;
   g.shape = std::move(shape);

@@ -395,7 +395,7 @@ Status check_state(const PhysicsModel& model, const PhysicsData& d) {
 
 Status step(const PhysicsModel& model, PhysicsData& d) {
   const auto& opt = model.options();
-  if (opt.substeps < 1) return Status::error("substeps must be at least 1");
+  PIVOT_RETURN_IF_ERROR(check_physics_options(opt));
   PIVOT_RETURN_IF_ERROR(check_state(model, d));
   const double h = opt.control_dt / opt.substeps;
   // A failed substep leaves the state as it was before the first (not after the last good one).

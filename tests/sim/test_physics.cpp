@@ -467,6 +467,51 @@ TEST(Physics, BadStateIsAnErrorAndAFailedStepChangesNothing) {
   EXPECT_TRUE(step(s.model, e).is_ok());
 }
 
+// Options and bodies outside what the solver is built for are refused with the reason: zero
+// iterations (a box fell through the floor with no unconverged step counted), negative friction
+// (silently frictionless), negative margins or compliance, scaled or reflected rotations, masses
+// of 1e-300 kg (every step then failed).
+TEST(Physics, OptionsAndBodiesOutsideTheSolversRangeAreRefused) {
+  const auto refused = [](PhysicsOptions o, const std::string& why) {
+    World w = ground_world(o);
+    ASSERT_TRUE(w.model.add_box("box", {0.1, 0.08, 0.05}, 0.5, at(0, 0, 0.025), &w.box).is_ok());
+    PhysicsData d(w.model);
+    EXPECT_EQ(step(w.model, d).message(), "physics options: " + why);
+    EXPECT_EQ(d.time, 0.0);
+  };
+  PhysicsOptions o;
+  o.max_iterations = 0;
+  refused(o, "max_iterations must be at least 1");
+  o = PhysicsOptions{};
+  o.friction.shelf_bottom = -0.5;
+  refused(o, "friction coefficients must be finite and non-negative");
+  o = PhysicsOptions{};
+  o.contact_margin = -0.001;
+  refused(o, "contact_margin must be finite and non-negative");
+  o = PhysicsOptions{};
+  o.normal_compliance = -1e-4;
+  refused(o, "normal_compliance must be finite and non-negative");
+  o = PhysicsOptions{};
+  o.substeps = 0;
+  refused(o, "substeps must be in 1..1000");
+  EXPECT_TRUE(check_physics_options(PhysicsOptions{}).is_ok());
+
+  World w = ground_world(PhysicsOptions{});
+  Eigen::Isometry3d scaled = at(0, 0, 0.1);
+  scaled.linear() *= 1.5;
+  EXPECT_EQ(w.model.add_box("big", {0.1, 0.1, 0.05}, 0.5, scaled).message(),
+            "big: pose is not finite or its rotation is not proper");
+  Eigen::Isometry3d mirrored = at(0, 0, 0.1);
+  mirrored.linear().col(0) *= -1.0;
+  EXPECT_EQ(w.model.add_box("mirror", {0.1, 0.1, 0.05}, 0.5, mirrored).message(),
+            "mirror: pose is not finite or its rotation is not proper");
+  EXPECT_EQ(w.model.add_box("dust", {0.1, 0.1, 0.05}, 1e-300, at(0, 0, 0.1)).message(),
+            "dust: mass must be within 1e-6 to 1e4 kg (got 0.000000)");
+  EXPECT_EQ(w.model.add_box("anvil", {0.1, 0.1, 0.05}, 1e9, at(0, 0, 0.1)).message().substr(0, 38),
+            "anvil: mass must be within 1e-6 to 1e4");
+  EXPECT_TRUE(w.model.bodies().empty());
+}
+
 TEST(Physics, BadInputGetsAClearErrorAndLeavesTheStateAlone) {
   World w = ground_world(PhysicsOptions{});
   EXPECT_EQ(w.model.add_box("flat", {0.1, 0.0, 0.05}, 0.5, at(0, 0, 0.1)).message(),

@@ -61,6 +61,15 @@ struct PhysicsOptions {
   bool arm_follows = true;     // IK of the arm to the fingertip after every control step
 };
 
+// The options' own bounds: a positive control_dt, 1..1000 substeps, finite gravity, non-negative
+// margin, compliance and friction, stabilisation in [0, 1], at least one iteration, a positive
+// tolerance, at least 3 cylinder segments. step() refuses a model whose options fail it.
+[[nodiscard]] Status check_physics_options(const PhysicsOptions& options);
+
+// Bodies' masses (kg) the solver is built for: lighter ones make every step's system singular,
+// heavier ones sink through the compliant floor.
+inline constexpr double kMinBodyMass = 1e-6, kMaxBodyMass = 1e4;
+
 // Gains of the execution law w = Sv·e_v + Sf·f_e − D·v (appendix B.3, Table 4, simulation row).
 struct DriveGains {
   Vector6d Sv = Vector6d::Constant(300.0);  // N/m, N·m/rad
