@@ -1,6 +1,7 @@
 // Malformed, oversized, past-deadline and wrong-model requests get error replies naming the
 // problem, and the server keeps serving correct results afterwards.
 #include <cmath>
+#include <limits>
 
 #include "serve_test_util.hpp"
 
@@ -62,6 +63,8 @@ TEST(ServeBadRequests, ErrorRepliesNameTheProblemAndServingGoesOn) {
                "request has 65 parameter vectors; this server accepts at most 64");
   expect_error(send(good, 12, unix_now_ns() - 2000000000), ReplyStatus::kDeadlineExceeded,
                "deadline passed");
+  expect_error(send(good, 12, std::numeric_limits<std::int64_t>::min()), ReplyStatus::kMalformed,
+               "deadline_ns is -9223372036854775808; it must be 0 (none) or a Unix time");
   expect_error(send(good, 12, 0, "other-version"), ReplyStatus::kWrongModel,
                "model version 'other-version' is not served (this server has 'serve-test')");
 

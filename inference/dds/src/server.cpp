@@ -247,6 +247,10 @@ logs::Status Server::Impl::validate(const pivot_dds::ScoreRequest& r, ReplyStatu
   if (long i = first_non_finite(r.params()); i >= 0)
     return logs::Status::error("parameter vector " + std::to_string(i / c.param_dim) +
                                " is not finite");
+  // A negative deadline is no Unix time (and INT64_MIN would overflow the lateness below).
+  if (r.deadline_ns() < 0)
+    return logs::Status::error("deadline_ns is " + std::to_string(r.deadline_ns()) +
+                               "; it must be 0 (none) or a Unix time in nanoseconds");
   if (r.deadline_ns() != 0 && r.deadline_ns() < unix_now_ns()) {
     *code = ReplyStatus::kDeadlineExceeded;
     return logs::Status::error("deadline passed " +
