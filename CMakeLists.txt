@@ -24,6 +24,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(embree 3 REQUIRED)
 find_package(urdfdom REQUIRED)
 find_package(PNG REQUIRED)
+find_package(fcl 0.7 REQUIRED)  # sim: pick-and-place collision checks
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET GLOBAL osmesa)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET GLOBAL ipopt)
 

@@ -16,6 +16,8 @@ add_library(pivot_core
   src/hfvc_shelf.cpp
   src/hfvc_force_qp.cpp
   src/hfvc_execution.cpp
+  src/pick_place.cpp
+  src/planner.cpp
 )
 target_include_directories(pivot_core PUBLIC include PRIVATE src)
 target_link_libraries(pivot_core PUBLIC pivot_logs Eigen3::Eigen PRIVATE pivot_schemas PkgConfig::IPOPT)

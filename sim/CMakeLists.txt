@@ -24,13 +24,17 @@ add_library(pivot_sim
   src/physics_log.cpp
   src/skill_robot.cpp
   src/skill_log.cpp
+  src/pick_place.cpp
+  src/pick_place_arm.cpp
   src/datagen.cpp
   src/datagen_shards.cpp
   src/datagen_stats.cpp
+  src/task_sample.cpp
+  src/task_run.cpp
 )
 target_include_directories(pivot_sim PUBLIC include)
 target_link_libraries(pivot_sim
   PUBLIC pivot_core pivot_logs Eigen3::Eigen
-  PRIVATE pivot_schemas embree urdfdom::urdfdom_model PNG::PNG PkgConfig::OSMESA nlohmann_json::nlohmann_json Threads::Threads)
+  PRIVATE pivot_schemas embree urdfdom::urdfdom_model PNG::PNG PkgConfig::OSMESA fcl nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_definitions(pivot_sim PUBLIC PIVOT_SIM_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 pivot_target_defaults(pivot_sim)

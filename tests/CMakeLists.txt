@@ -40,7 +40,9 @@ pivot_test(test_perception_workspace SOURCES core/test_perception_workspace.cpp 
 
 # The HFVC skill.
 pivot_test(test_skill_parameters SOURCES core/test_skill_parameters.cpp LIBS pivot_core pivot_sim LABELS core)
+pivot_test(test_planner SOURCES core/test_planner.cpp LIBS pivot_core LABELS core)
 pivot_test(test_parameter_encoding SOURCES core/test_parameter_encoding.cpp LIBS pivot_core LABELS core)
+pivot_test(test_pick_place SOURCES core/test_pick_place.cpp LIBS pivot_core LABELS core)
 pivot_test(test_hfvc SOURCES core/test_hfvc.cpp LIBS pivot_core pivot_ipopt_clock LABELS core)
 pivot_test(test_hfvc_shelf SOURCES core/test_hfvc_shelf.cpp core/test_hfvc_execution.cpp
   core/test_hfvc_force_qp.cpp
@@ -65,6 +67,9 @@ pivot_test(test_physics_log SOURCES sim/test_physics_log.cpp LIBS pivot_sim pivo
 pivot_test(test_skill_robot SOURCES sim/test_skill_robot.cpp LIBS pivot_sim pivot_schemas pivot_proto
   pivot_ipopt_clock LABELS sim)
 pivot_test(test_plot SOURCES sim/test_plot.cpp LIBS pivot_sim LABELS sim)
+pivot_test(test_task SOURCES sim/test_task.cpp LIBS pivot_sim pivot_schemas pivot_proto
+  pivot_ipopt_clock pivot_engine_scorer LABELS sim planner)
+pivot_test(test_pick_place_sim SOURCES sim/test_pick_place_sim.cpp LIBS pivot_sim LABELS sim)
 # Data generation (issue 20): shards, resumption, workers, merge, statistics.
 pivot_test(test_datagen SOURCES sim/test_datagen.cpp LIBS pivot_sim pivot_schemas pivot_proto
   pivot_ipopt_clock nlohmann_json::nlohmann_json LABELS sim datagen)
@@ -74,7 +79,7 @@ pivot_test(test_skill_force_feasibility SOURCES sim/test_skill_force_feasibility
   LIBS pivot_sim pivot_ipopt_clock PkgConfig::IPOPT LABELS sim)
 
 # Logs written by the tests above are read back by the MCAP project's own TypeScript reader.
-set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_mcap_merge test_capture test_physics_log test_skill_robot test_datagen PROPERTIES FIXTURES_SETUP test_logs)
+set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_mcap_merge test_capture test_physics_log test_skill_robot test_datagen test_task PROPERTIES FIXTURES_SETUP test_logs)
 add_test(NAME node_independent_reader
   COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/node/read_logs.mjs ${PIVOT_TEST_LOG_DIR})
 set_tests_properties(node_independent_reader PROPERTIES FIXTURES_REQUIRED test_logs LABELS logs)
@@ -89,6 +94,9 @@ add_test(NAME cli_regressions COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli
 set_tests_properties(cli_regressions PROPERTIES PASS_REGULAR_EXPRESSION "cli_regressions: ([0-9]+ passed, 0 failed|skipped)" LABELS logs)
 add_test(NAME cli_demo COMMAND sh -c "$<TARGET_FILE:pivot> demo --out ${PIVOT_TEST_LOG_DIR}/demo.mcap --png-dir ${CMAKE_BINARY_DIR}/test-scratch/demo && $<TARGET_FILE:pivot> log validate ${PIVOT_TEST_LOG_DIR}/demo.mcap && $<TARGET_FILE:pivot> log cat ${PIVOT_TEST_LOG_DIR}/demo.mcap --topic /truth/object")
 set_tests_properties(cli_demo PROPERTIES PASS_REGULAR_EXPRESSION "/truth/object .*orientation" FIXTURES_SETUP test_logs)
+# The task loop from the command line: a sampled task, its log validated (and read by the Node reader).
+add_test(NAME cli_run COMMAND sh -c "$<TARGET_FILE:pivot> run --seed 2 --max-skills 3 --out ${PIVOT_TEST_LOG_DIR}/run.mcap --png-dir ${CMAKE_BINARY_DIR}/test-scratch/run && $<TARGET_FILE:pivot> log validate ${PIVOT_TEST_LOG_DIR}/run.mcap && test -s ${CMAKE_BINARY_DIR}/test-scratch/run/round_0.png")
+set_tests_properties(cli_run PROPERTIES PASS_REGULAR_EXPRESSION "round 0: plan .*task (succeeded|failed): .*valid" FIXTURES_SETUP test_logs LABELS planner)
 add_test(NAME cli_sim_push COMMAND sh -c "$<TARGET_FILE:pivot> sim push --seed 3 --duration 1 --out ${PIVOT_TEST_LOG_DIR}/sim_push.mcap && $<TARGET_FILE:pivot> log validate ${PIVOT_TEST_LOG_DIR}/sim_push.mcap")
 set_tests_properties(cli_sim_push PROPERTIES PASS_REGULAR_EXPRESSION "push: tomato_soup_can moved .*valid" FIXTURES_SETUP test_logs)
 # Data generation from the command line: two workers, a rerun that skips the finished shards, the

@@ -9,9 +9,17 @@ add_executable(pivot
   pivot/cmd_perceive.cpp
   pivot/cmd_skill.cpp
   pivot/cmd_datagen.cpp
+  pivot/cmd_run.cpp
 )
+# The planner's in-process scorer (the SIMD engine), shared with bench_tasks.
+add_library(pivot_engine_scorer STATIC pivot/engine_scorer.cpp)
+target_include_directories(pivot_engine_scorer PUBLIC pivot)
+target_link_libraries(pivot_engine_scorer PUBLIC pivot_core PRIVATE pivot_inference)
+target_compile_definitions(pivot_engine_scorer PRIVATE
+  PIVOT_MODEL_DIR="${PROJECT_SOURCE_DIR}/inference/models")
+pivot_target_defaults(pivot_engine_scorer)
 target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim pivot_core pivot_ipopt_clock
-  CLI11::CLI11)
+  pivot_engine_scorer CLI11::CLI11)
 pivot_target_defaults(pivot)
 target_compile_definitions(pivot PRIVATE PIVOT_VERSION="${PROJECT_VERSION}")
 set_target_properties(pivot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -14,6 +14,7 @@ packages=(
   libtorch-dev libopenblas0-pthread
   libfastrtps-dev libfastcdr-dev fastddsgen  # inference/dds: the precondition server
   coinor-libipopt-dev  # core: the HFVC synthesis QPs
+  libfcl-dev  # sim: pick-and-place collision checks of the arm against the shelf and the object
 )
 test_packages=(
   libgtest-dev libgmock-dev nodejs npm

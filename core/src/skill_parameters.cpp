@@ -453,13 +453,12 @@ logs::Status generate_contact_points(const ObjectPrimitive& primitive,
   return logs::Status::ok();
 }
 
-logs::Status generate_parameters(const ObjectPrimitive& primitive,
-                                 std::span<const EnvironmentPlane> planes,
-                                 const ParameterOptions& options, std::vector<HfvcParameter>& out) {
+logs::Status parameters_for_subgoals(const ObjectPrimitive& primitive,
+                                     std::span<const EnvironmentPlane> planes,
+                                     std::span<const Subgoal> subgoals,
+                                     std::vector<HfvcParameter>& out) {
   out.clear();
-  std::vector<Subgoal> subgoals;
   std::vector<RobotContactPoint> contacts;
-  PIVOT_RETURN_IF_ERROR(generate_subgoals(primitive, planes, options, subgoals));
   PIVOT_RETURN_IF_ERROR(generate_contact_points(primitive, contacts));
   EnvironmentAxes axes;
   PIVOT_RETURN_IF_ERROR(environment_axes(planes, axes));
@@ -478,6 +477,78 @@ logs::Status generate_parameters(const ObjectPrimitive& primitive,
     }
   }
   return logs::Status::ok();
+}
+
+logs::Status generate_parameters(const ObjectPrimitive& primitive,
+                                 std::span<const EnvironmentPlane> planes,
+                                 const ParameterOptions& options, std::vector<HfvcParameter>& out) {
+  out.clear();
+  std::vector<Subgoal> subgoals;
+  PIVOT_RETURN_IF_ERROR(generate_subgoals(primitive, planes, options, subgoals));
+  return parameters_for_subgoals(primitive, planes, subgoals, out);
+}
+
+bool goal_subgoal(const ObjectPrimitive& primitive, const Eigen::Isometry3d& X_WO_goal,
+                  std::span<const EnvironmentPlane> planes, const ParameterOptions& options,
+                  const GoalSubgoalOptions& goal_options, Subgoal& out) {
+  EnvironmentAxes axes;
+  if (!check_primitive(primitive).is_ok() || !environment_axes(planes, axes).is_ok()) return false;
+  if (!X_WO_goal.matrix().allFinite()) return false;
+  const Eigen::Matrix3d& R_start = primitive.X_WO.linear();
+  if (stable_pose(primitive, primitive.X_WO, axes.z_W) !=
+      stable_pose(primitive, X_WO_goal, axes.z_W))
+    return false;
+  // The planar rotation to the goal's symmetric equivalent nearest the start.
+  double best = 4.0;
+  const Eigen::Vector3d z = axes.z_W;
+  const auto yaw_of = [&](const Eigen::Matrix3d& R_rel) {
+    // The rotation about z_W closest to R_rel, and how far R_rel is from it.
+    const Eigen::Vector3d x = axes.x_W, y = axes.y_W;
+    const Eigen::Vector3d rx = R_rel * x;
+    return std::atan2(rx.dot(y), rx.dot(x));
+  };
+  if (primitive.type == PrimitiveType::kCylinder) {
+    const Eigen::Vector3d a0 = R_start.col(2), a1 = X_WO_goal.linear().col(2);
+    const Eigen::Vector3d h0 = a0 - a0.dot(z) * z, h1 = a1 - a1.dot(z) * z;
+    best = 0;
+    if (h0.norm() > 0.5 && h1.norm() > 0.5) {  // lying: turn the axis, either way round
+      double yaw = std::atan2(h0.cross(h1).dot(z), h0.dot(h1));
+      if (yaw > M_PI / 2) yaw -= M_PI;
+      if (yaw < -M_PI / 2) yaw += M_PI;
+      best = yaw;
+    }
+  } else {
+    for (const Eigen::Vector3d& d : {Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(1, -1, -1),
+                                     Eigen::Vector3d(-1, 1, -1), Eigen::Vector3d(-1, -1, 1)}) {
+      const Eigen::Matrix3d R_rel = X_WO_goal.linear() * d.asDiagonal() * R_start.transpose();
+      const double yaw = yaw_of(R_rel);
+      const Eigen::Matrix3d R_yaw = Eigen::AngleAxisd(yaw, z).toRotationMatrix();
+      if (Eigen::AngleAxisd(R_yaw.transpose() * R_rel).angle() > 0.35) continue;  // not about z
+      if (std::abs(yaw) < std::abs(best)) best = yaw;
+    }
+    if (best > 3.5) return false;
+  }
+  if (std::abs(best) > goal_options.max_rotation) return false;
+  // A goal farther than max_distance: the subgoal goes that far towards it, turning in proportion.
+  Eigen::Vector3d t = X_WO_goal.translation() - primitive.X_WO.translation();
+  t -= t.dot(z) * z;  // along the floor
+  const double distance = t.norm();
+  if (distance + std::abs(best) < 1e-3) return false;
+  if (distance > goal_options.max_distance) {
+    best *= goal_options.max_distance / distance;
+    t *= goal_options.max_distance / distance;
+  }
+  Subgoal g;
+  g.kind = SubgoalKind::kTranslate;
+  g.X_WO.linear() = Eigen::AngleAxisd(best, z).toRotationMatrix() * R_start;
+  g.translation_W = t;
+  g.X_WO.translation() = primitive.X_WO.translation() + t;
+  g.planar_rotation = best;
+  g.slot = kGoalSubgoalSlot;
+  if (!(penetration(make_shape(primitive, g.X_WO), planes) <= options.intersection_tolerance))
+    return false;
+  out = g;
+  return true;
 }
 
 std::string parameter_type_name(const HfvcParameter& parameter) {

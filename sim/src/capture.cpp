@@ -88,7 +88,7 @@ void shelf_crop_box(const Shelf& s, double margin, Eigen::Isometry3d& X_WBox,
 
 Status capture_scene(const Scene& scene, const CaptureOptions& options, SceneCapture& out) {
   out = SceneCapture{};
-  PIVOT_RETURN_IF_ERROR(validate_scene(scene));
+  if (options.validate) PIVOT_RETURN_IF_ERROR(validate_scene(scene));
   out.bodies = shelf_bodies(scene.shelf);
   for (const SceneObject& o : scene.objects) {
     Body b;

@@ -210,6 +210,32 @@ Status PhysicsModel::add_fingertip(const FingertipSpec& spec, const Eigen::Isome
   return Status::ok();
 }
 
+Status PhysicsModel::add_pad(const std::string& name, const PadSpec& spec,
+                             const Eigen::Isometry3d& X_WP, int* body) {
+  PIVOT_RETURN_IF_ERROR(check_size(name + " box_size", spec.box_size));
+  PIVOT_RETURN_IF_ERROR(check_positive(name + " rotational_inertia", spec.rotational_inertia));
+  for (int i = 0; i < 6; ++i) {
+    if (!std::isfinite(spec.stiffness[i]) || spec.stiffness[i] < 0 ||
+        !std::isfinite(spec.damping[i]) || spec.damping[i] < 0)
+      return Status::error(name + ": pad stiffness and damping must be finite and non-negative");
+  }
+  Shape s;
+  s.type = ShapeType::kHull;
+  s.hull = make_box_hull(spec.box_size);
+  int b;
+  PIVOT_RETURN_IF_ERROR(add_body(name, std::move(s), spec.box_size, spec.mass,
+                                 Eigen::Matrix3d::Identity() * spec.rotational_inertia,
+                                 Eigen::Vector3d::Zero(), X_WP, &b));
+  bodies_[b].driven = true;
+  bodies_[b].pad = static_cast<int>(pads_.size());
+  geometries_[bodies_[b].geometry].material = Material::kFinger;
+  geometries_[bodies_[b].geometry].label = Label::kRobot;
+  pads_.push_back(b);
+  pad_specs_.push_back(spec);
+  if (body) *body = b;
+  return Status::ok();
+}
+
 void PhysicsModel::set_arm(std::shared_ptr<const RobotModel> arm, const Eigen::Isometry3d& X_WBase,
                            const Eigen::VectorXd& q_seed) {
   arm_ = std::move(arm);

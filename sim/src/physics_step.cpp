@@ -72,6 +72,32 @@ void drive(const PhysicsModel& model, PhysicsData& d, double h, Vector6d& w0, Ma
   K.diagonal() += g.D;
 }
 
+// A pad's impedance law as an implicit wrench w0 − K v over a step of h, in world axes: per axis
+// of its reference, the stiffness term clamped to the axis' force limit (a clamped axis keeps
+// only its damping implicit).
+void pad_drive(const PhysicsModel& model, const PhysicsData& d, int body, double h, Vector6d& w0,
+               Matrix6d& K) {
+  const int p = model.bodies()[body].pad;
+  const PadSpec& spec = model.pad_specs()[p];
+  const PhysicsData::PadDrive& pad = d.pads[p];
+  const Matrix3d R = pad.X_WRef.linear();
+  Vector6d e;
+  e.head<3>() = R.transpose() * (pad.X_WRef.translation() - d.X_WB[body].translation());
+  e.tail<3>() = R.transpose() * rotation_log(R * d.X_WB[body].linear().transpose());
+  Vector6d w_local, k_local;
+  for (int i = 0; i < 6; ++i) {
+    const double f = spec.stiffness[i] * e[i], limit = pad.force_limit[i];
+    const bool clamped = std::abs(f) > limit;
+    w_local[i] = clamped ? std::copysign(limit, f) : f;
+    k_local[i] = (clamped ? 0.0 : h * spec.stiffness[i]) + spec.damping[i];
+  }
+  Matrix6d Rb = Matrix6d::Zero();
+  Rb.topLeftCorner<3, 3>() = R;
+  Rb.bottomRightCorner<3, 3>() = R;
+  w0 = Rb * w_local;
+  K = Rb * k_local.asDiagonal() * Rb.transpose();
+}
+
 // Per body: the inverse of the step's matrix H and the velocity without contacts, H⁻¹ g.
 void free_motion(const PhysicsModel& model, PhysicsData& d, double h, Vector6d& w0, Matrix6d& K) {
   const auto& opt = model.options();
@@ -80,6 +106,20 @@ void free_motion(const PhysicsModel& model, PhysicsData& d, double h, Vector6d& 
     const RigidBody& body = model.bodies()[b];
     const Matrix3d R = d.X_WB[b].linear();
     const Matrix3d I_W = R * body.inertia_B * R.transpose();
+    if (body.pad >= 0) {
+      Vector6d pw0;
+      Matrix6d pK;
+      pad_drive(model, d, static_cast<int>(b), h, pw0, pK);
+      Matrix6d H = pK;
+      H.topLeftCorner<3, 3>() += Matrix3d::Identity() * (body.mass / h);
+      H.bottomRightCorner<3, 3>() += I_W / h;
+      Vector6d g = pw0 + d.external_wrench_W[b];
+      g.head<3>() += body.mass / h * carry * d.V_WB[b].head<3>();
+      g.tail<3>() += I_W / h * carry * d.V_WB[b].tail<3>();
+      d.H_inv[b] = H.inverse();
+      d.v[b] = d.H_inv[b] * g;
+      continue;
+    }
     if (body.driven) {
       drive(model, d, h, w0, K);
       Matrix6d H = K;
@@ -246,6 +286,8 @@ PhysicsData::PhysicsData(const PhysicsModel& model) {
   X_WB.resize(n), V_WB.assign(n, Vector6d::Zero()), external_wrench_W.assign(n, Vector6d::Zero());
   H_inv.assign(n, Matrix6d::Zero()), v.assign(n, Vector6d::Zero()), v_sweep = v;
   for (std::size_t b = 0; b < n; ++b) X_WB[b] = model.bodies()[b].X_WB_initial;
+  pads.resize(model.pads().size());
+  for (std::size_t p = 0; p < pads.size(); ++p) pads[p].X_WRef = X_WB[model.pads()[p]];
   if (model.fingertip() >= 0) {
     X_WRef = X_WB[model.fingertip()];
     command = HfvcCommand::velocity(Vector3d::Zero());
@@ -325,6 +367,19 @@ Status solver_step(const PhysicsModel& model, PhysicsData& d, double h) {
       d.external_wrench_fingertip_W.tail<3>() += (c.p_W - d.X_WB[f].translation()).cross(F);
     }
   }
+  // The pads' contact wrenches (about each pad's centre).
+  for (std::size_t p = 0; p < d.pads.size(); ++p) {
+    const int body = model.pads()[p];
+    Vector6d& w = d.pads[p].contact_wrench_W;
+    w.setZero();
+    for (const Contact& c : d.contacts) {
+      const double sign = c.body_b == body ? 1.0 : (c.body_a == body ? -1.0 : 0.0);
+      if (sign == 0.0) continue;
+      const Vector3d F = sign * c.force_W();
+      w.head<3>() += F;
+      w.tail<3>() += (c.p_W - d.X_WB[body].translation()).cross(F);
+    }
+  }
   for (const Contact& c : d.contacts)
     d.diagnostics.max_penetration = std::max(d.diagnostics.max_penetration, -c.gap);
   d.diagnostics.solver_steps++;
@@ -348,6 +403,7 @@ void save_state(PhysicsData& d) {
   s.applied = d.applied_wrench_W;
   s.external = d.external_wrench_fingertip_W;
   s.diagnostics = d.diagnostics;
+  s.pads.assign(d.pads.begin(), d.pads.end());
 }
 
 void restore_state(PhysicsData& d) {
@@ -360,6 +416,7 @@ void restore_state(PhysicsData& d) {
   d.applied_wrench_W = s.applied;
   d.external_wrench_fingertip_W = s.external;
   d.diagnostics = s.diagnostics;
+  d.pads.assign(s.pads.begin(), s.pads.end());
 }
 
 // A state the solver can step: sized for this model, finite, rotations proper, speeds below
@@ -373,6 +430,14 @@ Status check_state(const PhysicsModel& model, const PhysicsData& d) {
     return Status::error("physics step: the data has " + std::to_string(d.X_WB.size()) +
                          " bodies, the model " + std::to_string(n) +
                          " (data made from another model?)");
+  if (d.pads.size() != model.pads().size())
+    return Status::error("physics step: the data has " + std::to_string(d.pads.size()) +
+                         " pad drives, the model " + std::to_string(model.pads().size()) + " pads");
+  for (const PhysicsData::PadDrive& pad : d.pads)
+    if (!pad.X_WRef.matrix().allFinite() || pad.force_limit.hasNaN() ||
+        (pad.force_limit.array() < 0).any())
+      return Status::error(
+          "physics step: a pad's reference is not finite or its force limit is negative or NaN");
   if (model.arm() != nullptr && d.q.size() != model.arm()->nq)
     return Status::error("physics step: the data's arm configuration does not fit the model");
   for (std::size_t b = 0; b < n; ++b) {

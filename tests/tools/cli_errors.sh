@@ -92,6 +92,24 @@ else
   fails=$((fails + 1))
 fi
 
+# pivot run: bad task files, modes and models, each one line naming what was wrong.
+printf '{"scene": {}, "goal": {"position": [0, 1], "quaternion_xyzw": [0, 0, 0, 1]}}' >"$dir/bad_task.json"
+"$pivot" run --seed 3 --max-skills 1 --out "$dir/run3.mcap" --save-task "$dir/task3.json" >/dev/null ||
+  { echo "FAIL: pivot run --seed 3"; fails=$((fails + 1)); }
+"$pivot" sim scene --seed 3 --out "$dir/scene3.mcap" --save-scene "$dir/scene3.json" >/dev/null
+printf '{"scene": %s, "goal": {"position": [0, 0.4, 0.2], "quaternion_xyzw": [0, 0, 0, 2]}}' \
+  "$(cat "$dir/scene3.json")" >"$dir/bad_quat.json"
+printf '{"scene": %s, "goal": {"position": [3, 0.4, 0.2], "quaternion_xyzw": [0, 0, 0, 1]}}' \
+  "$(cat "$dir/scene3.json")" >"$dir/far_goal.json"
+printf 'garbage' >"$dir/bad.pvw"
+expect_error "cannot open task file $dir/none.json" run --task "$dir/none.json"
+expect_error "task: scene" run --task "$dir/bad_task.json"
+expect_error "goal.quaternion_xyzw must have unit norm" run --task "$dir/bad_quat.json"
+expect_error "goal: the object at the goal penetrates the shelf or leaves it" run --task "$dir/far_goal.json"
+expect_error "unknown planner mode 'fast'" run --seed 3 --mode fast
+expect_error "model $dir/bad.pvw" run --seed 3 --model "$dir/bad.pvw"
+expect_error "planner: budget must be positive" run --seed 3 --budget 0 --out "$dir/run_bad.mcap"
+
 # Recovering the cut file works and the result validates.
 if "$pivot" log recover "$dir/cut.mcap" "$dir/recovered.mcap" >/dev/null && "$pivot" log validate "$dir/recovered.mcap" >/dev/null; then
   passes=$((passes + 1))

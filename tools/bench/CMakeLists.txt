@@ -24,6 +24,10 @@ add_executable(bench_physics bench_physics.cpp)
 target_link_libraries(bench_physics PRIVATE pivot_sim)
 pivot_target_defaults(bench_physics)
 
+add_executable(bench_pick_place bench_pick_place.cpp)  # grasps, placements, executions (docs/pick_place.md)
+target_link_libraries(bench_pick_place PRIVATE pivot_sim pivot_core)
+pivot_target_defaults(bench_pick_place)
+
 add_executable(bench_libtorch bench_libtorch.cpp)  # libtorch fp32 forward, stock and fairly set up
 target_link_libraries(bench_libtorch PRIVATE pivot_train)
 pivot_target_defaults(bench_libtorch)
@@ -48,3 +52,7 @@ pivot_target_defaults(bench_skill)
 add_executable(bench_datagen bench_datagen.cpp)  # data generation end to end, 1 and 2 processes
 target_link_libraries(bench_datagen PRIVATE pivot_sim pivot_ipopt_clock)
 pivot_target_defaults(bench_datagen)
+
+add_executable(bench_tasks bench_tasks.cpp)  # the task suite: success per planner mode and segment
+target_link_libraries(bench_tasks PRIVATE pivot_sim pivot_core pivot_engine_scorer pivot_ipopt_clock)
+pivot_target_defaults(bench_tasks)

@@ -49,6 +49,19 @@ void push_object(const pivot::sim::Scene& scene, pivot::logs::Recorder& rec, std
 void add_skill_command(CLI::App& app);    // cmd_skill.cpp; skill_run.hpp has its pieces
 void add_datagen_command(CLI::App& app);  // cmd_datagen.cpp
 
+// `pivot run` (cmd_run.cpp): the closed task loop, also the main job's last stage.
+struct TaskCommandArgs {
+  std::string task_file, save_task, mode = "full", model, out = "run.mcap", png_dir;
+  std::uint64_t seed = 1;
+  int threads = 1, max_skills = 10;
+  double budget = 30, softmax_temperature = 0.1;
+  bool truth = false;
+};
+void add_run_command(CLI::App& app);
+// Runs the task the arguments name and prints its rounds and outcome (a failed task is not an
+// error: the loop ran). Throws CommandError for bad input.
+void run_task_command(const TaskCommandArgs& args);
+
 // The scene a command runs on: the scene file when one is named, else one sampled from `seed`.
 void scene_from_file_or_seed(const std::string& scene_file, std::uint64_t seed,
                              pivot::sim::Scene& out);

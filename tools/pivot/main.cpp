@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
   pivot::tools::add_perceive_command(app);
   pivot::tools::add_skill_command(app);
   pivot::tools::add_datagen_command(app);
+  pivot::tools::add_run_command(app);
   // Listed for --help; run_sibling() hands them over before parsing.
   app.add_subcommand("train", "Train the precondition model (libtorch; runs pivot-train)");
   app.add_subcommand("serve", "Serve the precondition model over Fast DDS (runs pivot-dds)");

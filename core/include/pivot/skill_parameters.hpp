@@ -120,6 +120,31 @@ struct ParameterOptions {
                                                const ParameterOptions& options,
                                                std::vector<HfvcParameter>& out);
 
+// Every (subgoal, contact point) pair of the given subgoals, typed as generate_parameters types
+// them (subgoal_index indexes `subgoals`). Errors: bad dimensions, those of environment_axes.
+[[nodiscard]] logs::Status parameters_for_subgoals(const ObjectPrimitive& primitive,
+                                                   std::span<const EnvironmentPlane> planes,
+                                                   std::span<const Subgoal> subgoals,
+                                                   std::vector<HfvcParameter>& out);
+
+// The goal-directed subgoal the planner adds to B.1's (docs/planner.md): not one of the paper's.
+// B.1's translations move an object by its whole extent and its rotations by 30°, so alone they
+// rarely end within a goal's 1.5 cm; this one slides the object straight along the floor to the
+// goal's position and turns it to the goal's symmetric equivalent nearest the start; a goal
+// farther than max_distance gets a subgoal that far towards it, turned in proportion.
+inline constexpr int kGoalSubgoalSlot = 16;
+struct GoalSubgoalOptions {
+  double max_distance = 0.15;                // m
+  double max_rotation = 0.7853981633974483;  // rad (45°)
+};
+// False (and `out` untouched) when the goal is in another stable pose, needs more rotation than
+// max_rotation, is where the object already is, or the subgoal penetrates the environment.
+[[nodiscard]] bool goal_subgoal(const ObjectPrimitive& primitive,
+                                const Eigen::Isometry3d& X_WO_goal,
+                                std::span<const EnvironmentPlane> planes,
+                                const ParameterOptions& options,
+                                const GoalSubgoalOptions& goal_options, Subgoal& out);
+
 // "front-push", "top-pivot", ...: the type as a short name.
 [[nodiscard]] std::string parameter_type_name(const HfvcParameter& parameter);
 

@@ -20,6 +20,10 @@ struct CaptureOptions {
   // Embree's device configuration (rtcNewDevice): e.g. "threads=1" to build the scene's BVH on
   // the calling thread alone, for programs that run one scene per process on every core.
   std::string embree_config;
+  // validate_scene first (user input). The task loop captures states the contact engine left,
+  // which rest in contact within its compliance and whose bounding boxes (all the scene check
+  // knows of a cylinder or a mesh) may overlap a board the shape itself does not touch.
+  bool validate = true;
 };
 
 struct SceneCapture {

@@ -1,11 +1,11 @@
 // pivot's quasi-dynamic frictional contact engine. Rigid bodies (cuboids, cylinders, convex
-// meshes, the robot's fingertip) against the static shelf and each other; each step the body
-// velocities minimise a quadratic (mass over the step, plus the fingertip's drive) under exact
-// circular friction cones relaxed in the convex Anitescu way, solved by block Gauss-Seidel with
-// warm starts and, for larger contact sets, subspace (active-set Newton) steps between sweeps.
-// The fingertip is a floating body driven by the hybrid force-velocity execution law; the Panda
-// follows it by inverse kinematics and its joint torques are recorded. docs/sim.md describes the
-// model, its parameters and its artefacts.
+// meshes, the robot's fingertip, a gripper's finger pads) against the static shelf and each other;
+// each step the body velocities minimise a quadratic (mass over the step, plus the fingertip's
+// drive) under exact circular friction cones relaxed in the convex Anitescu way, solved by block
+// Gauss-Seidel with warm starts and, for larger contact sets, subspace (active-set Newton) steps
+// between sweeps. The fingertip is a floating body driven by the hybrid force-velocity execution
+// law; the Panda follows it by inverse kinematics and its joint torques are recorded. docs/sim.md
+// describes the model, its parameters and its artefacts.
 //
 // Frames and units: world W (z up), each body's frame B at its centre of mass with the axes of the
 // object frame O; metres, seconds, kilograms, newtons. Twists and wrenches are [linear; angular]
@@ -91,6 +91,24 @@ struct FingertipSpec {
   DriveGains gains;
 };
 
+// A gripper finger pad: a floating box, gravity-compensated like the fingertip, driven towards a
+// reference pose by an impedance law along the reference's own axes (linear then angular):
+// w_i = clamp(stiffness_i · e_i, ±force_limit_i) − damping_i · v_i, with e the pose error of the
+// reference from the pad and the unclamped part implicit in the step (stable at any step). An axis
+// whose stiffness term passes its limit pushes with the limit: a gripper closing onto an object
+// with a force limit, as the Franka Hand's grasp does. Two pads make the hand's two fingers; they
+// touch the objects, the shelf and each other through the same contacts as every other body. By
+// convention the pad's y axis is the closing axis. Damping over stiffness is the same 1/75 s on
+// every axis, so that the pads lag their moving references alike and a held object follows the
+// hand's rotation without internal twist.
+struct PadSpec {
+  Eigen::Vector3d box_size{0.02, 0.008, 0.018};  // m, in the pad's frame
+  double mass = 0.05;                            // kg
+  double rotational_inertia = 1e-4;              // kg m^2, about each axis
+  Vector6d stiffness = (Vector6d() << 3000, 3000, 3000, 30, 30, 30).finished();  // N/m, N·m/rad
+  Vector6d damping = (Vector6d() << 40, 40, 40, 0.4, 0.4, 0.4).finished();  // N·s/m, N·m·s/rad
+};
+
 // The hand's command (core's type): see pivot/hfvc.hpp.
 using HfvcCommand = pivot::HfvcCommand;
 
@@ -110,7 +128,8 @@ struct RigidBody {
   double mass = 0.0;                                    // kg
   Eigen::Matrix3d inertia_B = Eigen::Matrix3d::Zero();  // about the centre of mass, in B
   int geometry = -1;
-  bool driven = false;  // the fingertip
+  bool driven = false;  // the fingertip or a pad
+  int pad = -1;         // index into PhysicsModel::pads(), -1 if not a pad
   Eigen::Isometry3d X_WB_initial = Eigen::Isometry3d::Identity();
 };
 
@@ -138,6 +157,10 @@ class PhysicsModel {
                   const Eigen::Isometry3d& X_WO, int* body = nullptr);
   // The fingertip, starting at X_WF (its frame's orientation is the robot tip's).
   Status add_fingertip(const FingertipSpec& spec, const Eigen::Isometry3d& X_WF);
+  // A gripper pad starting at X_WP (its reference starts there too). Errors: bad sizes, mass or
+  // gains (finite, non-negative).
+  Status add_pad(const std::string& name, const PadSpec& spec, const Eigen::Isometry3d& X_WP,
+                 int* body = nullptr);
   // The arm that follows the fingertip (its tip link must be the fingertip's frame).
   void set_arm(std::shared_ptr<const RobotModel> arm, const Eigen::Isometry3d& X_WBase,
                const Eigen::VectorXd& q_seed);
@@ -150,6 +173,8 @@ class PhysicsModel {
   [[nodiscard]] const std::vector<RigidBody>& bodies() const { return bodies_; }
   [[nodiscard]] int fingertip() const { return fingertip_; }  // body index, -1 if none
   [[nodiscard]] const FingertipSpec& fingertip_spec() const { return fingertip_spec_; }
+  [[nodiscard]] const std::vector<int>& pads() const { return pads_; }  // body indices
+  [[nodiscard]] const std::vector<PadSpec>& pad_specs() const { return pad_specs_; }
   [[nodiscard]] const RobotModel* arm() const { return arm_.get(); }
   [[nodiscard]] const Eigen::Isometry3d& arm_base() const { return X_WBase_; }
   [[nodiscard]] const Eigen::VectorXd& arm_seed() const { return q_seed_; }
@@ -169,6 +194,8 @@ class PhysicsModel {
   std::vector<PairFriction> pair_friction_;
   int fingertip_ = -1;
   FingertipSpec fingertip_spec_;
+  std::vector<int> pads_;
+  std::vector<PadSpec> pad_specs_;
   std::shared_ptr<const RobotModel> arm_;
   Eigen::Isometry3d X_WBase_ = Eigen::Isometry3d::Identity();
   Eigen::VectorXd q_seed_;
@@ -224,6 +251,13 @@ struct PhysicsData {
   Eigen::Isometry3d X_WRef = Eigen::Isometry3d::Identity();  // the reference pose it tracks
   Vector6d applied_wrench_W = Vector6d::Zero();  // the execution law's wrench, last solver step
   Vector6d external_wrench_fingertip_W = Vector6d::Zero();  // contact wrench on the fingertip
+  // The pads' drives, indexed like PhysicsModel::pads(): set X_WRef and force_limit between steps.
+  struct PadDrive {
+    Eigen::Isometry3d X_WRef = Eigen::Isometry3d::Identity();  // its axes are the drive's axes
+    Vector6d force_limit = Vector6d::Constant(1e30);           // N, N·m, per axis of X_WRef
+    Vector6d contact_wrench_W = Vector6d::Zero();  // sum of the pad's contact wrenches, last step
+  };
+  std::vector<PadDrive> pads;
   // The arm.
   Eigen::VectorXd q, tau;  // joint positions (rad) and torques τ = Jᵀw (N·m)
   RobotData robot;
@@ -256,6 +290,7 @@ struct PhysicsData {
     Eigen::Isometry3d X_WRef = Eigen::Isometry3d::Identity();
     Vector6d applied = Vector6d::Zero(), external = Vector6d::Zero();
     PhysicsDiagnostics diagnostics;
+    std::vector<PadDrive> pads;
   } saved;
   // The subspace step's workspace: per contact its basis (columns of P) and first variable, the
   // reduced matrix, right-hand side and step (grown, never shrunk).

@@ -1,0 +1,535 @@
+// The closed task loop (task.hpp): perceive, plan, execute the first skill, repeat.
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <random>
+
+#include "foxglove/SceneUpdate.pb.h"
+#include "pivot/PlanningRound.pb.h"
+#include "pivot/foxglove_convert.hpp"
+#include "pivot/logs/recorder.hpp"
+#include "pivot/pick_place.hpp"
+#include "pivot/sim/capture.hpp"
+#include "pivot/sim/pick_place.hpp"
+#include "pivot/sim/png.hpp"
+#include "pivot/sim/render.hpp"
+#include "pivot/sim/skill_log.hpp"
+#include "pivot/sim/skill_robot.hpp"
+#include "pivot/sim/task.hpp"
+#include "task_internal.hpp"
+
+namespace pivot::sim {
+
+namespace {
+
+using Eigen::Vector3d;
+
+std::uint64_t mix(std::uint64_t seed, std::uint64_t use, std::uint64_t index) {
+  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + use * 0xBF58476D1CE4E5B9ull + index;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// What the robot knows at the start of a round.
+struct Perceived {
+  ObjectPrimitive object;
+  std::vector<EnvironmentPlane> planes;
+  std::vector<float> object_xyz, env_xyz;
+  SceneCapture capture;
+};
+
+// A seeded uniform subset of `keep` of the indexed points, x, y, z interleaved (as datagen keeps).
+void keep_points(const std::vector<Eigen::Vector3f>& points, std::vector<int> indices, int keep,
+                 std::uint64_t seed, std::vector<float>& out) {
+  if (keep > 0 && indices.size() > static_cast<std::size_t>(keep)) {
+    std::mt19937_64 rng(seed);
+    for (int i = 0; i < keep; ++i)
+      std::swap(indices[i], indices[std::uniform_int_distribution<int>(
+                                i, static_cast<int>(indices.size()) - 1)(rng)]);
+    indices.resize(static_cast<std::size_t>(keep));
+    std::sort(indices.begin(), indices.end());
+  }
+  out.clear();
+  for (int i : indices) out.insert(out.end(), points[i].data(), points[i].data() + 3);
+}
+
+// The contact engine's compliance can leave the object up to about a millimetre inside a board,
+// deeper than a scene allows (0.5 mm): move it out along the boards it is inside before capturing.
+void lift_out_of_boards(Scene& scene) {
+  SceneObject& object = scene.objects[0];
+  if (object.shape == ObjectShape::kCylinder) {
+    // Turned about its own axis (a symmetry) so that its bounding box, which scenes check, stands
+    // level: O x horizontal. Otherwise a lying can's box dips into the floor it rests on.
+    const Eigen::Matrix3d R = object.X_WO.linear();
+    const Vector3d u = R.transpose() * Vector3d::UnitZ();
+    if (std::hypot(u.x(), u.y()) > 1e-9)
+      object.X_WO.linear() =
+          R * Eigen::AngleAxisd(std::atan2(-u.x(), u.y()), Vector3d::UnitZ()).toRotationMatrix();
+  }
+  ObjectPrimitive o = true_primitive(scene.objects[0]);
+  for (int pass = 0; pass < 4 && !validate_scene(scene).is_ok(); ++pass)
+    for (const EnvironmentPlane& p : shelf_planes(scene.shelf)) {
+      const Vector3d c = scene.objects[0].X_WO.translation();
+      const double depth = p.offset + primitive_extent(o, p.normal_W) - p.normal_W.dot(c);
+      if (depth > 0 && depth < 0.005 && plane_patch_contains(p, c, o)) {
+        scene.objects[0].X_WO.translation() += (depth + 0.0002) * p.normal_W;
+        o.X_WO = scene.objects[0].X_WO;
+      }
+    }
+}
+
+// The robot lets go after each skill: the object settles for `seconds` under gravity alone (it
+// finishes a fall, drops from a hand that stopped holding it, stops leaning on a fingertip), and
+// that resting pose is the next round's truth.
+Status settle_object(Scene& scene, double seconds) {
+  Scene world = scene;
+  world.robot.urdf.clear();
+  PhysicsModel model;
+  PIVOT_RETURN_IF_ERROR(build_physics_model(world, skill_physics_options(), nullptr,
+                                            Eigen::Isometry3d::Identity(), model));
+  PhysicsData data(model);
+  while (data.time < seconds) PIVOT_RETURN_IF_ERROR(step(model, data));
+  const RigidBody& body = model.bodies()[0];
+  scene.objects[0].X_WO = data.X_WB[0] * model.geometries()[body.geometry].X_BG;
+  return Status::ok();
+}
+
+// Captures and perceives the scene (or takes its truth); `failure` says why it could not.
+void perceive_round(const Scene& scene, bool truth, std::uint64_t seed, Perceived& out,
+                    std::string& failure) {
+  Scene noisy = scene;
+  noisy.seed = seed;  // a fresh draw of the cameras' noise each round
+  CaptureOptions capture;
+  capture.validate = false;  // a state of the contact engine, not a scene file
+  if (Status s = capture_scene(noisy, capture, out.capture); !s.is_ok()) {
+    failure = "capture: " + s.message();
+    return;
+  }
+  std::vector<int> object_indices, env_indices;
+  if (truth) {
+    out.object = true_primitive(scene.objects[0]);
+    out.planes = shelf_planes(scene.shelf);
+    for (std::size_t i = 0; i < out.capture.fused.size(); ++i) {
+      const Label l = out.capture.fused.labels[i];
+      if (l == Label::kObject) object_indices.push_back(static_cast<int>(i));
+      if (l == Label::kShelfBottom || l == Label::kShelfWall)
+        env_indices.push_back(static_cast<int>(i));
+    }
+  } else {
+    PerceptionResult r;
+    if (Status s = perceive(out.capture.fused.positions, {}, r); !s.is_ok()) {
+      failure = "perception: " + s.message();
+      return;
+    }
+    out.object = r.object;
+    out.planes = r.planes;
+    object_indices = r.object_indices;
+    env_indices = r.environment_indices;
+  }
+  if (object_indices.empty() || env_indices.empty()) {
+    failure = "perception: no object or no environment points";
+    return;
+  }
+  keep_points(out.capture.fused.positions, object_indices, 1024, mix(seed, 1, 0), out.object_xyz);
+  keep_points(out.capture.fused.positions, env_indices, 2048, mix(seed, 2, 0), out.env_xyz);
+}
+
+// The actions of a state: HFVC parameters (at the perceived state, depth 0, only those whose
+// approach start the arm reaches from its home configuration) and pick-and-place parameters (one
+// per placement: the first grasp, in generation order, that the arm reaches at the pick, the
+// place and on the carry), each group of them reaching one successor.
+class TaskActions final : public ActionGenerator {
+ public:
+  TaskActions(const Scene& scene, const TaskRunOptions& o, const Eigen::Isometry3d* X_WO_goal)
+      : scene_(scene),
+        hfvc_(o.mode != PlannerMode::kOnlyPickPlace),
+        pick_place_(o.pick_place || o.mode == PlannerMode::kOnlyPickPlace),
+        pick_place_probability_(o.pick_place_probability),
+        base_(0.5 * skill_fingertip().box_size.z(),
+              0.5 * skill_fingertip().box_size.head<2>().minCoeff()) {
+    if (X_WO_goal) base_.set_goal(*X_WO_goal);
+    aim_ = X_WO_goal != nullptr;
+    pick_options_.grid_spacing = o.pick_place_grid;
+    pick_options_.carry_checks = 1;
+  }
+  void set_goal(const Eigen::Isometry3d& X_Wg) {
+    X_Wg_ = X_Wg;
+    if (aim_) base_.set_goal(X_Wg);
+  }
+  // The pick-and-place parameters generated for the states so far (PlannerAction::pick_place).
+  [[nodiscard]] const std::vector<PickPlaceParameter>& pick_places() const { return pick_places_; }
+  void clear() { pick_places_.clear(); }
+
+  Status actions(const ObjectPrimitive& state, std::span<const EnvironmentPlane> planes, int depth,
+                 std::vector<PlannerAction>& out) override {
+    out.clear();
+    if (hfvc_) PIVOT_RETURN_IF_ERROR(hfvc_actions(state, planes, depth, out));
+    if (pick_place_) PIVOT_RETURN_IF_ERROR(pick_place_actions(state, planes, out));
+    return Status::ok();
+  }
+
+ private:
+  Status hfvc_actions(const ObjectPrimitive& state, std::span<const EnvironmentPlane> planes,
+                      int depth, std::vector<PlannerAction>& out) {
+    std::vector<PlannerAction> hfvc;
+    PIVOT_RETURN_IF_ERROR(base_.actions(state, planes, depth, hfvc));
+    if (depth > 0 || hfvc.empty()) {
+      out.insert(out.end(), hfvc.begin(), hfvc.end());
+      return Status::ok();
+    }
+    std::unique_ptr<SimSkillRobot> robot;
+    PIVOT_RETURN_IF_ERROR(SimSkillRobot::create(scene_, {}, robot));
+    for (const PlannerAction& a : hfvc) {
+      const Vector3d n_W = state.X_WO.linear() * a.hfvc.contact.n_O;
+      const Vector3d p_start = state.X_WO * a.hfvc.contact.p_OC +
+                               n_W * (robot->hand_radius() + ExecutionOptions{}.standoff);
+      if (robot->place_hand(p_start, -n_W).is_ok()) out.push_back(a);
+    }
+    return Status::ok();
+  }
+
+  Status pick_place_actions(const ObjectPrimitive& state, std::span<const EnvironmentPlane> planes,
+                            std::vector<PlannerAction>& out) {
+    std::vector<Grasp> grasps;
+    PIVOT_RETURN_IF_ERROR(generate_grasps(state, planes, pick_options_, grasps));
+    if (grasps.empty()) return Status::ok();  // the common case: nothing fits the hand
+    PickPlaceOptions o = pick_options_;
+    o.extra_placements = {X_Wg_};  // the goal itself, where the object fits there
+    o.one_grasp_per_placement = true;
+    std::vector<PickPlaceParameter> parameters;
+    PIVOT_RETURN_IF_ERROR(generate_pick_place_parameters(
+        state, planes, o, pick_place_reachability(scene_, state), parameters));
+    for (const PickPlaceParameter& p : parameters) {
+      PlannerAction a;
+      a.kind = ActionKind::kPickPlace;
+      a.pick_place = static_cast<int>(pick_places_.size());
+      a.X_WO_next = p.X_WO_place;
+      a.group = 1000 + p.placement_index;
+      a.scored = false;
+      a.fixed_probability = pick_place_probability_;
+      pick_places_.push_back(p);
+      out.push_back(a);
+    }
+    return Status::ok();
+  }
+
+  const Scene& scene_;
+  bool hfvc_, pick_place_;
+  double pick_place_probability_;
+  bool aim_ = false;
+  HfvcActionGenerator base_;
+  PickPlaceOptions pick_options_;
+  Eigen::Isometry3d X_Wg_ = Eigen::Isometry3d::Identity();
+  std::vector<PickPlaceParameter> pick_places_;
+};
+
+std::string action_name(const PlannerAction& a) {
+  return a.kind == ActionKind::kHfvc ? parameter_type_name(a.hfvc) : "pick-place";
+}
+
+void add_primitive(foxglove::SceneEntity* e, const ObjectPrimitive& o, const Eigen::Isometry3d& X,
+                   double r, double g, double b, double a) {
+  const Vector3d& d = o.dimensions;
+  if (o.type == PrimitiveType::kCuboid) {
+    auto* c = e->add_cubes();
+    set_pose(c->mutable_pose(), X);
+    c->mutable_size()->set_x(d.x()), c->mutable_size()->set_y(d.y()),
+        c->mutable_size()->set_z(d.z());
+    set_colour(c->mutable_color(), r, g, b, a);
+  } else {
+    auto* c = e->add_cylinders();
+    set_pose(c->mutable_pose(), X);
+    c->mutable_size()->set_x(d.x()), c->mutable_size()->set_y(d.y()),
+        c->mutable_size()->set_z(d.z());
+    c->set_bottom_scale(1), c->set_top_scale(1);
+    set_colour(c->mutable_color(), r, g, b, a);
+  }
+}
+
+std::string round_line(int round, const PlanResult& plan, std::size_t pick_places) {
+  char head[128];
+  std::snprintf(
+      head, sizeof head, "round %d: plan %s, %zu expansions, %d scored, %zu pick-and-place", round,
+      plan_outcome_name(plan.outcome), plan.expansion_order.size(), plan.scored, pick_places);
+  std::string line = head;
+  for (std::size_t k = 0; k < plan.path.size(); ++k) {
+    const PlanNode& n = plan.nodes[plan.path[k]];
+    char step[96];
+    std::snprintf(step, sizeof step, "%s%s (p %.2f)", k == 0 ? ": " : " -> ",
+                  action_name(n.action).c_str(), n.probability);
+    line += step;
+  }
+  return line;
+}
+
+Status log_round(logs::Recorder& rec, int round, const TaskRunOptions& o, const std::string& scorer,
+                 const Perceived& seen, const Eigen::Isometry3d& X_goal, const PlanResult& plan,
+                 std::uint64_t t) {
+  pivot::PlanningRound m;
+  set_timestamp(m.mutable_timestamp(), t);
+  m.set_round(round);
+  m.set_mode(planner_mode_name(o.mode));
+  m.set_scorer(scorer);
+  m.set_outcome(plan_outcome_name(plan.outcome));
+  m.set_reason(plan.reason);
+  set_pose(m.mutable_start_pose(), seen.object.X_WO);
+  set_pose(m.mutable_goal_pose(), X_goal);
+  for (const PlanNode& n : plan.nodes) {
+    auto* node = m.add_nodes();
+    node->set_parent(n.parent);
+    node->set_depth(n.depth);
+    set_pose(node->mutable_pose(), n.X_WO);
+    node->set_probability(n.probability);
+    node->set_cost(n.g);
+    node->set_heuristic(n.h);
+    node->set_expanded(n.expanded);
+    node->set_goal(n.goal);
+    if (n.parent >= 0) node->set_action(action_name(n.action));
+    node->set_subgoal_slot(
+        n.parent >= 0 && n.action.kind == ActionKind::kHfvc ? n.action.hfvc.subgoal.slot : -1);
+    node->set_candidates(n.candidates);
+  }
+  for (int i : plan.expansion_order) m.add_expansion_order(i);
+  for (int i : plan.path) m.add_path(i);
+  m.set_scored(plan.scored);
+  PIVOT_RETURN_IF_ERROR(rec.write("/task/plan", m, t));
+  // The tree as scene entities: the goal (green), the plan's subgoals (blue), every edge a line
+  // coloured by its probability (red 0 to white 1).
+  foxglove::SceneUpdate u;
+  add_primitive(add_entity(u, "goal", t), seen.object, X_goal, 0.2, 0.8, 0.3, 0.35);
+  for (std::size_t k = 0; k < plan.path.size(); ++k)
+    add_primitive(add_entity(u, "plan_" + std::to_string(k), t), seen.object,
+                  plan.nodes[plan.path[k]].X_WO, 0.2, 0.4, 0.9, 0.3);
+  foxglove::SceneEntity* tree = add_entity(u, "tree", t);
+  for (std::size_t i = 1; i < plan.nodes.size(); ++i) {
+    const PlanNode& n = plan.nodes[i];
+    auto* line = tree->add_lines();
+    line->set_type(foxglove::LinePrimitive::LINE_LIST);
+    line->set_thickness(2);
+    line->set_scale_invariant(true);
+    for (const Vector3d p : {plan.nodes[n.parent].X_WO.translation(), n.X_WO.translation()}) {
+      auto* q = line->add_points();
+      q->set_x(p.x()), q->set_y(p.y()), q->set_z(p.z());
+    }
+    set_colour(line->mutable_color(), 1, n.probability, n.probability, 1);
+  }
+  return rec.write("/task/tree", u, t);
+}
+
+Status write_round_image(const Scene& scene, const Perceived& seen, const Eigen::Isometry3d& X_goal,
+                         const PlanResult& plan, const std::string& dir, int round,
+                         std::vector<std::string>& images) {
+  if (scene.cameras.empty()) return Status::ok();
+  MarkerList markers;
+  markers.add_box(X_goal, seen.object.dimensions, Rgba{0.2f, 0.85f, 0.3f, 1.0f});
+  for (int i : plan.path)
+    markers.add_box(plan.nodes[i].X_WO, seen.object.dimensions, Rgba{0.25f, 0.45f, 0.95f, 1.0f});
+  if (!plan.path.empty()) {
+    const PlannerAction& a = plan.nodes[plan.path.front()].action;
+    if (a.kind == ActionKind::kHfvc)
+      markers.add_sphere(seen.object.X_WO * a.hfvc.contact.p_OC, 0.006,
+                         Rgba{0.95f, 0.2f, 0.2f, 1.0f});
+  }
+  std::vector<RgbaImage> rendered;
+  PIVOT_RETURN_IF_ERROR(render_debug_images(scene, seen.capture, rendered, &markers));
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/round_" + std::to_string(round) + ".png";
+  PIVOT_RETURN_IF_ERROR(write_png(path, rendered.front()));
+  images.push_back(path);
+  return Status::ok();
+}
+
+// Executes one HFVC action planned on `believed` (the robot's model of the object) in `scene`,
+// carrying the object's true end pose back into the scene.
+// Executes one pick-and-place parameter planned on `believed` in `scene` and logs its result.
+Status execute_pick_place_action(Scene& scene, const ObjectPrimitive& believed,
+                                 const PickPlaceParameter& parameter, logs::Recorder* rec,
+                                 std::uint64_t t0, TaskSkill& skill, double& duration) {
+  skill.type = "pick-place";
+  PickPlaceResult r;
+  PIVOT_RETURN_IF_ERROR(execute_pick_place(scene, believed, parameter, {}, r));
+  skill.outcome = r.end;
+  skill.subgoal_reached = r.success;
+  duration = r.duration;
+  scene.objects[0].X_WO = r.X_WO_end;
+  PIVOT_RETURN_IF_ERROR(settle_object(scene, 1.0));
+  lift_out_of_boards(scene);
+  if (rec) {
+    pivot::PickPlaceExecution m;
+    set_timestamp(m.mutable_timestamp(),
+                  t0 + static_cast<std::uint64_t>(std::llround(r.duration * 1e9)));
+    set_pose(m.mutable_grasp_in_object(), parameter.X_OG);
+    m.set_width(parameter.width);
+    set_pose(m.mutable_placement(), parameter.X_WO_place);
+    m.set_success(r.success);
+    m.set_end(r.end);
+    m.set_reason(r.reason);
+    m.set_position_error(r.position_error);
+    m.set_rotation_error(r.rotation_error);
+    set_pose(m.mutable_final_pose(), r.X_WO_end);
+    m.set_duration(r.duration);
+    PIVOT_RETURN_IF_ERROR(rec->write(
+        "/task/pick_place", m, t0 + static_cast<std::uint64_t>(std::llround(r.duration * 1e9))));
+  }
+  return Status::ok();
+}
+
+Status execute_action(Scene& scene, const ObjectPrimitive& believed,
+                      const std::vector<EnvironmentPlane>& planes, const PlannerAction& action,
+                      const TaskRunOptions& o, const TaskActions& generator, logs::Recorder* rec,
+                      std::uint64_t t0, TaskSkill& skill, double& duration) {
+  if (action.kind == ActionKind::kPickPlace)
+    return execute_pick_place_action(scene, believed, generator.pick_places().at(action.pick_place),
+                                     rec, t0, skill, duration);
+  skill.type = action_name(action);
+  std::unique_ptr<SimSkillRobot> robot;
+  SimSkillRobotOptions ro;
+  ro.seed = scene.seed;
+  PIVOT_RETURN_IF_ERROR(SimSkillRobot::create(scene, ro, robot));
+  const int body = robot->object_body();
+  const Eigen::Isometry3d X_BO = robot->data().X_WB[body].inverse() * scene.objects[0].X_WO;
+  robot->set_observed_frame(believed.X_WO);
+  ExecutionTask task;
+  task.object = believed;
+  task.planes = planes;
+  task.parameter = action.hfvc;
+  task.mass = scene.objects[0].mass;
+  ExecutionOptions execution = o.execution;
+  execution.time_limit = o.skill_time_limit;
+  HfvcSynthesizer synthesizer(execution.hfvc);
+  ExecutionResult r;
+  PIVOT_RETURN_IF_ERROR(
+      execute_and_log(task, action.hfvc.subgoal.slot, *robot, execution, synthesizer, rec, t0, r));
+  skill.outcome = std::string(execution_end_name(r.end)) + ", " + execution_outcome_name(r.outcome);
+  skill.subgoal_reached = r.within_tolerance;
+  duration = r.duration;
+  scene.objects[0].X_WO = robot->data().X_WB[body] * X_BO;
+  PIVOT_RETURN_IF_ERROR(settle_object(scene, 1.0));
+  lift_out_of_boards(scene);
+  return Status::ok();
+}
+
+}  // namespace
+
+Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& scorer,
+                logs::Recorder* rec, TaskResult& out) {
+  out = TaskResult{};
+  PIVOT_RETURN_IF_ERROR(check_planner_options(o.planner));
+  if (o.max_skills < 1) return Status::error("task: max_skills must be at least 1");
+  if (!(o.skill_time_limit > 0 && o.skill_time_limit <= 60))
+    return Status::error("task: the skill time limit must be in (0, 60] s");
+  PIVOT_RETURN_IF_ERROR(check_goal(task));
+  FeasibleScorer feasible;
+  PreconditionScorer& score = o.mode == PlannerMode::kNoPc ? feasible : scorer;
+  Scene scene = task.scene;
+  std::uint64_t t = 1'000'000;  // ns of log time: each round and skill after the previous
+  Eigen::Isometry3d X_Wg_round = task.X_WO_goal;  // the goal the generator aims at this round
+  TaskActions generator(scene, o, o.goal_subgoals ? &X_Wg_round : nullptr);
+  for (int round = 0;; ++round) {
+    Perceived seen;
+    std::string failure;
+    perceive_round(scene, o.truth, mix(scene.seed, 3, static_cast<std::uint64_t>(round)), seen,
+                   failure);
+    if (!failure.empty()) {
+      // Named for people from the truth: an object pushed out of the shelf is not seen in it.
+      const ObjectPrimitive truth = true_primitive(scene.objects[0]);
+      const bool outside =
+          environment_penetration(truth, truth.X_WO, shelf_planes(scene.shelf)) > 0.01;
+      out.end = outside ? "object left the shelf" : "perception failed";
+      out.reason = failure;
+      break;
+    }
+    PlanningProblem problem;
+    problem.object = seen.object;
+    problem.planes = seen.planes;
+    problem.object_xyz = seen.object_xyz;
+    problem.env_xyz = seen.env_xyz;
+    // The goal in the perceived frame's axis labelling (the task's object gives its dimensions).
+    const Eigen::Isometry3d X_Wg = goal_in_primitive_frame(
+        seen.object, true_primitive(scene.objects[0]).dimensions, task.X_WO_goal);
+    problem.X_WO_goal = X_Wg;
+    generator.set_goal(X_Wg);
+    PlannerOptions po = o.planner;
+    po.seed = mix(o.planner.seed, 4, static_cast<std::uint64_t>(round));
+    generator.clear();
+    PlanResult plan;
+    const auto t_plan = std::chrono::steady_clock::now();
+    PIVOT_RETURN_IF_ERROR(pivot::plan(problem, generator, score, po, plan));
+    out.planning_seconds.push_back(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t_plan).count());
+    ++out.rounds;
+    out.plan_lengths.push_back(static_cast<int>(plan.path.size()));
+    if (rec) PIVOT_RETURN_IF_ERROR(log_round(*rec, round, o, score.name(), seen, X_Wg, plan, t));
+    if (!o.png_dir.empty())
+      PIVOT_RETURN_IF_ERROR(
+          write_round_image(scene, seen, X_Wg, plan, o.png_dir, round, out.images));
+    t += 1'000'000;
+    if (o.report) o.report(round_line(round, plan, generator.pick_places().size()));
+    if (plan.outcome == PlanOutcome::kAtGoal) {
+      out.end = "goal reached";
+      out.reason = "the perceived object is within the goal tolerance";
+      break;
+    }
+    if (plan.outcome == PlanOutcome::kNoAction) {
+      out.end = "no plan";
+      out.reason = plan.reason;
+      break;
+    }
+    if (static_cast<int>(out.skills.size()) >= o.max_skills) {
+      out.end = "step limit";
+      out.reason = std::to_string(o.max_skills) + " skills executed without reaching the goal";
+      break;
+    }
+    // The first action, or (no-replan) the whole plan open loop, each on the state the plan
+    // expected it to start from.
+    const std::size_t n_exec = o.mode == PlannerMode::kNoReplan ? plan.path.size() : 1;
+    for (std::size_t k = 0; k < n_exec && static_cast<int>(out.skills.size()) < o.max_skills; ++k) {
+      const PlanNode& node = plan.nodes[plan.path[k]];
+      ObjectPrimitive believed = seen.object;
+      believed.X_WO = plan.nodes[node.parent].X_WO;
+      TaskSkill skill;
+      double duration = 0;
+      PIVOT_RETURN_IF_ERROR(execute_action(scene, believed, seen.planes, node.action, o, generator,
+                                           rec, t, skill, duration));
+      t += static_cast<std::uint64_t>(std::llround(duration * 1e9)) + 1'000'000;
+      out.skills.push_back(skill);
+      if (o.report)
+        o.report("  skill " + std::to_string(out.skills.size()) + ": " + skill.type + ": " +
+                 skill.outcome + (skill.subgoal_reached ? " (subgoal reached)" : ""));
+    }
+    if (o.mode == PlannerMode::kNoReplan) {
+      out.end = "plan executed";
+      out.reason = "the first plan, executed open loop";
+      break;
+    }
+    if (round > 0) ++out.replans;
+  }
+  if (out.rounds > 1) out.replans = out.rounds - 1;
+  // Judged on the truth.
+  const ObjectPrimitive truth = true_primitive(scene.objects[0]);
+  const PoseComparison c = compare_object_poses(truth, scene.objects[0].X_WO, task.X_WO_goal);
+  out.position_error = c.position_error;
+  out.rotation_error = c.rotation_error;
+  out.X_WO_final = scene.objects[0].X_WO;
+  out.success = at_goal(truth, scene.objects[0].X_WO, task.X_WO_goal, o.planner);
+  if (rec) {
+    pivot::TaskResult m;
+    set_timestamp(m.mutable_timestamp(), t);
+    m.set_success(out.success);
+    m.set_end(out.end);
+    m.set_reason(out.reason);
+    m.set_skills_executed(static_cast<int>(out.skills.size()));
+    m.set_rounds(out.rounds);
+    m.set_position_error(out.position_error);
+    m.set_rotation_error(out.rotation_error);
+    set_pose(m.mutable_final_pose(), out.X_WO_final);
+    set_pose(m.mutable_goal_pose(), task.X_WO_goal);
+    for (const TaskSkill& s : out.skills) m.add_skills(s.type + ": " + s.outcome);
+    PIVOT_RETURN_IF_ERROR(rec->write("/task/result", m, t));
+  }
+  return Status::ok();
+}
+
+}  // namespace pivot::sim

@@ -1,0 +1,321 @@
+// Tasks and the task loop: sampled goals checked against geometry computed here from the box's
+// corners (not the sampler's own extents), task files and their errors, the goal-directed subgoal
+// and the goal's re-expression in a perceived frame against hand-derived cases, and closed-loop
+// runs (a push to a goal that must succeed, bad goals, the same task giving the same log bytes).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "engine_scorer.hpp"
+#include "pivot/logs/recorder.hpp"
+#include "pivot/planner.hpp"
+#include "pivot/sim/capture.hpp"
+#include "pivot/sim/skill_robot.hpp"
+#include "pivot/sim/task.hpp"
+
+namespace pivot::sim {
+namespace {
+
+using Eigen::Vector3d;
+
+// Surface points of the primitive at X: a cuboid's 8 corners, a cylinder's rims at 720 angles.
+std::vector<Vector3d> hull_points(const ObjectPrimitive& o, const Eigen::Isometry3d& X) {
+  std::vector<Vector3d> out;
+  const Vector3d h = 0.5 * o.dimensions;
+  if (o.type == PrimitiveType::kCuboid) {
+    for (int i = 0; i < 8; ++i)
+      out.push_back(X * Vector3d((i & 1 ? 1 : -1) * h.x(), (i & 2 ? 1 : -1) * h.y(),
+                                 (i & 4 ? 1 : -1) * h.z()));
+  } else {
+    for (int k = 0; k < 720; ++k) {
+      const double a = 2 * M_PI * k / 720;
+      for (double z : {-h.z(), h.z()})
+        out.push_back(X * Vector3d(h.x() * std::cos(a), h.x() * std::sin(a), z));
+    }
+  }
+  return out;
+}
+
+// Least signed distance of the primitive's surface above a plane.
+double clearance(const ObjectPrimitive& o, const Eigen::Isometry3d& X, const EnvironmentPlane& p) {
+  double d = 1e9;
+  for (const Vector3d& q : hull_points(o, X)) d = std::min(d, p.normal_W.dot(q) - p.offset);
+  return d;
+}
+
+bool over_patch(const EnvironmentPlane& p, const Vector3d& c) {
+  const Vector3d r = c - p.centre_W;
+  return std::abs(r.dot(p.axis_u_W)) <= p.half_size(0) &&
+         std::abs(r.dot(p.axis_v_W)) <= p.half_size(1);
+}
+
+TEST(TaskSampling, SegmentsFollowTheSeedAndGoalsRestClearOfTheShelf) {
+  const TaskSamplerOptions options;
+  for (std::uint64_t seed = 1; seed <= 24; ++seed) {
+    Task task, again;
+    ASSERT_TRUE(sample_task(seed, options, task).is_ok()) << seed;
+    ASSERT_TRUE(sample_task(seed, options, again).is_ok());
+    EXPECT_EQ(task_to_json(task), task_to_json(again)) << "seed " << seed << " is not reproducible";
+    EXPECT_TRUE(check_goal(task).is_ok());
+    const ObjectPrimitive o = true_primitive(task.scene.objects[0]);
+    // The stable pose changes exactly when the seed's bit 2 asks for it.
+    EXPECT_EQ(task.same_stable_pose, !(seed & 4));
+    EXPECT_EQ(stable_pose(o, o.X_WO) == stable_pose(o, task.X_WO_goal), task.same_stable_pose)
+        << "seed " << seed;
+    const std::vector<EnvironmentPlane> planes = shelf_planes(task.scene.shelf);
+    // Resting on the floor (to 1e-9 m), inside its patch.
+    EXPECT_NEAR(clearance(o, task.X_WO_goal, planes.front()), 0.0, 1e-9) << seed;
+    EXPECT_TRUE(over_patch(planes.front(), task.X_WO_goal.translation()));
+    // At a wall: one wall 5 mm away; in the middle: every wall in front of it at least 2 cm away.
+    // (Only the walls the centre is in front of and over: not a divider's far face.)
+    double nearest = 1e9;
+    const Vector3d c = task.X_WO_goal.translation();
+    for (const EnvironmentPlane& p : planes) {
+      if (p.role == PlaneRole::kFloor || p.normal_W.dot(c) - p.offset <= 0 || !over_patch(p, c))
+        continue;
+      const double d = clearance(o, task.X_WO_goal, p);
+      EXPECT_GT(d, -1e-9) << "seed " << seed << " goal inside a wall";
+      nearest = std::min(nearest, d);
+    }
+    if (seed & 2)
+      EXPECT_LE(nearest, options.wall_gap + 1e-6) << seed;
+    else
+      EXPECT_GE(nearest, options.middle_clearance - 1e-6) << seed;
+  }
+}
+
+TEST(TaskFiles, RoundTripAndErrorsNameTheField) {
+  Task task;
+  ASSERT_TRUE(sample_task(3, {}, task).is_ok());
+  Task back;
+  ASSERT_TRUE(task_from_json(task_to_json(task), back).is_ok());
+  EXPECT_LT((back.X_WO_goal.matrix() - task.X_WO_goal.matrix()).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((back.scene.objects[0].X_WO.matrix() - task.scene.objects[0].X_WO.matrix())
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-12);
+  EXPECT_EQ(back.scene.objects[0].name, task.scene.objects[0].name);
+  EXPECT_EQ(back.same_stable_pose, task.same_stable_pose);
+
+  const std::string scene = scene_to_json(task.scene);
+  const auto with_goal = [&](const std::string& goal) {
+    return "{\"scene\": " + scene + ", \"goal\": " + goal + "}";
+  };
+  const Vector3d p = task.X_WO_goal.translation();
+  const auto position = [&](double dx, double dz) {
+    std::ostringstream s;
+    s.precision(17);
+    s << "{\"position\": [" << p.x() + dx << ", " << p.y() << ", " << p.z() + dz
+      << "], \"quaternion_xyzw\": [0, 0, 0, 1]}";
+    return s.str();
+  };
+  Task t;
+  EXPECT_EQ(task_from_json("{\"scene\": " + scene + "}", t).message(), "task: missing object goal");
+  EXPECT_EQ(task_from_json("[1]", t).message(), "task: not a JSON object");
+  EXPECT_EQ(
+      task_from_json(with_goal("{\"position\": [0, 1], \"quaternion_xyzw\": [0, 0, 0, 1]}"), t)
+          .message(),
+      "goal.position must be 3 numbers");
+  EXPECT_EQ(
+      task_from_json(with_goal("{\"position\": [0, 1, 2], \"quaternion_xyzw\": [0, 0, 0, 2]}"), t)
+          .message(),
+      "goal.quaternion_xyzw must have unit norm");
+  const std::string below = task_from_json(with_goal(position(0, -0.03)), t).message();
+  EXPECT_NE(below.find("penetrates the shelf"), std::string::npos) << below;
+  const std::string outside = task_from_json(with_goal(position(1.0, 0)), t).message();
+  EXPECT_NE(outside.find("leaves it"), std::string::npos) << outside;
+}
+
+// A box in the middle of the default shelf, on its floor.
+struct BoxOnShelf {
+  ObjectPrimitive box;
+  std::vector<EnvironmentPlane> planes;
+  BoxOnShelf() {
+    Shelf shelf;
+    planes = shelf_planes(shelf);
+    box.type = PrimitiveType::kCuboid;
+    box.dimensions = Vector3d(0.05, 0.07, 0.10);
+    const EnvironmentPlane& floor = planes.front();
+    box.X_WO.translation() = floor.centre_W + floor.normal_W * 0.05;
+  }
+  Eigen::Isometry3d moved(double dx, double dy, double yaw) const {
+    Eigen::Isometry3d X = box.X_WO;
+    X.translation() += Vector3d(dx, dy, 0);
+    X.linear() = Eigen::AngleAxisd(yaw, Vector3d::UnitZ()).toRotationMatrix() * X.linear();
+    return X;
+  }
+};
+
+TEST(GoalSubgoal, GoesStraightToTheNearestSymmetricGoal) {
+  const BoxOnShelf s;
+  const double deg = M_PI / 180;
+  Subgoal g;
+  ASSERT_TRUE(goal_subgoal(s.box, s.moved(0.05, 0.03, 20 * deg), s.planes, {}, {}, g));
+  EXPECT_EQ(g.slot, kGoalSubgoalSlot);
+  EXPECT_NEAR(g.planar_rotation, 20 * deg, 1e-9);
+  EXPECT_LT((g.X_WO.matrix() - s.moved(0.05, 0.03, 20 * deg).matrix()).cwiseAbs().maxCoeff(), 1e-9);
+  // The same box turned 200°: the half turn is a symmetry, so the subgoal turns by 20°.
+  ASSERT_TRUE(goal_subgoal(s.box, s.moved(0.05, 0.03, 200 * deg), s.planes, {}, {}, g));
+  EXPECT_NEAR(g.planar_rotation, 20 * deg, 1e-9);
+  // 90°: not a symmetry of this box and more than 45° of turn.
+  EXPECT_FALSE(goal_subgoal(s.box, s.moved(0.05, 0.03, 90 * deg), s.planes, {}, {}, g));
+  // Another stable pose: none.
+  Eigen::Isometry3d tipped = s.box.X_WO;
+  tipped.linear() = Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitX()).toRotationMatrix();
+  EXPECT_FALSE(goal_subgoal(s.box, tipped, s.planes, {}, {}, g));
+  // Farther than max_distance: that far towards it, turned in proportion.
+  GoalSubgoalOptions near;
+  near.max_distance = 0.02;
+  ASSERT_TRUE(goal_subgoal(s.box, s.moved(0.06, 0.08, 10 * deg), s.planes, {}, near, g));
+  EXPECT_NEAR(g.translation_W.norm(), 0.02, 1e-12);
+  EXPECT_NEAR(g.translation_W.normalized().dot(Vector3d(0.6, 0.8, 0)), 1.0, 1e-12);
+  EXPECT_NEAR(g.planar_rotation, 10 * deg * 0.02 / 0.1, 1e-9);
+  // Into the back wall: none.
+  EXPECT_FALSE(goal_subgoal(s.box, s.moved(0, 0.5, 0), s.planes, {}, {}, g));
+}
+
+TEST(GoalInPrimitiveFrame, PairsThePerceivedAxesWithTheGoalsByTheirDimensions) {
+  ObjectPrimitive truth;
+  truth.dimensions = Vector3d(0.05, 0.08, 0.12);
+  // Perception labels the same box's axes in another order: its x is the true y, y the true z,
+  // z the true x (a proper rotation P between the frames).
+  Eigen::Matrix3d P;
+  P << 0, 0, 1, 1, 0, 0, 0, 1, 0;
+  ObjectPrimitive perceived = truth;
+  perceived.dimensions = Vector3d(0.08, 0.12, 0.05);
+  Eigen::Isometry3d X_Wg = Eigen::Isometry3d::Identity();
+  X_Wg.linear() = Eigen::AngleAxisd(0.7, Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  X_Wg.translation() = Vector3d(0.1, 0.4, 0.2);
+  const Eigen::Isometry3d X = goal_in_primitive_frame(perceived, truth.dimensions, X_Wg);
+  // The perceived box at the re-expressed goal covers the true box at the goal: same corners.
+  std::vector<Vector3d> a = hull_points(perceived, X), b = hull_points(truth, X_Wg);
+  const auto less = [](const Vector3d& u, const Vector3d& v) {
+    return std::lexicographical_compare(u.data(), u.data() + 3, v.data(), v.data() + 3);
+  };
+  std::sort(a.begin(), a.end(), less);
+  std::sort(b.begin(), b.end(), less);
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_LT((a[i] - b[i]).norm(), 1e-12);
+  // And the frame the perceived box would have there satisfies the goal test.
+  Eigen::Isometry3d X_perceived = X_Wg;
+  X_perceived.linear() = X_Wg.linear() * P;
+  EXPECT_TRUE(at_goal(perceived, X_perceived, X, {}));
+  // Cylinders keep their frame.
+  perceived.type = PrimitiveType::kCylinder;
+  EXPECT_TRUE(goal_in_primitive_frame(perceived, truth.dimensions, X_Wg).isApprox(X_Wg));
+}
+
+// A scene's object in the middle and a goal 4 cm further into the shelf: one push from behind.
+Task push_task() {
+  SamplerOptions so;
+  so.placements = {Placement::kMiddle};
+  so.objects = {"cracker_box"};
+  Task task;
+  EXPECT_TRUE(sample_scene(8, so, task.scene).is_ok());
+  const EnvironmentAxes axes = [&] {
+    EnvironmentAxes a;
+    EXPECT_TRUE(environment_axes(shelf_planes(task.scene.shelf), a).is_ok());
+    return a;
+  }();
+  task.X_WO_goal = task.scene.objects[0].X_WO;
+  task.X_WO_goal.translation() += 0.04 * axes.y_W;
+  EXPECT_TRUE(check_goal(task).is_ok());
+  return task;
+}
+
+TEST(TaskLoop, PicksAndPlacesABoxInTheMiddle) {
+  // The same box fits the Franka Hand: one pick-and-place to the goal (an extra placement).
+  const Task task = push_task();
+  TaskRunOptions o;
+  o.mode = PlannerMode::kOnlyPickPlace;
+  o.max_skills = 3;
+  o.report = [](const std::string& line) { std::printf("%s\n", line.c_str()); };
+  FeasibleScorer scorer;
+  TaskResult r;
+  ASSERT_TRUE(run_task(task, o, scorer, nullptr, r).is_ok());
+  EXPECT_TRUE(r.success) << r.end << ": " << r.reason << ", " << r.position_error * 1e3 << " mm";
+  ASSERT_GE(r.skills.size(), 1u);
+  EXPECT_EQ(r.skills[0].type, "pick-place");
+  EXPECT_EQ(r.skills[0].outcome, "placed");
+}
+
+TEST(TaskLoop, PushesABoxToAGoalBehindItAndLogsEveryRound) {
+  const Task task = push_task();
+  TaskRunOptions o;
+  o.max_skills = 4;
+  o.pick_place = false;  // HFVC skills only
+  o.report = [](const std::string& line) { std::printf("%s\n", line.c_str()); };
+  std::unique_ptr<tools::EngineScorer> model;
+  ASSERT_TRUE(tools::EngineScorer::create(tools::default_model_path(), 1, 1, model).is_ok());
+  PreconditionScorer& scorer = *model;
+  logs::Recorder rec;
+  const std::string path = std::string(PIVOT_TEST_LOG_DIR) + "/task_push.mcap";
+  ASSERT_TRUE(rec.open(path).is_ok());
+  TaskResult r;
+  ASSERT_TRUE(run_task(task, o, scorer, &rec, r).is_ok());
+  ASSERT_TRUE(rec.close().is_ok());
+  EXPECT_TRUE(r.success) << r.end << ": " << r.reason << ", " << r.position_error * 1e3 << " mm";
+  EXPECT_EQ(r.end, "goal reached");
+  EXPECT_GE(r.skills.size(), 1u);
+  EXPECT_LE(r.position_error, 0.015);
+  EXPECT_EQ(r.rounds, static_cast<int>(r.skills.size()) + 1);  // the last round sees the goal
+}
+
+TEST(TaskLoop, TheSameTaskWritesTheSameLog) {
+  Task task;
+  ASSERT_TRUE(sample_task(6, {}, task).is_ok());
+  TaskRunOptions o;
+  o.max_skills = 2;
+  std::string bytes[2];
+  for (int k = 0; k < 2; ++k) {
+    FeasibleScorer scorer;
+    logs::Recorder rec;
+    const std::string path =
+        std::string(PIVOT_TEST_LOG_DIR) + "/task_same_" + std::to_string(k) + ".mcap";
+    ASSERT_TRUE(rec.open(path).is_ok());
+    TaskResult r;
+    ASSERT_TRUE(run_task(task, o, scorer, &rec, r).is_ok());
+    ASSERT_TRUE(rec.close().is_ok());
+    std::ifstream f(path, std::ios::binary);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    bytes[k] = ss.str();
+  }
+  EXPECT_GT(bytes[0].size(), 1000u);
+  EXPECT_TRUE(bytes[0] == bytes[1]) << "two runs of one task wrote different logs";
+}
+
+TEST(TaskLoop, BadGoalsAreErrorsAndImpossibleOnesEndWithAReason) {
+  Task task = push_task();
+  FeasibleScorer scorer;
+  TaskResult r;
+  TaskRunOptions o;
+  o.max_skills = 1;
+  Task outside = task;
+  outside.X_WO_goal.translation().z() -= 0.05;
+  const logs::Status s = run_task(outside, o, scorer, nullptr, r);
+  ASSERT_FALSE(s.is_ok());
+  EXPECT_NE(s.message().find("goal: the object at the goal penetrates the shelf"),
+            std::string::npos)
+      << s.message();
+  o.max_skills = 0;
+  EXPECT_EQ(run_task(task, o, scorer, nullptr, r).message(), "task: max_skills must be at least 1");
+  // A goal turned a quarter turn about the vertical in the same place: no HFVC subgoal turns that
+  // far in one step and the depth is 1, so the loop ends within its limit, with its reason.
+  Task quarter = task;
+  quarter.X_WO_goal = task.scene.objects[0].X_WO;
+  quarter.X_WO_goal.linear() = Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitZ()).toRotationMatrix() *
+                               quarter.X_WO_goal.linear();
+  if (!check_goal(quarter).is_ok()) GTEST_SKIP() << "the turned box does not fit";
+  o.max_skills = 2;
+  o.planner.max_depth = 1;
+  o.pick_place = false;  // a pick-and-place would turn it (placements at any planar rotation)
+  ASSERT_TRUE(run_task(quarter, o, scorer, nullptr, r).is_ok());
+  EXPECT_FALSE(r.success);
+  EXPECT_FALSE(r.end.empty());
+  EXPECT_LE(r.skills.size(), 2u);
+}
+
+}  // namespace
+}  // namespace pivot::sim

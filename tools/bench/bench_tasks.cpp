@@ -1,0 +1,324 @@
+// The task suite (docs/planner.md): seeded tasks (sim::sample_task: start and goal in the middle or
+// at a wall, same or another stable pose, the segments of the paper's Figure 13) run through the
+// closed loop in each planner mode; per mode the task success rate, planning time per round (wall
+// clock, median and mean), plan length, skills executed and replans, overall and per segment.
+// Tasks run on --jobs worker processes (fork; each task is independent and seeded, so the table
+// does not depend on the job count, only the times do).
+//
+//   bench_tasks [--tasks N] [--first-seed S] [--modes full,no-pc,...] [--model FILE.pvw]
+//               [--no-params-model FILE.pvw] [--jobs J] [--truth] [--max-skills K]
+//               [--softmax-temperature T] [--no-goal-subgoal] [--detail]
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "engine_scorer.hpp"
+#include "pivot/sim/task.hpp"
+
+namespace {
+
+using namespace pivot;
+using Clock = std::chrono::steady_clock;
+
+struct Options {
+  int tasks = 200, jobs = 2, max_skills = 10;
+  std::uint64_t first_seed = 1;
+  std::vector<std::string> modes = {"full", "no-pc"};
+  std::string model, no_params_model;
+  bool truth = false, detail = false, goal_subgoal = true;
+  double temperature = 0.1;
+};
+
+// One task's figures, as a line of text between processes.
+struct Row {
+  std::uint64_t seed = 0;
+  int start_wall = 0, goal_wall = 0, same_pose = 1, success = 0, skills = 0, rounds = 0,
+      replans = 0, error = 0;
+  double plan_length = 0, plan_seconds_sum = 0, position_error = 0, rotation_error = 0;
+  std::vector<double> plan_seconds;
+  std::string end;
+};
+
+std::string encode(const Row& r) {
+  std::ostringstream s;
+  s << r.seed << ' ' << r.start_wall << ' ' << r.goal_wall << ' ' << r.same_pose << ' ' << r.success
+    << ' ' << r.skills << ' ' << r.rounds << ' ' << r.replans << ' ' << r.error << ' '
+    << r.plan_length << ' ' << r.position_error << ' ' << r.rotation_error << ' '
+    << r.plan_seconds.size();
+  for (double t : r.plan_seconds) s << ' ' << t;
+  s << ' ' << (r.end.empty() ? "-" : r.end) << '\n';
+  return s.str();
+}
+
+bool decode(const std::string& line, Row& r) {
+  std::istringstream s(line);
+  std::size_t n = 0;
+  s >> r.seed >> r.start_wall >> r.goal_wall >> r.same_pose >> r.success >> r.skills >> r.rounds >>
+      r.replans >> r.error >> r.plan_length >> r.position_error >> r.rotation_error >> n;
+  r.plan_seconds.resize(n);
+  for (double& t : r.plan_seconds) s >> t;
+  std::getline(s >> std::ws, r.end);
+  return static_cast<bool>(s) || s.eof();
+}
+
+Row run_one(std::uint64_t seed, const std::string& mode, const Options& o) {
+  Row row;
+  row.seed = seed;
+  sim::Task task;
+  if (!sim::sample_task(seed, {}, task).is_ok()) {
+    row.error = 1, row.end = "sampling failed";
+    return row;
+  }
+  row.start_wall = task.start_near_wall, row.goal_wall = task.goal_near_wall,
+  row.same_pose = task.same_stable_pose;
+  sim::TaskRunOptions ro;
+  if (!sim::parse_planner_mode(mode, ro.mode).is_ok()) std::exit(2);
+  ro.truth = o.truth;
+  ro.max_skills = o.max_skills;
+  ro.goal_subgoals = o.goal_subgoal;
+  ro.planner.softmax_temperature = o.temperature;
+  ro.planner.seed = seed;
+  std::unique_ptr<tools::EngineScorer> model;
+  FeasibleScorer feasible;
+  PreconditionScorer* scorer = &feasible;
+  if (ro.mode != sim::PlannerMode::kNoPc) {
+    std::string path = o.model.empty() ? tools::default_model_path() : o.model;
+    if (ro.mode == sim::PlannerMode::kNoParams) path = o.no_params_model;
+    if (const logs::Status s = tools::EngineScorer::create(path, 1, seed, model); !s.is_ok()) {
+      std::fprintf(stderr, "bench_tasks: %s\n", s.message().c_str());
+      std::exit(2);
+    }
+    scorer = model.get();
+  }
+  sim::TaskResult r;
+  if (const logs::Status s = sim::run_task(task, ro, *scorer, nullptr, r); !s.is_ok()) {
+    row.error = 1, row.end = "error: " + s.message();
+    return row;
+  }
+  row.success = r.success, row.skills = static_cast<int>(r.skills.size()), row.rounds = r.rounds,
+  row.replans = r.replans, row.end = r.end;
+  row.plan_seconds = r.planning_seconds;
+  if (!r.plan_lengths.empty())
+    row.plan_length = std::accumulate(r.plan_lengths.begin(), r.plan_lengths.end(), 0.0) /
+                      static_cast<double>(r.plan_lengths.size());
+  row.position_error = r.position_error, row.rotation_error = r.rotation_error;
+  return row;
+}
+
+// Runs every task of a mode on o.jobs processes, each taking every jobs-th task, one line per task
+// back through a pipe.
+std::vector<Row> run_mode(const std::string& mode, const Options& o) {
+  std::vector<int> fds;
+  std::vector<pid_t> pids;
+  std::fflush(stdout);  // a child must not inherit (and print again) what is buffered
+  for (int j = 0; j < o.jobs; ++j) {
+    int fd[2];
+    if (pipe(fd) != 0) std::exit(2);
+    const pid_t pid = fork();
+    if (pid == 0) {
+      close(fd[0]);
+      for (int i = j; i < o.tasks; i += o.jobs) {
+        const std::string line = encode(run_one(o.first_seed + i, mode, o));
+        if (write(fd[1], line.data(), line.size()) < 0) _exit(3);
+      }
+      close(fd[1]);
+      _exit(0);
+    }
+    close(fd[1]);
+    fds.push_back(fd[0]);
+    pids.push_back(pid);
+  }
+  std::vector<Row> rows;
+  std::vector<std::string> partial(fds.size());
+  const auto t0 = Clock::now();
+  const bool tty = isatty(2);
+  int open = static_cast<int>(fds.size());
+  while (open > 0) {
+    fd_set set;
+    FD_ZERO(&set);
+    int top = -1;
+    for (int fd : fds)
+      if (fd >= 0) FD_SET(fd, &set), top = std::max(top, fd);
+    if (select(top + 1, &set, nullptr, nullptr, nullptr) < 0) continue;
+    for (std::size_t k = 0; k < fds.size(); ++k) {
+      if (fds[k] < 0 || !FD_ISSET(fds[k], &set)) continue;
+      char buf[4096];
+      const ssize_t n = read(fds[k], buf, sizeof buf);
+      if (n <= 0) {
+        close(fds[k]);
+        fds[k] = -1;
+        --open;
+        continue;
+      }
+      partial[k].append(buf, static_cast<std::size_t>(n));
+      for (std::size_t nl; (nl = partial[k].find('\n')) != std::string::npos;) {
+        Row r;
+        if (decode(partial[k].substr(0, nl), r)) rows.push_back(r);
+        partial[k].erase(0, nl + 1);
+        if (o.detail)
+          std::printf(
+              "%-6s task %4llu  %s  %-16s skills %2d rounds %2d  error %6.1f mm %5.1f deg\n",
+              mode.c_str(), static_cast<unsigned long long>(r.seed), r.success ? "ok  " : "fail",
+              r.end.c_str(), r.skills, r.rounds, r.position_error * 1e3,
+              r.rotation_error * 180 / M_PI);
+        if (tty) {
+          const double s = std::chrono::duration<double>(Clock::now() - t0).count();
+          const double rate = static_cast<double>(rows.size()) / s;
+          std::fprintf(stderr, "\r%s: %zu/%d tasks  %.2f tasks/s  ETA %.0f s   ", mode.c_str(),
+                       rows.size(), o.tasks, rate,
+                       (o.tasks - static_cast<double>(rows.size())) / rate);
+        }
+      }
+    }
+  }
+  for (pid_t pid : pids) {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+      std::fprintf(stderr, "\nbench_tasks: a worker failed (status %d)\n", status);
+      std::exit(2);
+    }
+  }
+  if (tty) std::fprintf(stderr, "\n");
+  std::sort(rows.begin(), rows.end(), [](const Row& a, const Row& b) { return a.seed < b.seed; });
+  return rows;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+void summarise(const std::string& mode, const std::vector<Row>& rows) {
+  struct Acc {
+    int n = 0, ok = 0, skills = 0, replans = 0, errors = 0;
+    double length = 0;
+    std::vector<double> seconds;
+  };
+  std::map<std::string, Acc> seg;
+  std::map<std::string, int> ends;
+  const auto add = [](Acc& a, const Row& r) {
+    ++a.n;
+    a.ok += r.success;
+    a.skills += r.skills;
+    a.replans += r.replans;
+    a.errors += r.error;
+    a.length += r.plan_length;
+    a.seconds.insert(a.seconds.end(), r.plan_seconds.begin(), r.plan_seconds.end());
+  };
+  for (const Row& r : rows) {
+    add(seg["all"], r);
+    const std::string where =
+        std::string(r.start_wall ? "wall" : "middle") + " -> " + (r.goal_wall ? "wall" : "middle");
+    add(seg[where], r);
+    add(seg[r.same_pose ? "same stable pose" : "other stable pose"], r);
+    ++ends[r.end];
+  }
+  std::printf("\nmode %s: %zu tasks\n", mode.c_str(), rows.size());
+  std::printf("  %-18s %5s %8s %10s %10s %8s %8s %8s\n", "segment", "tasks", "success",
+              "plan s med", "plan s mean", "length", "skills", "replans");
+  for (const char* key : {"all", "middle -> middle", "middle -> wall", "wall -> middle",
+                          "wall -> wall", "same stable pose", "other stable pose"}) {
+    auto it = seg.find(key);
+    if (it == seg.end()) continue;
+    const Acc& a = it->second;
+    const double mean = a.seconds.empty()
+                            ? 0
+                            : std::accumulate(a.seconds.begin(), a.seconds.end(), 0.0) /
+                                  static_cast<double>(a.seconds.size());
+    std::printf("  %-18s %5d %7.1f%% %10.3f %10.3f %8.2f %8.2f %8.2f\n", key, a.n,
+                100.0 * a.ok / std::max(1, a.n), median(a.seconds), mean,
+                a.length / std::max(1, a.n), static_cast<double>(a.skills) / std::max(1, a.n),
+                static_cast<double>(a.replans) / std::max(1, a.n));
+  }
+  std::printf("  ends:");
+  for (const auto& [end, n] : ends) std::printf("  %s %d", end.c_str(), n);
+  std::printf("\n");
+}
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // --detail lines as they come, also into a file
+  Options o;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const auto next = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "bench_tasks: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--tasks")
+      o.tasks = std::atoi(next().c_str());
+    else if (a == "--first-seed")
+      o.first_seed = std::strtoull(next().c_str(), nullptr, 10);
+    else if (a == "--modes")
+      o.modes = split(next());
+    else if (a == "--model")
+      o.model = next();
+    else if (a == "--no-params-model")
+      o.no_params_model = next();
+    else if (a == "--jobs")
+      o.jobs = std::atoi(next().c_str());
+    else if (a == "--max-skills")
+      o.max_skills = std::atoi(next().c_str());
+    else if (a == "--softmax-temperature")
+      o.temperature = std::atof(next().c_str());
+    else if (a == "--truth")
+      o.truth = true;
+    else if (a == "--no-goal-subgoal")
+      o.goal_subgoal = false;
+    else if (a == "--detail")
+      o.detail = true;
+    else {
+      std::fprintf(stderr, "bench_tasks: unknown argument %s\n", a.c_str());
+      return 2;
+    }
+  }
+  if (o.tasks < 1 || o.jobs < 1 || o.max_skills < 1) {
+    std::fprintf(stderr, "bench_tasks: --tasks, --jobs and --max-skills must be at least 1\n");
+    return 2;
+  }
+  for (const std::string& m : o.modes) {
+    sim::PlannerMode mode;
+    if (const logs::Status s = sim::parse_planner_mode(m, mode); !s.is_ok()) {
+      std::fprintf(stderr, "bench_tasks: %s\n", s.message().c_str());
+      return 2;
+    }
+    if (mode == sim::PlannerMode::kNoParams && o.no_params_model.empty()) {
+      std::fprintf(stderr, "bench_tasks: mode no-params needs --no-params-model\n");
+      return 2;
+    }
+  }
+  std::printf(
+      "bench_tasks: %d tasks from seed %llu, %d jobs, at most %d skills, %s, softmax T %.2f%s\n",
+      o.tasks, static_cast<unsigned long long>(o.first_seed), o.jobs, o.max_skills,
+      o.truth ? "truth" : "perceived", o.temperature,
+      o.goal_subgoal ? "" : ", no goal-directed subgoal");
+  std::fflush(stdout);
+  for (const std::string& m : o.modes) summarise(m, run_mode(m, o));
+  return 0;
+}

@@ -1,0 +1,93 @@
+// The in-process precondition scorer (engine_scorer.hpp).
+#include "engine_scorer.hpp"
+
+#include <algorithm>
+#include <random>
+
+#include "pivot/inference/engine.hpp"
+
+namespace pivot::tools {
+
+using logs::Status;
+
+namespace {
+
+// `count` points of `src` (x, y, z interleaved): a uniform subset, repeated draws when there are
+// fewer (as the trainer's prepare_input draws them).
+void choose(std::span<const float> src, int count, std::mt19937_64& rng, float* dst) {
+  const int n = static_cast<int>(src.size() / 3);
+  std::vector<int> order(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) order[i] = i;
+  const int take = std::min(n, count);
+  for (int i = 0; i < take; ++i)
+    std::swap(order[i], order[std::uniform_int_distribution<int>(i, n - 1)(rng)]);
+  for (int i = 0; i < count; ++i) {
+    const int k = i < take ? order[i] : order[std::uniform_int_distribution<int>(0, n - 1)(rng)];
+    std::copy_n(&src[3 * static_cast<std::size_t>(k)], 3, dst + 3 * i);
+  }
+}
+
+}  // namespace
+
+std::string default_model_path() {
+  return std::string(PIVOT_MODEL_DIR) + "/precondition_skill_medium.pvw";
+}
+
+EngineScorer::~EngineScorer() = default;
+
+Status EngineScorer::create(const std::string& path, int threads, std::uint64_t seed,
+                            std::unique_ptr<EngineScorer>& out) {
+  std::shared_ptr<const inference::Model> model;
+  PIVOT_RETURN_IF_ERROR(inference::Model::load(path, &model).with_context("model " + path));
+  if (model->config().param_dim != 12)
+    return Status::error("model " + path + ": its parameter input has " +
+                         std::to_string(model->config().param_dim) +
+                         " floats, the planner's encoding 12");
+  inference::EngineOptions eo;
+  eo.threads = threads;
+  eo.max_batch = 256;
+  std::unique_ptr<EngineScorer> s(new EngineScorer());
+  PIVOT_RETURN_IF_ERROR(
+      inference::Engine::create(model, eo, &s->engine_).with_context("model " + path));
+  s->name_ = "model " + model->config().version;
+  s->seed_ = seed;
+  out = std::move(s);
+  return Status::ok();
+}
+
+Status EngineScorer::score(const PlanningScene& scene, std::span<const PlannerAction> actions,
+                           std::span<double> probabilities) {
+  if (actions.size() != probabilities.size())
+    return Status::error("engine scorer: as many outputs as actions are needed");
+  if (scene.object_xyz.size() < 3 || scene.env_xyz.size() < 3)
+    return Status::error("engine scorer: the state has no object or no environment points");
+  const inference::ModelConfig& c = engine_->model().config();
+  object_.resize(3 * static_cast<std::size_t>(c.n_object_points));
+  env_.resize(3 * static_cast<std::size_t>(c.n_env_points));
+  std::mt19937_64 rng(seed_ * 0x9E3779B97F4A7C15ull + ++calls_);
+  choose(scene.object_xyz, c.n_object_points, rng, object_.data());
+  choose(scene.env_xyz, c.n_env_points, rng, env_.data());
+  float centroid[3];
+  inference::centre_scene(object_.data(), c.n_object_points, env_.data(), c.n_env_points, centroid);
+  PIVOT_RETURN_IF_ERROR(
+      engine_->set_scene(object_.data(), c.n_object_points, env_.data(), c.n_env_points));
+  const int max_batch = engine_->max_batch();
+  for (std::size_t start = 0; start < actions.size();
+       start += static_cast<std::size_t>(max_batch)) {
+    const int n = static_cast<int>(std::min<std::size_t>(max_batch, actions.size() - start));
+    params_.resize(12 * static_cast<std::size_t>(n));
+    p_.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      const PlannerAction& a = actions[start + i];
+      if (a.kind != ActionKind::kHfvc)
+        return Status::error("engine scorer: action " + std::to_string(start + i) +
+                             " is not an HFVC parameter (the model scores only those)");
+      std::copy(a.q.begin(), a.q.end(), params_.begin() + 12 * i);
+    }
+    PIVOT_RETURN_IF_ERROR(engine_->score(params_.data(), n, p_.data()));
+    for (int i = 0; i < n; ++i) probabilities[start + i] = p_[i];
+  }
+  return Status::ok();
+}
+
+}  // namespace pivot::tools

@@ -1,0 +1,47 @@
+// The precondition model in this process as the planner's scorer: the SIMD PointNet++ engine
+// (inference/) on the state's points, a seeded subset of the model's point counts drawn per call as
+// the trainer draws them, centred as the trainer centres them (docs/planner.md).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pivot/planner.hpp"
+
+namespace pivot::inference {
+class Engine;
+}
+
+namespace pivot::tools {
+
+// Move-only (it owns the engine).
+class EngineScorer final : public PreconditionScorer {
+ public:
+  // Loads the weight file. Errors: those of loading and validating it, a model whose parameter
+  // input is not the 12 floats of encode_parameter, bad thread counts.
+  [[nodiscard]] static logs::Status create(const std::string& weights_path, int threads,
+                                           std::uint64_t seed, std::unique_ptr<EngineScorer>& out);
+  ~EngineScorer() override;
+  EngineScorer(const EngineScorer&) = delete;
+  EngineScorer& operator=(const EngineScorer&) = delete;
+
+  // Errors: an action that is not scored HFVC, too few points (none), the engine's.
+  [[nodiscard]] logs::Status score(const PlanningScene& scene,
+                                   std::span<const PlannerAction> actions,
+                                   std::span<double> probabilities) override;
+  [[nodiscard]] std::string name() const override { return name_; }
+
+ private:
+  EngineScorer() = default;
+  std::unique_ptr<inference::Engine> engine_;
+  std::string name_;
+  std::uint64_t seed_ = 1, calls_ = 0;
+  std::vector<float> object_, env_, params_, p_;
+};
+
+// The model the planner uses by default: the one shipped in inference/models.
+[[nodiscard]] std::string default_model_path();
+
+}  // namespace pivot::tools
