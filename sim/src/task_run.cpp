@@ -132,6 +132,14 @@ void perceive_round(const Scene& scene, bool truth, std::uint64_t seed, Perceive
     failure = "perception: no object or no environment points";
     return;
   }
+  if (!out.object.dimensions.allFinite() || !(out.object.dimensions.minCoeff() > 0) ||
+      !out.object.X_WO.matrix().allFinite()) {
+    char m[160];
+    std::snprintf(m, sizeof m, "perception: a degenerate primitive (dimensions %.4f %.4f %.4f m)",
+                  out.object.dimensions.x(), out.object.dimensions.y(), out.object.dimensions.z());
+    failure = m;
+    return;
+  }
   keep_points(out.capture.fused.positions, object_indices, 1024, mix(seed, 1, 0), out.object_xyz);
   keep_points(out.capture.fused.positions, env_indices, 2048, mix(seed, 2, 0), out.env_xyz);
 }

@@ -139,21 +139,26 @@ Status sample_task(std::uint64_t seed, const TaskSamplerOptions& o, Task& out) {
   SamplerOptions so = o.scene;
   so.placements = start_wall ? std::vector<Placement>{Placement::kNearWall, Placement::kCorner}
                              : std::vector<Placement>{Placement::kMiddle};
-  if (Status s = sample_scene(seed, so, out.scene); !s.is_ok())
-    return s.with_context("task " + std::to_string(seed));
-  out.start_near_wall = object_near_wall(out.scene);
-  out.goal_near_wall = goal_wall;
-  out.same_stable_pose = !other_pose;
-  std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 77);
-  const ObjectPrimitive start = true_primitive(out.scene.objects[0]);
-  for (int draw = 0; draw < 200; ++draw) {
-    Eigen::Isometry3d X_Wg;
-    if (!draw_goal(out, o, goal_wall, other_pose, rng, X_Wg)) continue;
-    if (pose_distance(start, start.X_WO, X_Wg, 0.5) < o.min_distance) continue;
-    out.X_WO_goal = X_Wg;
-    if (check_goal(out).is_ok()) return Status::ok();
+  // A scene whose object has no goal of the segment (a box too tall for the shelf once toppled)
+  // is drawn again, from seed + k·2^40 (k = 1..7), the segment kept.
+  for (std::uint64_t attempt = 0; attempt < 8; ++attempt) {
+    const std::uint64_t scene_seed = seed + (attempt << 40);
+    if (Status s = sample_scene(scene_seed, so, out.scene); !s.is_ok())
+      return s.with_context("task " + std::to_string(seed));
+    out.start_near_wall = object_near_wall(out.scene);
+    out.goal_near_wall = goal_wall;
+    out.same_stable_pose = !other_pose;
+    std::mt19937_64 rng(scene_seed * 0x9E3779B97F4A7C15ull + 77);
+    const ObjectPrimitive start = true_primitive(out.scene.objects[0]);
+    for (int draw = 0; draw < 200; ++draw) {
+      Eigen::Isometry3d X_Wg;
+      if (!draw_goal(out, o, goal_wall, other_pose, rng, X_Wg)) continue;
+      if (pose_distance(start, start.X_WO, X_Wg, 0.5) < o.min_distance) continue;
+      out.X_WO_goal = X_Wg;
+      if (check_goal(out).is_ok()) return Status::ok();
+    }
   }
-  return fail("task " + std::to_string(seed) + ": no valid goal pose in 200 draws");
+  return fail("task " + std::to_string(seed) + ": no valid goal pose in 200 draws on 8 scenes");
 }
 
 std::string task_to_json(const Task& task) {

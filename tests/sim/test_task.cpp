@@ -262,6 +262,26 @@ TEST(TaskLoop, PushesABoxToAGoalBehindItAndLogsEveryRound) {
   EXPECT_EQ(r.rounds, static_cast<int>(r.skills.size()) + 1);  // the last round sees the goal
 }
 
+TEST(TaskLoop, SlidesABoxOffTheWallThenPicksAndPlacesIt) {
+  // Sampled task 137: a foam brick in a corner, where the hand's palm does not fit, to a goal in
+  // the middle. A regression of the whole loop (perception, the shipped model, both skills): HFVC
+  // slides first, the pick-and-place last.
+  Task task;
+  ASSERT_TRUE(sample_task(137, {}, task).is_ok());
+  ASSERT_TRUE(task.start_near_wall);
+  TaskRunOptions o;
+  o.report = [](const std::string& line) { std::printf("%s\n", line.c_str()); };
+  std::unique_ptr<tools::EngineScorer> model;
+  ASSERT_TRUE(
+      tools::EngineScorer::create(tools::default_model_path(), 1, task.scene.seed, model).is_ok());
+  TaskResult r;
+  ASSERT_TRUE(run_task(task, o, *model, nullptr, r).is_ok());
+  EXPECT_TRUE(r.success) << r.end << ": " << r.reason;
+  ASSERT_GE(r.skills.size(), 2u);
+  EXPECT_NE(r.skills.front().type, "pick-place");
+  EXPECT_EQ(r.skills.back().type, "pick-place");
+}
+
 TEST(TaskLoop, TheSameTaskWritesTheSameLog) {
   Task task;
   ASSERT_TRUE(sample_task(6, {}, task).is_ok());

@@ -219,7 +219,12 @@ void summarise(const std::string& mode, const std::vector<Row>& rows) {
     a.length += r.plan_length;
     a.seconds.insert(a.seconds.end(), r.plan_seconds.begin(), r.plan_seconds.end());
   };
+  int unsampled = 0;
   for (const Row& r : rows) {
+    if (r.end == "sampling failed") {  // not a task: counted apart
+      ++unsampled;
+      continue;
+    }
     add(seg["all"], r);
     const std::string where =
         std::string(r.start_wall ? "wall" : "middle") + " -> " + (r.goal_wall ? "wall" : "middle");
@@ -227,7 +232,8 @@ void summarise(const std::string& mode, const std::vector<Row>& rows) {
     add(seg[r.same_pose ? "same stable pose" : "other stable pose"], r);
     ++ends[r.end];
   }
-  std::printf("\nmode %s: %zu tasks\n", mode.c_str(), rows.size());
+  std::printf("\nmode %s: %zu tasks%s\n", mode.c_str(), rows.size() - unsampled,
+              unsampled ? (" (" + std::to_string(unsampled) + " seeds gave no task)").c_str() : "");
   std::printf("  %-18s %5s %8s %10s %10s %8s %8s %8s\n", "segment", "tasks", "success",
               "plan s med", "plan s mean", "length", "skills", "replans");
   for (const char* key : {"all", "middle -> middle", "middle -> wall", "wall -> middle",

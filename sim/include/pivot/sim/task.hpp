@@ -46,8 +46,9 @@ struct TaskSamplerOptions {
 // A task drawn reproducibly from `seed`: the segment from the seed's low bits (start at a wall when
 // bit 0, goal at a wall when bit 1, another stable pose when bit 2), the scene from sample_scene,
 // the goal drawn until it is inside the shelf, clear of it (environment_penetration ≤ 0, and the
-// scene valid with the object moved there) and not within min_distance of the start. Errors: those
-// of sample_scene, bad options, no valid goal in 200 draws (named with the seed).
+// scene valid with the object moved there) and not within min_distance of the start; after 200
+// draws without one the scene is drawn again from seed + k·2^40 (k = 1..7; scene.seed says which).
+// Errors: those of sample_scene, bad options, no valid goal on 8 scenes (named with the seed).
 [[nodiscard]] Status sample_task(std::uint64_t seed, const TaskSamplerOptions& options, Task& out);
 
 // Task files: {"scene": {...a scene file...}, "goal": {"position": [x, y, z],
