@@ -159,3 +159,8 @@ add_test(NAME cli_serve_score COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dds/cli_s
   $<TARGET_FILE:pivot_dds> ${CMAKE_BINARY_DIR}/test-scratch/dds/bad.pvw 65)
 set_tests_properties(cli_serve_score PROPERTIES FIXTURES_REQUIRED dds_model LABELS dds
   PASS_REGULAR_EXPRESSION "cli_serve_score_ok")
+# The task loop scored by a running server (pivot-run) plays as the in-process model does.
+add_test(NAME cli_run_server COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dds/cli_run_server.sh
+  $<TARGET_FILE:pivot> ${CMAKE_SOURCE_DIR}/inference/models/precondition_skill_medium.pvw 97
+  ${CMAKE_BINARY_DIR}/test-scratch/run_server)
+set_tests_properties(cli_run_server PROPERTIES LABELS "dds;planner" PASS_REGULAR_EXPRESSION "cli_run_server_ok")

@@ -10,6 +10,7 @@ add_executable(pivot
   pivot/cmd_skill.cpp
   pivot/cmd_datagen.cpp
   pivot/cmd_run.cpp
+  pivot/run_log.cpp
 )
 # The planner's in-process scorer (the SIMD engine), shared with bench_tasks.
 add_library(pivot_engine_scorer STATIC pivot/engine_scorer.cpp)
@@ -23,6 +24,15 @@ target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim pivot_cor
 pivot_target_defaults(pivot)
 target_compile_definitions(pivot PRIVATE PIVOT_VERSION="${PROJECT_VERSION}")
 set_target_properties(pivot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# `pivot run --server` runs pivot-run beside it: the task loop with the DDS client as its scorer.
+add_executable(pivot_run_cli pivot/run_main.cpp pivot/cmd_run.cpp pivot/run_log.cpp pivot/dds_scorer.cpp)
+target_link_libraries(pivot_run_cli PRIVATE pivot_logs pivot_schemas pivot_sim pivot_core
+  pivot_ipopt_clock pivot_engine_scorer pivot_serve CLI11::CLI11)
+pivot_target_defaults(pivot_run_cli)
+target_compile_definitions(pivot_run_cli PRIVATE PIVOT_VERSION="${PROJECT_VERSION}" PIVOT_RUN_WITH_DDS)
+set_target_properties(pivot_run_cli PROPERTIES OUTPUT_NAME pivot-run
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 # `pivot train` runs pivot-train beside it (libtorch stays out of `pivot`), as `pivot serve` and
 # `pivot score` run pivot-dds (inference/dds).

@@ -8,6 +8,9 @@
 
 #include "commands.hpp"
 #include "engine_scorer.hpp"
+#ifdef PIVOT_RUN_WITH_DDS
+#include "dds_scorer.hpp"
+#endif
 #include "pivot/logs/recorder.hpp"
 #include "pivot/sim/task.hpp"
 
@@ -40,7 +43,23 @@ void run_task_command(const TaskCommandArgs& a) {
   std::unique_ptr<EngineScorer> model;
   FeasibleScorer feasible;
   PreconditionScorer* scorer = &feasible;
-  if (o.mode != sim::PlannerMode::kNoPc) {
+#ifdef PIVOT_RUN_WITH_DDS
+  std::unique_ptr<DdsScorer> served;
+  if (a.server && o.mode != sim::PlannerMode::kNoPc) {
+    if (!a.model.empty()) throw CommandError("run: --model and --server exclude each other");
+    DdsScorerOptions so;
+    so.domain = a.domain;
+    so.transport = a.transport;
+    so.wait_s = a.server_wait;
+    so.timeout_s = a.server_timeout;
+    so.seed = task.scene.seed;
+    check(DdsScorer::create(so, served), "run: server");
+    scorer = served.get();
+  } else
+#else
+  if (a.server) throw CommandError("run: --server needs pivot-run (built with pivot)");
+#endif
+      if (o.mode != sim::PlannerMode::kNoPc) {
     const std::string path = a.model.empty() ? default_model_path() : a.model;
     check(EngineScorer::create(path, a.threads, task.scene.seed, model), "run");
     scorer = model.get();
@@ -89,6 +108,14 @@ void add_run_command(CLI::App& app) {
                   "temperature of the same-subgoal pruning draw")
       ->capture_default_str();
   run->add_flag("--truth", a->truth, "plan on the true object and shelf instead of perceiving");
+  run->add_flag("--server", a->server,
+                "score with a running `pivot serve` instead of in process (runs pivot-run)");
+  run->add_option("--domain", a->domain, "DDS domain of the server")->capture_default_str();
+  run->add_option("--transport", a->transport, "udp, shm or loopback")->capture_default_str();
+  run->add_option("--server-wait", a->server_wait, "seconds to wait for the server to match")
+      ->capture_default_str();
+  run->add_option("--server-timeout", a->server_timeout, "seconds to wait for each reply")
+      ->capture_default_str();
   run->add_option("--out,-o", a->out, "MCAP log to write")->capture_default_str();
   run->add_option("--png-dir", a->png_dir, "write a debug image of each planning round here");
   run->callback([a] { run_task_command(*a); });

@@ -82,27 +82,6 @@ sim::MarkerList estimate_markers(const PerceptionResult& r) {
 
 }  // namespace
 
-void scene_from_file_or_seed(const std::string& scene_file, std::uint64_t seed, sim::Scene& out) {
-  if (scene_file.empty())
-    check(sim::sample_scene(seed, {}, out), "sampling a scene");
-  else
-    check(sim::load_scene(scene_file, out), "scene");
-}
-
-void open_run_log(logs::Recorder& rec, const std::string& path, const std::string& command,
-                  std::uint64_t seed) {
-  if (const auto dir = std::filesystem::path(path).parent_path(); !dir.empty())
-    std::filesystem::create_directories(dir);
-  check(rec.open(path), "log");
-  // The run's identity first: what made this log, from which seed (log time, never wall clock).
-  pivot::RunInfo info;
-  info.set_command(command);
-  info.set_seed(seed);
-  info.set_version(PIVOT_VERSION);
-  info.mutable_start_time();
-  check(rec.write("/run/info", info, 0), "log");
-}
-
 void write_scene_log(const sim::Scene& scene, const std::string& out, const std::string& png_dir,
                      bool with_perception, double push_seconds, bool with_skill) {
   sim::SceneCapture cap;

@@ -56,6 +56,11 @@ struct TaskCommandArgs {
   int threads = 1, max_skills = 10;
   double budget = 30, softmax_temperature = 0.1;
   bool truth = false;
+  // --server: score with a running `pivot serve` (only in pivot-run, which links Fast DDS).
+  bool server = false;
+  int domain = 0;
+  std::string transport = "udp";
+  double server_wait = 10, server_timeout = 10;
 };
 void add_run_command(CLI::App& app);
 // Runs the task the arguments name and prints its rounds and outcome (a failed task is not an

@@ -29,6 +29,20 @@ void choose(std::span<const float> src, int count, std::mt19937_64& rng, float* 
 
 }  // namespace
 
+Status model_scene(const PlanningScene& scene, int n_object, int n_env, std::uint64_t seed,
+                   std::vector<float>& object_xyz, std::vector<float>& env_xyz) {
+  if (scene.object_xyz.size() < 3 || scene.env_xyz.size() < 3)
+    return Status::error("scorer: the state has no object or no environment points");
+  object_xyz.resize(3 * static_cast<std::size_t>(n_object));
+  env_xyz.resize(3 * static_cast<std::size_t>(n_env));
+  std::mt19937_64 rng(seed);
+  choose(scene.object_xyz, n_object, rng, object_xyz.data());
+  choose(scene.env_xyz, n_env, rng, env_xyz.data());
+  float centroid[3];
+  inference::centre_scene(object_xyz.data(), n_object, env_xyz.data(), n_env, centroid);
+  return Status::ok();
+}
+
 std::string default_model_path() {
   return std::string(PIVOT_MODEL_DIR) + "/precondition_skill_medium.pvw";
 }
@@ -59,16 +73,9 @@ Status EngineScorer::score(const PlanningScene& scene, std::span<const PlannerAc
                            std::span<double> probabilities) {
   if (actions.size() != probabilities.size())
     return Status::error("engine scorer: as many outputs as actions are needed");
-  if (scene.object_xyz.size() < 3 || scene.env_xyz.size() < 3)
-    return Status::error("engine scorer: the state has no object or no environment points");
   const inference::ModelConfig& c = engine_->model().config();
-  object_.resize(3 * static_cast<std::size_t>(c.n_object_points));
-  env_.resize(3 * static_cast<std::size_t>(c.n_env_points));
-  std::mt19937_64 rng(seed_ * 0x9E3779B97F4A7C15ull + ++calls_);
-  choose(scene.object_xyz, c.n_object_points, rng, object_.data());
-  choose(scene.env_xyz, c.n_env_points, rng, env_.data());
-  float centroid[3];
-  inference::centre_scene(object_.data(), c.n_object_points, env_.data(), c.n_env_points, centroid);
+  PIVOT_RETURN_IF_ERROR(model_scene(scene, c.n_object_points, c.n_env_points,
+                                    seed_ * 0x9E3779B97F4A7C15ull + ++calls_, object_, env_));
   PIVOT_RETURN_IF_ERROR(
       engine_->set_scene(object_.data(), c.n_object_points, env_.data(), c.n_env_points));
   const int max_batch = engine_->max_batch();

@@ -41,6 +41,13 @@ class EngineScorer final : public PreconditionScorer {
   std::vector<float> object_, env_, params_, p_;
 };
 
+// The model's input for one planning state, as the trainer prepares a sample (prepare_input): a
+// seeded uniform subset of n_object and n_env points (drawn with repeats when there are fewer),
+// both moved so that the chosen object points' centroid is the origin. Errors: no points.
+[[nodiscard]] logs::Status model_scene(const PlanningScene& scene, int n_object, int n_env,
+                                       std::uint64_t seed, std::vector<float>& object_xyz,
+                                       std::vector<float>& env_xyz);
+
 // The model the planner uses by default: the one shipped in inference/models.
 [[nodiscard]] std::string default_model_path();
 

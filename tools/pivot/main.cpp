@@ -34,6 +34,10 @@ int main(int argc, char** argv) {
     const std::string_view command = argv[1];
     if (command == "train") return run_sibling("pivot-train", argv);
     if (command == "serve" || command == "score") return run_sibling("pivot-dds", argv);
+    // The task loop scored by a server needs the DDS client: the same command in pivot-run.
+    if (command == "run")
+      for (int i = 2; i < argc; ++i)
+        if (std::string_view(argv[i]) == "--server") return run_sibling("pivot-run", argv);
   }
   CLI::App app{
       "pivot: contact-rich manipulation in tight spaces (perception, HFVC skills, planner, "
