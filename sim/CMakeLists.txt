@@ -29,6 +29,7 @@ add_library(pivot_sim
   src/datagen.cpp
   src/datagen_shards.cpp
   src/datagen_stats.cpp
+  src/observation.cpp
   src/task_sample.cpp
   src/task_run.cpp
 )

@@ -7,10 +7,14 @@
 #include <numeric>
 #include <random>
 
+#include "observation_internal.hpp"
 #include "pivot/parameter_encoding.hpp"
 #include "pivot/sim/skill_robot.hpp"
 
 namespace pivot::sim {
+
+using internal::keep_points;
+using internal::mix_seed;
 
 namespace {
 
@@ -26,33 +30,6 @@ class Lap {
  private:
   std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
 };
-
-// A seed for a stream of its own per (scene, use, index) (splitmix64 of the combination).
-std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t use, std::uint64_t index) {
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + use * 0xBF58476D1CE4E5B9ull + index;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-// The points of `indices` into `points`, or a seeded uniform subset of `keep` of them (in index
-// order) when there are more; x, y, z interleaved.
-void keep_points(const std::vector<Eigen::Vector3f>& points, std::vector<int> indices, int keep,
-                 std::uint64_t seed, std::vector<float>& out) {
-  if (keep > 0 && indices.size() > static_cast<std::size_t>(keep)) {
-    std::mt19937_64 rng(seed);
-    for (int i = 0; i < keep; ++i) {
-      const int j =
-          std::uniform_int_distribution<int>(i, static_cast<int>(indices.size()) - 1)(rng);
-      std::swap(indices[i], indices[j]);
-    }
-    indices.resize(static_cast<std::size_t>(keep));
-    std::sort(indices.begin(), indices.end());
-  }
-  out.clear();
-  out.reserve(3 * indices.size());
-  for (int i : indices) out.insert(out.end(), points[i].data(), points[i].data() + 3);
-}
 
 }  // namespace
 
@@ -88,12 +65,7 @@ void observe_scene(std::uint64_t seed, const SceneRunOptions& o, SceneRun& out, 
   if (o.truth) {
     out.object = true_primitive(out.scene.objects[0]);
     out.planes = shelf_planes(out.scene.shelf);
-    for (std::size_t i = 0; i < cap.fused.size(); ++i) {
-      const Label l = cap.fused.labels[i];
-      if (l == Label::kObject) object_indices.push_back(static_cast<int>(i));
-      if (l == Label::kShelfBottom || l == Label::kShelfWall)
-        env_indices.push_back(static_cast<int>(i));
-    }
+    internal::truth_indices(cap.fused, object_indices, env_indices);
   } else {
     PerceptionResult r;
     if (const Status s = perceive(cap.fused.positions, {}, r); !s.is_ok()) {

@@ -6,6 +6,7 @@
 #include <random>
 
 #include "foxglove/SceneUpdate.pb.h"
+#include "observation_internal.hpp"
 #include "pivot/PlanningRound.pb.h"
 #include "pivot/foxglove_convert.hpp"
 #include "pivot/logs/recorder.hpp"
@@ -23,14 +24,10 @@ namespace pivot::sim {
 
 namespace {
 
-using Eigen::Vector3d;
+using internal::keep_points;
+using internal::mix_seed;
 
-std::uint64_t mix(std::uint64_t seed, std::uint64_t use, std::uint64_t index) {
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ull + use * 0xBF58476D1CE4E5B9ull + index;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
+using Eigen::Vector3d;
 
 // What the robot knows at the start of a round.
 struct Perceived {
@@ -39,21 +36,6 @@ struct Perceived {
   std::vector<float> object_xyz, env_xyz;
   SceneCapture capture;
 };
-
-// A seeded uniform subset of `keep` of the indexed points, x, y, z interleaved (as datagen keeps).
-void keep_points(const std::vector<Eigen::Vector3f>& points, std::vector<int> indices, int keep,
-                 std::uint64_t seed, std::vector<float>& out) {
-  if (keep > 0 && indices.size() > static_cast<std::size_t>(keep)) {
-    std::mt19937_64 rng(seed);
-    for (int i = 0; i < keep; ++i)
-      std::swap(indices[i], indices[std::uniform_int_distribution<int>(
-                                i, static_cast<int>(indices.size()) - 1)(rng)]);
-    indices.resize(static_cast<std::size_t>(keep));
-    std::sort(indices.begin(), indices.end());
-  }
-  out.clear();
-  for (int i : indices) out.insert(out.end(), points[i].data(), points[i].data() + 3);
-}
 
 // The contact engine's compliance can leave the object up to about a millimetre inside a board,
 // deeper than a scene allows (0.5 mm): move it out along the boards it is inside before capturing.
@@ -111,12 +93,7 @@ void perceive_round(const Scene& scene, bool truth, std::uint64_t seed, Perceive
   if (truth) {
     out.object = true_primitive(scene.objects[0]);
     out.planes = shelf_planes(scene.shelf);
-    for (std::size_t i = 0; i < out.capture.fused.size(); ++i) {
-      const Label l = out.capture.fused.labels[i];
-      if (l == Label::kObject) object_indices.push_back(static_cast<int>(i));
-      if (l == Label::kShelfBottom || l == Label::kShelfWall)
-        env_indices.push_back(static_cast<int>(i));
-    }
+    internal::truth_indices(out.capture.fused, object_indices, env_indices);
   } else {
     PerceptionResult r;
     if (Status s = perceive(out.capture.fused.positions, {}, r); !s.is_ok()) {
@@ -140,8 +117,9 @@ void perceive_round(const Scene& scene, bool truth, std::uint64_t seed, Perceive
     failure = m;
     return;
   }
-  keep_points(out.capture.fused.positions, object_indices, 1024, mix(seed, 1, 0), out.object_xyz);
-  keep_points(out.capture.fused.positions, env_indices, 2048, mix(seed, 2, 0), out.env_xyz);
+  keep_points(out.capture.fused.positions, object_indices, 1024, mix_seed(seed, 1, 0),
+              out.object_xyz);
+  keep_points(out.capture.fused.positions, env_indices, 2048, mix_seed(seed, 2, 0), out.env_xyz);
 }
 
 // The actions of a state: HFVC parameters (at the perceived state, depth 0, only those whose
@@ -438,7 +416,7 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
   for (int round = 0;; ++round) {
     Perceived seen;
     std::string failure;
-    perceive_round(scene, o.truth, mix(scene.seed, 3, static_cast<std::uint64_t>(round)), seen,
+    perceive_round(scene, o.truth, mix_seed(scene.seed, 3, static_cast<std::uint64_t>(round)), seen,
                    failure);
     if (!failure.empty()) {
       // Named for people from the truth: an object pushed out of the shelf is not seen in it.
@@ -460,7 +438,7 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
     problem.X_WO_goal = X_Wg;
     generator.set_goal(X_Wg);
     PlannerOptions po = o.planner;
-    po.seed = mix(o.planner.seed, 4, static_cast<std::uint64_t>(round));
+    po.seed = mix_seed(o.planner.seed, 4, static_cast<std::uint64_t>(round));
     generator.clear();
     PlanResult plan;
     const auto t_plan = std::chrono::steady_clock::now();
