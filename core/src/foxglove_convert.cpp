@@ -36,4 +36,23 @@ foxglove::SceneEntity* add_entity(foxglove::SceneUpdate& u, const std::string& i
   return e;
 }
 
+void add_primitive(foxglove::SceneEntity* e, const ObjectPrimitive& o, const Eigen::Isometry3d& X,
+                   double r, double g, double b, double a) {
+  const Eigen::Vector3d& d = o.dimensions;
+  if (o.type == PrimitiveType::kCuboid) {
+    auto* c = e->add_cubes();
+    set_pose(c->mutable_pose(), X);
+    c->mutable_size()->set_x(d.x()), c->mutable_size()->set_y(d.y()),
+        c->mutable_size()->set_z(d.z());
+    set_colour(c->mutable_color(), r, g, b, a);
+  } else {
+    auto* c = e->add_cylinders();
+    set_pose(c->mutable_pose(), X);
+    c->mutable_size()->set_x(d.x()), c->mutable_size()->set_y(d.y()),
+        c->mutable_size()->set_z(d.z());
+    c->set_bottom_scale(1), c->set_top_scale(1);
+    set_colour(c->mutable_color(), r, g, b, a);
+  }
+}
+
 }  // namespace pivot

@@ -13,7 +13,6 @@
 
 namespace pivot::sim {
 
-using internal::keep_points;
 using internal::mix_seed;
 
 namespace {
@@ -61,29 +60,14 @@ void observe_scene(std::uint64_t seed, const SceneRunOptions& o, SceneRun& out, 
     return;
   }
   lap.add(seconds ? &seconds->capture : nullptr);
-  std::vector<int> object_indices, env_indices;
-  if (o.truth) {
-    out.object = true_primitive(out.scene.objects[0]);
-    out.planes = shelf_planes(out.scene.shelf);
-    internal::truth_indices(cap.fused, object_indices, env_indices);
-  } else {
-    PerceptionResult r;
-    if (const Status s = perceive(cap.fused.positions, {}, r); !s.is_ok()) {
-      out.skipped = "perception: " + s.message();
-      return;
-    }
-    out.object = r.object;
-    out.planes = r.planes;
-    object_indices = r.object_indices;
-    env_indices = r.environment_indices;
-  }
-  if (object_indices.empty() || env_indices.empty()) {
-    out.skipped = "no object or no environment points";
-    return;
-  }
-  keep_points(cap.fused.positions, object_indices, o.object_points, mix_seed(seed, 1, 0),
-              out.object_xyz);
-  keep_points(cap.fused.positions, env_indices, o.env_points, mix_seed(seed, 2, 0), out.env_xyz);
+  internal::ModelObservation seen;
+  out.skipped = internal::observe_for_model(out.scene, cap, o.truth, o.object_points, o.env_points,
+                                            seed, seen);
+  if (!out.skipped.empty()) return;
+  out.object = std::move(seen.object);
+  out.planes = std::move(seen.planes);
+  out.object_xyz = std::move(seen.object_xyz);
+  out.env_xyz = std::move(seen.env_xyz);
   lap.add(seconds ? &seconds->perception : nullptr);
 }
 

@@ -3,6 +3,7 @@
 #include <random>
 
 #include "observation_internal.hpp"
+#include "pivot/sim/skill_robot.hpp"
 
 namespace pivot::sim::internal {
 
@@ -38,6 +39,30 @@ void keep_points(const std::vector<Eigen::Vector3f>& points, std::vector<int> in
   out.clear();
   out.reserve(3 * indices.size());
   for (int i : indices) out.insert(out.end(), points[i].data(), points[i].data() + 3);
+}
+
+std::string observe_for_model(const Scene& scene, const SceneCapture& capture, bool truth,
+                              int object_points, int env_points, std::uint64_t seed,
+                              ModelObservation& out) {
+  std::vector<int> object_indices, env_indices;
+  if (truth) {
+    out.object = true_primitive(scene.objects[0]);
+    out.planes = shelf_planes(scene.shelf);
+    truth_indices(capture.fused, object_indices, env_indices);
+  } else {
+    PerceptionResult r;
+    if (const Status s = perceive(capture.fused.positions, {}, r); !s.is_ok())
+      return "perception: " + s.message();
+    out.object = r.object;
+    out.planes = r.planes;
+    object_indices = r.object_indices;
+    env_indices = r.environment_indices;
+  }
+  if (object_indices.empty() || env_indices.empty()) return "no object or no environment points";
+  keep_points(capture.fused.positions, object_indices, object_points, mix_seed(seed, 1, 0),
+              out.object_xyz);
+  keep_points(capture.fused.positions, env_indices, env_points, mix_seed(seed, 2, 0), out.env_xyz);
+  return {};
 }
 
 }  // namespace pivot::sim::internal

@@ -5,9 +5,13 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <string>
 #include <vector>
 
+#include "pivot/perception.hpp"
+#include "pivot/sim/capture.hpp"
 #include "pivot/sim/point_cloud.hpp"
+#include "pivot/sim/scene.hpp"
 
 namespace pivot::sim::internal {
 
@@ -21,5 +25,18 @@ void truth_indices(const PointCloud& fused, std::vector<int>& object, std::vecto
 // order) when there are more; x, y, z interleaved.
 void keep_points(const std::vector<Eigen::Vector3f>& points, std::vector<int> indices, int keep,
                  std::uint64_t seed, std::vector<float>& out);
+
+// What the model and the skills know of a capture: the object's primitive and the environment's
+// planes (perceived, or with `truth` the scene's own), and the kept points (object_points and
+// env_points of them, seeded streams 1 and 2 of `seed`; x, y, z interleaved, world frame).
+struct ModelObservation {
+  ObjectPrimitive object;
+  std::vector<EnvironmentPlane> planes;
+  std::vector<float> object_xyz, env_xyz;
+};
+// Empty when it worked; else why not ("perception: ...", "no object or no environment points").
+[[nodiscard]] std::string observe_for_model(const Scene& scene, const SceneCapture& capture,
+                                            bool truth, int object_points, int env_points,
+                                            std::uint64_t seed, ModelObservation& out);
 
 }  // namespace pivot::sim::internal

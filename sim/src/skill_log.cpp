@@ -60,21 +60,7 @@ foxglove::SceneUpdate subgoal_message(const ExecutionTask& task, std::uint64_t t
   set_timestamp(e->mutable_timestamp(), t_ns);
   e->set_frame_id("world");
   e->set_id("subgoal");
-  const Eigen::Vector3d& d = task.object.dimensions;
-  if (task.object.type == PrimitiveType::kCuboid) {
-    auto* c = e->add_cubes();
-    set_pose(c->mutable_pose(), task.parameter.subgoal.X_WO);
-    c->mutable_size()->set_x(d.x()), c->mutable_size()->set_y(d.y()),
-        c->mutable_size()->set_z(d.z());
-    set_colour(c->mutable_color(), 0.2, 0.8, 0.3, 0.35);
-  } else {
-    auto* c = e->add_cylinders();
-    set_pose(c->mutable_pose(), task.parameter.subgoal.X_WO);
-    c->mutable_size()->set_x(d.x()), c->mutable_size()->set_y(d.y()),
-        c->mutable_size()->set_z(d.z());
-    c->set_bottom_scale(1), c->set_top_scale(1);
-    set_colour(c->mutable_color(), 0.2, 0.8, 0.3, 0.35);
-  }
+  add_primitive(e, task.object, task.parameter.subgoal.X_WO, 0.2, 0.8, 0.3, 0.35);
   return u;
 }
 

@@ -24,7 +24,6 @@ namespace pivot::sim {
 
 namespace {
 
-using internal::keep_points;
 using internal::mix_seed;
 
 using Eigen::Vector3d;
@@ -89,26 +88,16 @@ void perceive_round(const Scene& scene, bool truth, std::uint64_t seed, Perceive
     failure = "capture: " + s.message();
     return;
   }
-  std::vector<int> object_indices, env_indices;
-  if (truth) {
-    out.object = true_primitive(scene.objects[0]);
-    out.planes = shelf_planes(scene.shelf);
-    internal::truth_indices(out.capture.fused, object_indices, env_indices);
-  } else {
-    PerceptionResult r;
-    if (Status s = perceive(out.capture.fused.positions, {}, r); !s.is_ok()) {
-      failure = "perception: " + s.message();
-      return;
-    }
-    out.object = r.object;
-    out.planes = r.planes;
-    object_indices = r.object_indices;
-    env_indices = r.environment_indices;
-  }
-  if (object_indices.empty() || env_indices.empty()) {
-    failure = "perception: no object or no environment points";
+  internal::ModelObservation seen;
+  failure = internal::observe_for_model(scene, out.capture, truth, 1024, 2048, seed, seen);
+  if (!failure.empty()) {
+    if (failure.rfind("perception: ", 0) != 0) failure = "perception: " + failure;
     return;
   }
+  out.object = std::move(seen.object);
+  out.planes = std::move(seen.planes);
+  out.object_xyz = std::move(seen.object_xyz);
+  out.env_xyz = std::move(seen.env_xyz);
   if (!out.object.dimensions.allFinite() || !(out.object.dimensions.minCoeff() > 0) ||
       !out.object.X_WO.matrix().allFinite()) {
     char m[160];
@@ -117,9 +106,6 @@ void perceive_round(const Scene& scene, bool truth, std::uint64_t seed, Perceive
     failure = m;
     return;
   }
-  keep_points(out.capture.fused.positions, object_indices, 1024, mix_seed(seed, 1, 0),
-              out.object_xyz);
-  keep_points(out.capture.fused.positions, env_indices, 2048, mix_seed(seed, 2, 0), out.env_xyz);
 }
 
 // The actions of a state: HFVC parameters (at the perceived state, depth 0, only those whose
@@ -213,25 +199,6 @@ class TaskActions final : public ActionGenerator {
 
 std::string action_name(const PlannerAction& a) {
   return a.kind == ActionKind::kHfvc ? parameter_type_name(a.hfvc) : "pick-place";
-}
-
-void add_primitive(foxglove::SceneEntity* e, const ObjectPrimitive& o, const Eigen::Isometry3d& X,
-                   double r, double g, double b, double a) {
-  const Vector3d& d = o.dimensions;
-  if (o.type == PrimitiveType::kCuboid) {
-    auto* c = e->add_cubes();
-    set_pose(c->mutable_pose(), X);
-    c->mutable_size()->set_x(d.x()), c->mutable_size()->set_y(d.y()),
-        c->mutable_size()->set_z(d.z());
-    set_colour(c->mutable_color(), r, g, b, a);
-  } else {
-    auto* c = e->add_cylinders();
-    set_pose(c->mutable_pose(), X);
-    c->mutable_size()->set_x(d.x()), c->mutable_size()->set_y(d.y()),
-        c->mutable_size()->set_z(d.z());
-    c->set_bottom_scale(1), c->set_top_scale(1);
-    set_colour(c->mutable_color(), r, g, b, a);
-  }
 }
 
 std::string round_line(int round, const PlanResult& plan, std::size_t pick_places) {

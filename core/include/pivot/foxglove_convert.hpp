@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <string>
 
+#include "pivot/perception.hpp"
+
 namespace google::protobuf {
 class Timestamp;
 }  // namespace google::protobuf
@@ -28,5 +30,8 @@ void set_colour(foxglove::Color* c, double r, double g, double b, double a);
 // A new entity of `update` in the world frame, with its id and log time.
 foxglove::SceneEntity* add_entity(foxglove::SceneUpdate& update, const std::string& id,
                                   std::uint64_t log_time_ns);
+// The primitive at X_WO as a cube or a cylinder of `entity`, in one RGBA colour.
+void add_primitive(foxglove::SceneEntity* entity, const ObjectPrimitive& primitive,
+                   const Eigen::Isometry3d& X_WO, double r, double g, double b, double a);
 
 }  // namespace pivot
