@@ -185,7 +185,122 @@ std::string approach_obstruction(const ObjectPrimitive& object,
       return std::string("no room for the fingertip: the approach starts ") + mm(distance) +
              " mm from the " + plane_role_name(plane.role) + " (needs " + mm(needed) + " mm)";
   }
-  return {};
+  if (std::string pull = pull_obstruction(object, parameter, options); !pull.empty()) return pull;
+  return topple_obstruction(object, planes, parameter, patch, options);
+}
+
+namespace {
+
+// The fixed axis of the motion from X_WO to X_WG (a point on it and the turn, axis × angle);
+// false for a translation.
+bool screw_axis(const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_WG, Vector3d& c,
+                Vector3d& a, double& theta) {
+  const Eigen::Isometry3d T = X_WG * X_WO.inverse();
+  const Eigen::AngleAxisd turn(T.linear());
+  if (std::abs(turn.angle()) < 1e-6) return false;
+  a = turn.axis();
+  theta = turn.angle();
+  const Vector3d t = T.translation();
+  const Vector3d t_across = t - a * a.dot(t);
+  // (I − R) c = t_across, solved in the plane across a.
+  c = 0.5 * (t_across + a.cross(t_across) / std::tan(0.5 * theta));
+  return true;
+}
+
+}  // namespace
+
+std::string topple_obstruction(const ObjectPrimitive& object,
+                               std::span<const EnvironmentPlane> planes,
+                               const HfvcParameter& parameter, double hand_patch_half_size,
+                               const ExecutionOptions& options) {
+  if (!(options.topple_friction_slack > 0) || parameter.motion != MotionType::kTopple ||
+      parameter.subgoal.against_wall)
+    return {};
+  const Eigen::Isometry3d& X_WO = object.X_WO;
+  const EnvironmentPlane* floor = nullptr;
+  for (const EnvironmentPlane& plane : planes)
+    if (plane.role == PlaneRole::kFloor) floor = &plane;
+  if (floor == nullptr) return {};
+  // A wall the object touches, or slides into, can take the edge's load: not this check's to
+  // judge.
+  const double touch = options.topple_wall_reach;
+  for (const EnvironmentPlane& plane : planes) {
+    if (plane.role == PlaneRole::kFloor) continue;
+    for (const Vector3d& p_O : primitive_support_points(object)) {
+      const Vector3d p_W = X_WO * p_O;
+      const Vector3d q = p_W - plane.centre_W;
+      if (std::abs(plane.normal_W.dot(p_W) - plane.offset) <= touch &&
+          std::abs(q.dot(plane.axis_u_W)) <= plane.half_size.x() + touch &&
+          std::abs(q.dot(plane.axis_v_W)) <= plane.half_size.y() + touch)
+        return {};
+    }
+  }
+  Vector3d c, a;
+  double theta = 0;
+  if (!screw_axis(X_WO, parameter.subgoal.X_WO, c, a, theta)) return {};
+  if (theta < 0) {
+    a = -a;
+    theta = -theta;
+  }
+  const Vector3d z = floor->normal_W;
+  const double mu_hand = options.hand_friction * options.topple_friction_slack;
+  const double mu_floor = options.modes.floor_friction * options.topple_friction_slack;
+  // Per unit weight: gravity's tipping moment about the edge (negative while the centre is
+  // behind it), and per unit hand force along f̂ its tipping moment.
+  const double gravity = (X_WO.translation() - c).cross(-z).dot(a);
+  const Vector3d n = X_WO.linear() * parameter.contact.n_O;
+  const Vector3d u = n.unitOrthogonal(), w = n.cross(u);
+  // A patch presses anywhere over its square (its centre of pressure): its corners bound the
+  // moment arms, held with one edge level (SkillRobot::place_hand).
+  const Vector3d level = z.cross(n).norm() > 1e-6 ? Vector3d(z.cross(n).normalized()) : u;
+  const Vector3d across = n.cross(level);
+  std::vector<Vector3d> points;
+  for (int i = -1; i <= 1; ++i)
+    for (int j = -1; j <= 1; ++j)
+      points.push_back(X_WO * parameter.contact.p_OC +
+                       hand_patch_half_size * (i * level + j * across));
+  constexpr int kAround = 72, kOut = 8;
+  for (const Vector3d& p : points)
+  for (int i = 0; i <= kOut; ++i) {
+    const double rho = mu_hand * i / kOut;
+    for (int j = 0; j < (i == 0 ? 1 : kAround); ++j) {
+      const double phi = 2 * M_PI * j / kAround;
+      const Vector3d f = -n + rho * (std::cos(phi) * u + std::sin(phi) * w);
+      const double moment = (p - c).cross(f).dot(a);
+      if (moment <= 0) continue;
+      // N ≥ −gravity / moment tips it; the floor's reaction mg·z − N·f inside its cone:
+      // N·(|f across z| + μ f·z) ≤ μ.
+      const double least = std::max(0.0, -gravity / moment);
+      const double load = (f - z * z.dot(f)).norm() + mu_floor * z.dot(f);
+      const double most = load > 0 ? mu_floor / load : std::numeric_limits<double>::infinity();
+      if (least <= most) return {};
+    }
+  }
+  return "the topple cannot start: no push in the fingertip's friction cone tips the object about "
+         "its edge before the edge slides on the floor";
+}
+
+std::string pull_obstruction(const ObjectPrimitive& object, const HfvcParameter& parameter,
+                             const ExecutionOptions& options) {
+  if (!(options.pull_margin >= 0)) return {};
+  const Eigen::Isometry3d& X_WO = object.X_WO;
+  const Eigen::Isometry3d T = parameter.subgoal.X_WO * X_WO.inverse();  // in W
+  const Vector3d p = X_WO * parameter.contact.p_OC;
+  const Vector3d n = X_WO.linear() * parameter.contact.n_O;
+  Vector3d c, a, v = T.translation();
+  double theta = 0;
+  if (screw_axis(X_WO, parameter.subgoal.X_WO, c, a, theta))
+    v = theta * a.cross(p - c) + a * a.dot(T.translation());
+  if (!(v.norm() > 1e-9)) return {};
+  const double angle = std::acos(std::clamp(v.normalized().dot(n), -1.0, 1.0));
+  const double least = 0.5 * M_PI - std::atan(std::max(0.0, options.hand_friction));
+  if (angle >= least - options.pull_margin) return {};
+  char text[160];
+  std::snprintf(text, sizeof text,
+                "the hand would have to pull: the motion moves the contact point %.0f° from its "
+                "outward normal (pushing needs more than %.0f°)",
+                angle * 180 / M_PI, least * 180 / M_PI);
+  return text;
 }
 
 const char* execution_outcome_name(ExecutionOutcome outcome) {

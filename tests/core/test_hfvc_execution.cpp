@@ -89,3 +89,131 @@ TEST(PoseComparison, CylinderTippedOverChangesItsStablePose) {
 }
 
 }  // namespace
+
+// pull_obstruction against hand-worked cases: a box 0.1 × 0.1 × 0.2 m standing with its centre at
+// (0, 0, 0.1), the opening along −y.
+namespace {
+
+pivot::ObjectPrimitive standing_box() {
+  pivot::ObjectPrimitive o;
+  o.type = pivot::PrimitiveType::kCuboid;
+  o.dimensions = Vector3d(0.1, 0.1, 0.2);
+  o.X_WO = pose(Vector3d(0, 0, 0.1), Eigen::Matrix3d::Identity());
+  return o;
+}
+
+pivot::HfvcParameter parameter(const Isometry3d& X_WG, const Vector3d& p_OC, const Vector3d& n_O) {
+  pivot::HfvcParameter p;
+  p.subgoal.X_WO = X_WG;
+  p.contact.p_OC = p_OC;
+  p.contact.n_O = n_O;
+  return p;
+}
+
+}  // namespace
+
+TEST(PullObstruction, TranslationsArePushesOnlyFromBehindOrAcross) {
+  const pivot::ObjectPrimitive o = standing_box();
+  const pivot::ExecutionOptions options;  // μ = 1, margin 10°: pulls are motions within 35°
+  const Isometry3d into = pose(Vector3d(0, 0.1, 0.1), Eigen::Matrix3d::Identity());
+  const Isometry3d out = pose(Vector3d(0, -0.1, 0.1), Eigen::Matrix3d::Identity());
+  const Isometry3d left = pose(Vector3d(-0.1, 0, 0.1), Eigen::Matrix3d::Identity());
+  const Vector3d front(0, -0.05, 0), n_front(0, -1, 0);
+  EXPECT_EQ(pivot::pull_obstruction(o, parameter(into, front, n_front), options), "");
+  EXPECT_EQ(pivot::pull_obstruction(o, parameter(left, front, n_front), options), "");
+  const std::string pull = pivot::pull_obstruction(o, parameter(out, front, n_front), options);
+  EXPECT_NE(pull.find("pull"), std::string::npos) << pull;
+  EXPECT_NE(pull.find("0°"), std::string::npos) << pull;
+  // A contact normal 30° off the motion (a corner's face): a pull at μ = 1 (needs > 45° less the
+  // margin), allowed with a fingertip of friction tan 70° (needs > 20° less the margin).
+  const Vector3d n30(-std::sin(M_PI / 6), -std::cos(M_PI / 6), 0);
+  EXPECT_NE(pivot::pull_obstruction(o, parameter(out, front, n30), options), "");
+  pivot::ExecutionOptions grippy = options;
+  grippy.hand_friction = std::tan(70 * M_PI / 180);
+  EXPECT_EQ(pivot::pull_obstruction(o, parameter(out, front, n30), grippy), "");
+  pivot::ExecutionOptions off = options;
+  off.pull_margin = -1;
+  EXPECT_EQ(pivot::pull_obstruction(o, parameter(out, front, n_front), off), "");
+}
+
+TEST(PullObstruction, ToppleAboutTheBackEdgeMovesEachContactAlongItsArc) {
+  // Tipped back (+y) about the back bottom edge, the line y = 0.05, z = 0: the top goes to +y.
+  const pivot::ObjectPrimitive o = standing_box();
+  const Vector3d edge(0, 0.05, 0);
+  const Eigen::Matrix3d R = AngleAxisd(-M_PI / 2, Vector3d::UnitX()).toRotationMatrix();
+  const Isometry3d X_WG = pose(edge + R * (o.X_WO.translation() - edge), R);
+  const pivot::ExecutionOptions options;
+  // The front face at height 0.08 moves back and up: v ∝ (−x) × (p − edge) = (0, 0.08, 0.1),
+  // 129° from its normal −y: a push.
+  EXPECT_EQ(pivot::pull_obstruction(o, parameter(X_WG, Vector3d(0, -0.05, 0.08), {0, -1, 0}),
+                                    options),
+            "");
+  // The back face moves straight along its own normal +y: a pull, 0° from it.
+  const std::string back =
+      pivot::pull_obstruction(o, parameter(X_WG, Vector3d(0, 0.05, 0.05), {0, 1, 0}), options);
+  EXPECT_NE(back.find(" 0°"), std::string::npos) << back;
+  // The top face's front edge: v ∝ (0, 0.2, 0.1), atan(0.2 / 0.1) = 63.4° from +z: a push.
+  EXPECT_EQ(
+      pivot::pull_obstruction(o, parameter(X_WG, Vector3d(0, -0.05, 0.1), {0, 0, 1}), options), "");
+  // The top face right above the edge: v = (0, 0.2, 0) ⟂ +z: a drag by friction, allowed.
+  EXPECT_EQ(
+      pivot::pull_obstruction(o, parameter(X_WG, Vector3d(0, 0.05, 0.1), {0, 0, 1}), options), "");
+  // With a fingertip of friction 0.2 (needs > 78.7° less 10°) the top's front edge is a pull.
+  pivot::ExecutionOptions slippery = options;
+  slippery.hand_friction = 0.2;
+  const std::string top =
+      pivot::pull_obstruction(o, parameter(X_WG, Vector3d(0, -0.05, 0.1), {0, 0, 1}), slippery);
+  EXPECT_NE(top.find("63°"), std::string::npos) << top;
+}
+
+// topple_obstruction against the analytic threshold. The standing box tipped back about its back
+// bottom edge (depth D = 0.1), pushed on its front face at height h with the fingertip's friction
+// lifting it (f ∝ (0, 1, k), k ≤ μ_h): it tips when N(h + kD) ≥ mg·D/2 while the edge holds,
+// N ≤ μ_f(mg − kN), i.e. when D/2 ≤ μ_f·h + μ_f·k·D/2. At μ_h = 1, μ_f = 0.5: h ≥ 0.05 m.
+TEST(ToppleObstruction, AFreeBoxTipsOnlyWhenPushedHighEnough) {
+  const pivot::ObjectPrimitive o = standing_box();
+  const Vector3d edge(0, 0.05, 0);
+  const Eigen::Matrix3d R = AngleAxisd(-M_PI / 2, Vector3d::UnitX()).toRotationMatrix();
+  pivot::HfvcParameter p = parameter(pose(edge + R * (o.X_WO.translation() - edge), R), Vector3d::Zero(),
+                                     Vector3d(0, -1, 0));
+  p.motion = pivot::MotionType::kTopple;
+  pivot::EnvironmentPlane floor;
+  floor.role = pivot::PlaneRole::kFloor;
+  floor.half_size = Eigen::Vector2d(0.25, 0.1);
+  std::vector<pivot::EnvironmentPlane> planes{floor};
+  pivot::ExecutionOptions exact;
+  exact.topple_friction_slack = 1.0;
+  const auto at = [&](double h) {
+    p.contact.p_OC = Vector3d(0, -0.05, h - 0.1);
+    return pivot::topple_obstruction(o, planes, p, 0.0, exact);
+  };
+  EXPECT_EQ(at(0.06), "");
+  EXPECT_EQ(at(0.15), "");
+  EXPECT_NE(at(0.04).find("cannot start"), std::string::npos);
+  EXPECT_NE(at(0.02), "");
+  // A patch of half side 1.5 cm presses up to 1.5 cm higher: 4 cm tips, 3 cm does not.
+  p.contact.p_OC = Vector3d(0, -0.05, 0.04 - 0.1);
+  EXPECT_EQ(pivot::topple_obstruction(o, planes, p, 0.015, exact), "");
+  p.contact.p_OC = Vector3d(0, -0.05, 0.03 - 0.1);
+  EXPECT_NE(pivot::topple_obstruction(o, planes, p, 0.015, exact), "");
+  // A floor of friction 1 holds the edge at any height (D/2 ≤ h + D/2): 3 cm tips.
+  pivot::ExecutionOptions grippy = exact;
+  grippy.modes.floor_friction = 1.0;
+  EXPECT_EQ(pivot::topple_obstruction(o, planes, p, 0.0, grippy), "");
+  // A back wall 1 cm behind the box takes the edge's load: not judged.
+  pivot::EnvironmentPlane wall;
+  wall.role = pivot::PlaneRole::kBackWall;
+  wall.normal_W = Vector3d(0, -1, 0);
+  wall.offset = -0.06;
+  wall.centre_W = Vector3d(0, 0.06, 0.15);
+  wall.axis_u_W = Vector3d::UnitX();
+  wall.axis_v_W = Vector3d::UnitZ();
+  wall.half_size = Eigen::Vector2d(0.25, 0.15);
+  planes.push_back(wall);
+  EXPECT_EQ(pivot::topple_obstruction(o, planes, p, 0.0, exact), "");
+  // Without the wall 3 cm does not tip; as a pivot it is not this check's to judge.
+  planes.pop_back();
+  EXPECT_NE(pivot::topple_obstruction(o, planes, p, 0.0, exact), "");
+  p.motion = pivot::MotionType::kPivot;
+  EXPECT_EQ(pivot::topple_obstruction(o, planes, p, 0.0, exact), "");
+}

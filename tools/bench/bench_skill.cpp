@@ -70,6 +70,10 @@ bool set_option(ExecutionOptions& e, const std::string& assignment) {
       {"hand_normal_force_per_weight", &e.hfvc.hand_normal_force_per_weight},
       {"min_hand_normal_force", &e.hfvc.min_hand_normal_force},
       {"label_remaining", &e.label_remaining},
+      {"pull_margin", &e.pull_margin},
+      {"hand_friction", &e.hand_friction},
+      {"topple_friction_slack", &e.topple_friction_slack},
+      {"topple_wall_reach", &e.topple_wall_reach},
       {"rank_tolerance", &e.hfvc.rank_tolerance},
       {"side_topple_normal_force_per_weight", &e.side_topple_normal_force_per_weight},
   };

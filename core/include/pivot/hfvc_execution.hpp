@@ -75,6 +75,16 @@ struct ExecutionOptions {
   // load instead; cylinders did worse with it). Measured on bench_skill's 130 scenes
   // (docs/skills.md).
   double side_topple_normal_force_per_weight = 1.0;
+  // The fingertip's friction coefficient (1.0 in the authors' simulation) and how far inside its
+  // cone a parameter's motion must be to be tried (pull_obstruction): a contact point that the
+  // asked motion moves within 90° − atan(hand_friction) − pull_margin of its outward normal would
+  // need the hand to pull. pull_margin < 0 turns the check off.
+  double hand_friction = 1.0;
+  double pull_margin = 0.17453292519943295;  // rad (10°)
+  // A topple must be able to start (topple_obstruction): checked with the fingertip's and the
+  // floor's friction both multiplied by this slack; ≤ 0 turns the check off.
+  double topple_friction_slack = 1.25;
+  double topple_wall_reach = 0.02;  // m: a wall this close to the object is not checked
   double standoff = 0.015;              // m: the approach starts this far off the surface
   double clearance = 0.002;             // m: the fingertip's room required at the approach start
   double approach_speed = 0.05;         // m/s
@@ -188,12 +198,41 @@ struct ExecutionTask {
 // sphere of hand_radius, or a square patch of half side hand_patch_half_size and thickness
 // 2·hand_radius, held with an edge level) at the approach start must be clear of every plane it
 // hangs over by options.clearance. Catches contacts on a face against the floor or a wall, and low
-// contacts.
+// contacts. Then the motion must not need a pull (pull_obstruction), and a topple must be able to
+// start (topple_obstruction).
 [[nodiscard]] std::string approach_obstruction(const ObjectPrimitive& object,
                                                std::span<const EnvironmentPlane> planes,
                                                const HfvcParameter& parameter, double hand_radius,
                                                double hand_patch_half_size,
                                                const ExecutionOptions& options);
+
+// Why the hand cannot drive `parameter`'s motion (empty when it can): the fingertip only pushes,
+// within its friction cone, so the hand does work on the object only when the contact point's
+// velocity is more than 90° − atan(hand_friction) from the contact's outward normal. Every asked
+// motion needs work (floor friction, or raising the centre of mass): closer to the normal than
+// that, less options.pull_margin, it is a pull. The velocity is the contact point's at the start
+// of the constant-screw motion from the object's pose to the subgoal (a translation, or a turn
+// about the fixed axis of the two poses: a topple's pivot edge, a pivot's vertical axis).
+[[nodiscard]] std::string pull_obstruction(const ObjectPrimitive& object,
+                                           const HfvcParameter& parameter,
+                                           const ExecutionOptions& options);
+
+// Why a topple cannot start (empty when it can, or when `parameter` is no topple): quasi-static,
+// at the start pose, the object turns about the fixed axis of its pose and the subgoal (the pivot
+// edge on the floor) only if some hand force N·f̂, f̂ in the fingertip's friction cone, gives a
+// tipping moment about that edge larger than its weight's, while the floor's reaction at the edge,
+// −(N·f̂ + m·g), stays inside the floor's friction cone. Both are linear in N per direction f̂, so
+// each of a fine set of directions over the cone gives an interval of N/mg, and the topple can
+// start when one interval is not empty, for the hand's force anywhere on its patch (a square of
+// half side hand_patch_half_size about the contact point, one edge level). Frictions are options.hand_friction and
+// options.modes.floor_friction, both times options.topple_friction_slack. Not checked (empty)
+// when a wall is within options.topple_wall_reach of the object (it slides into it, and the wall
+// holds it while it tips) or the subgoal was moved against a wall.
+[[nodiscard]] std::string topple_obstruction(const ObjectPrimitive& object,
+                                             std::span<const EnvironmentPlane> planes,
+                                             const HfvcParameter& parameter,
+                                             double hand_patch_half_size,
+                                             const ExecutionOptions& options);
 
 // The error measures of the result, also for tests: symmetry-aware rotation error (cuboids: the
 // box's four proper symmetries; cylinders: the angle between axes), ADD over support points under
