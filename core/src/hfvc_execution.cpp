@@ -10,6 +10,8 @@
 namespace pivot {
 namespace {
 
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
 // "0.1 s", not std::to_string's "0.100000 s".
 std::string seconds_text(double seconds) {
   char text[32];
@@ -186,7 +188,10 @@ std::string approach_obstruction(const ObjectPrimitive& object,
              " mm from the " + plane_role_name(plane.role) + " (needs " + mm(needed) + " mm)";
   }
   if (std::string pull = pull_obstruction(object, parameter, options); !pull.empty()) return pull;
-  return topple_obstruction(object, planes, parameter, patch, options);
+  if (std::string topple = topple_obstruction(object, planes, parameter, patch, options);
+      !topple.empty())
+    return topple;
+  return translation_obstruction(object, planes, parameter, options);
 }
 
 namespace {
@@ -278,6 +283,93 @@ std::string topple_obstruction(const ObjectPrimitive& object,
   }
   return "the topple cannot start: no push in the fingertip's friction cone tips the object about "
          "its edge before the edge slides on the floor";
+}
+
+namespace {
+
+// max over v in the disc |v| ≤ r of v·g subject to v·q = b (and, when side ≠ 0, side·(v·e) ≤ c),
+// for 2-vectors; -inf when infeasible. Used by translation_obstruction.
+double disc_max(const Eigen::Vector2d& g, const Eigen::Vector2d& q, double b, double r) {
+  if (q.norm() < 1e-12) return std::abs(b) < 1e-12 ? r * g.norm() : -kInfinity;
+  const double d = b / q.norm();
+  if (std::abs(d) > r) return -kInfinity;
+  const Eigen::Vector2d p0 = q.normalized() * d;
+  const Eigen::Vector2d e(-q.normalized().y(), q.normalized().x());
+  return p0.dot(g) + std::abs(e.dot(g)) * std::sqrt(r * r - d * d);
+}
+
+// max over the disc |v| ≤ r of v·g subject to v·q ≤ b: the unconstrained optimum if it satisfies
+// it, else the best on the line v·q = b.
+double disc_max_half(const Eigen::Vector2d& g, const Eigen::Vector2d& q, double b, double r) {
+  const Eigen::Vector2d v = g.norm() > 1e-12 ? Eigen::Vector2d(g.normalized() * r)
+                                             : Eigen::Vector2d::Zero();
+  if (v.dot(q) <= b) return v.dot(g);
+  return disc_max(g, q, b, r);
+}
+
+}  // namespace
+
+std::string translation_obstruction(const ObjectPrimitive& object,
+                                    std::span<const EnvironmentPlane> planes,
+                                    const HfvcParameter& parameter,
+                                    const ExecutionOptions& options) {
+  if (!(options.slide_friction_slack > 0)) return {};
+  const Eigen::Isometry3d& X_WO = object.X_WO;
+  Vector3d c, a;
+  double theta = 0;
+  if (screw_axis(X_WO, parameter.subgoal.X_WO, c, a, theta)) return {};
+  const EnvironmentPlane* floor = nullptr;
+  for (const EnvironmentPlane& plane : planes)
+    if (plane.role == PlaneRole::kFloor) floor = &plane;
+  if (floor == nullptr) return {};
+  const Vector3d z = floor->normal_W;
+  // A lying cylinder rolls rather than slides: the floor's friction does not oppose it.
+  if (object.type == PrimitiveType::kCylinder && std::abs(X_WO.linear().col(2).dot(z)) < M_SQRT1_2)
+    return {};
+  Vector3d t = parameter.subgoal.X_WO.translation() - X_WO.translation();
+  t -= z * z.dot(t);
+  if (t.norm() < 1e-6) return {};
+  t.normalize();
+  const Vector3d s = z.cross(t);
+  const double k = options.slide_friction_slack;
+  const double mu_hand = options.hand_friction * k, mu_floor = options.modes.floor_friction * k;
+  const double mu_wall = options.modes.wall_friction * k;
+  // Walls the object slides along, by side: +1 where the wall's normal is along s (the object
+  // may press on it towards −s), −1 along −s.
+  bool wall_side[2] = {false, false};
+  for (const EnvironmentPlane& plane : planes) {
+    if (plane.role == PlaneRole::kFloor || std::abs(plane.normal_W.dot(t)) > 0.3) continue;
+    for (const Vector3d& p_O : primitive_support_points(object)) {
+      const Vector3d p_W = X_WO * p_O;
+      const Vector3d q = p_W - plane.centre_W;
+      if (std::abs(plane.normal_W.dot(p_W) - plane.offset) <= options.slide_wall_reach &&
+          std::abs(q.dot(plane.axis_u_W)) <= plane.half_size.x() + options.slide_wall_reach &&
+          std::abs(q.dot(plane.axis_v_W)) <= plane.half_size.y() + options.slide_wall_reach)
+        wall_side[plane.normal_W.dot(s) > 0 ? 0 : 1] = true;
+    }
+  }
+  if (wall_side[0] && wall_side[1]) return {};  // held on both sides: any sideways force
+  // f = −n + v, v = α u + β w in the cone's disc. Along t̂ the drive per unit N is
+  // f·(t + μ_f z) (the floor's friction falls as the hand lifts), less μ_w|f·s| against a wall;
+  // across, f·s must vanish, or push into the wall.
+  const Vector3d n = X_WO.linear() * parameter.contact.n_O;
+  const Vector3d u = n.unitOrthogonal(), w = n.cross(u);
+  const Vector3d g3 = t + mu_floor * z;
+  const Eigen::Vector2d g(u.dot(g3), w.dot(g3)), q(u.dot(s), w.dot(s));
+  double best = -n.dot(g3) + disc_max(g, q, n.dot(s), mu_hand);
+  for (int side = 0; side < 2; ++side) {
+    if (!wall_side[side]) continue;
+    // The wall's normal along σ·s (σ = +1 for side 0): the hand may push towards −σ·s, f·s·σ ≤ 0,
+    // and the wall's friction costs μ_w|f·s| = −σ μ_w f·s.
+    const double sigma = side == 0 ? 1.0 : -1.0;
+    const Vector3d g_wall = g3 + sigma * mu_wall * s;
+    const Eigen::Vector2d gw(u.dot(g_wall), w.dot(g_wall));
+    best = std::max(best, -n.dot(g_wall) +
+                              disc_max_half(gw, sigma * q, sigma * n.dot(s), mu_hand));
+  }
+  if (best > 1e-9) return {};
+  return "the slide cannot start: no push in the fingertip's friction cone moves the object "
+         "along the translation without also pushing it across";
 }
 
 std::string pull_obstruction(const ObjectPrimitive& object, const HfvcParameter& parameter,

@@ -217,3 +217,69 @@ TEST(ToppleObstruction, AFreeBoxTipsOnlyWhenPushedHighEnough) {
   p.motion = pivot::MotionType::kPivot;
   EXPECT_EQ(pivot::topple_obstruction(o, planes, p, 0.0, exact), "");
 }
+
+// translation_obstruction against hand-worked cases, the standing box on a floor of friction 0.5
+// and the fingertip's 1 (no slack): pushed from behind it slides; pressed on its front face and
+// dragged sideways it would be pushed back just as hard as it is dragged (the normal force N
+// against the drag μ_h·N ≥ μ_f·mg, with nothing across to hold the N), unless a back wall takes
+// the N; dragged by its top it slides (μ_h·N ≥ μ_f(mg + N) for N ≥ mg); a lying cylinder rolls.
+TEST(TranslationObstruction, ASlideNeedsSomethingToHoldThePressAcrossIt) {
+  const pivot::ObjectPrimitive o = standing_box();
+  pivot::EnvironmentPlane floor;
+  floor.role = pivot::PlaneRole::kFloor;
+  floor.half_size = Eigen::Vector2d(0.25, 0.25);
+  std::vector<pivot::EnvironmentPlane> planes{floor};
+  pivot::ExecutionOptions exact;
+  exact.slide_friction_slack = 1.0;
+  const Isometry3d into = pose(Vector3d(0, 0.1, 0.1), Eigen::Matrix3d::Identity());
+  const Isometry3d left = pose(Vector3d(-0.1, 0, 0.1), Eigen::Matrix3d::Identity());
+  const Vector3d front(0, -0.05, 0), n_front(0, -1, 0), top(0, 0, 0.1), n_top(0, 0, 1);
+  EXPECT_EQ(pivot::translation_obstruction(o, planes, parameter(into, front, n_front), exact), "");
+  EXPECT_EQ(pivot::translation_obstruction(o, planes, parameter(left, top, n_top), exact), "");
+  const std::string slide =
+      pivot::translation_obstruction(o, planes, parameter(left, front, n_front), exact);
+  EXPECT_NE(slide.find("cannot start"), std::string::npos) << slide;
+  // Pushed 40° off its normal it slides along t̂ only if the fingertip's friction cancels the
+  // sideways part: tan 40° = 0.84 ≤ μ_h = 1 holds, at μ_h = 0.8 it does not.
+  const Vector3d n40(std::sin(40 * M_PI / 180), -std::cos(40 * M_PI / 180), 0);
+  EXPECT_EQ(pivot::translation_obstruction(o, planes, parameter(into, front, n40), exact), "");
+  pivot::ExecutionOptions slippery = exact;
+  slippery.hand_friction = 0.8;
+  EXPECT_NE(pivot::translation_obstruction(o, planes, parameter(into, front, n40), slippery), "");
+  // A back wall 1 cm behind: the front press goes into the wall, the drag μ_h·N ≥ μ_f·mg + μ_w·N.
+  pivot::EnvironmentPlane wall;
+  wall.role = pivot::PlaneRole::kBackWall;
+  wall.normal_W = Vector3d(0, -1, 0);
+  wall.offset = -0.06;
+  wall.centre_W = Vector3d(0, 0.06, 0.15);
+  wall.axis_u_W = Vector3d::UnitX();
+  wall.axis_v_W = Vector3d::UnitZ();
+  wall.half_size = Eigen::Vector2d(0.25, 0.15);
+  planes.push_back(wall);
+  EXPECT_EQ(pivot::translation_obstruction(o, planes, parameter(left, front, n_front), exact), "");
+  // … but not against a wall grippier than the fingertip: per unit N the best drag, part along
+  // the slide and part lifting (which unloads the floor), is max over |v| ≤ 1 of
+  // v_t + μ_f·v_z = √(1 + 0.25) = 1.118, less μ_w for the wall's friction.
+  pivot::ExecutionOptions sticky_wall = exact;
+  sticky_wall.modes.wall_friction = 1.2;
+  pivot::ExecutionOptions less_sticky_wall = exact;
+  less_sticky_wall.modes.wall_friction = 1.05;
+  EXPECT_EQ(pivot::translation_obstruction(o, planes, parameter(left, front, n_front),
+                                           less_sticky_wall),
+            "");
+  EXPECT_NE(
+      pivot::translation_obstruction(o, planes, parameter(left, front, n_front), sticky_wall), "");
+  // A lying cylinder pushed along the floor across its axis rolls: not judged.
+  planes.pop_back();
+  pivot::ObjectPrimitive can;
+  can.type = pivot::PrimitiveType::kCylinder;
+  can.dimensions = Vector3d(0.07, 0.07, 0.1);
+  can.X_WO = pose(Vector3d(0, 0, 0.035), AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix());
+  const Isometry3d can_left =
+      pose(Vector3d(-0.1, 0, 0.035), AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix());
+  EXPECT_EQ(pivot::translation_obstruction(can, planes,
+                                           parameter(can_left, Vector3d(0.035, 0, 0),
+                                                     Vector3d(1, 0, 0)),
+                                           exact),
+            "");
+}

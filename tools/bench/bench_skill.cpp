@@ -74,6 +74,8 @@ bool set_option(ExecutionOptions& e, const std::string& assignment) {
       {"hand_friction", &e.hand_friction},
       {"topple_friction_slack", &e.topple_friction_slack},
       {"topple_wall_reach", &e.topple_wall_reach},
+      {"slide_friction_slack", &e.slide_friction_slack},
+      {"slide_wall_reach", &e.slide_wall_reach},
       {"rank_tolerance", &e.hfvc.rank_tolerance},
       {"side_topple_normal_force_per_weight", &e.side_topple_normal_force_per_weight},
   };

@@ -85,6 +85,10 @@ struct ExecutionOptions {
   // floor's friction both multiplied by this slack; ≤ 0 turns the check off.
   double topple_friction_slack = 1.25;
   double topple_wall_reach = 0.02;  // m: a wall this close to the object is not checked
+  // A translation must be able to start (translation_obstruction), with the same slack on the
+  // frictions; ≤ 0 turns the check off. Walls within slide_wall_reach of the object may hold it.
+  double slide_friction_slack = 1.25;
+  double slide_wall_reach = 0.02;  // m
   double standoff = 0.015;              // m: the approach starts this far off the surface
   double clearance = 0.002;             // m: the fingertip's room required at the approach start
   double approach_speed = 0.05;         // m/s
@@ -198,8 +202,8 @@ struct ExecutionTask {
 // sphere of hand_radius, or a square patch of half side hand_patch_half_size and thickness
 // 2·hand_radius, held with an edge level) at the approach start must be clear of every plane it
 // hangs over by options.clearance. Catches contacts on a face against the floor or a wall, and low
-// contacts. Then the motion must not need a pull (pull_obstruction), and a topple must be able to
-// start (topple_obstruction).
+// contacts. Then the motion must not need a pull (pull_obstruction), and a topple or a translation
+// must be able to start (topple_obstruction, translation_obstruction).
 [[nodiscard]] std::string approach_obstruction(const ObjectPrimitive& object,
                                                std::span<const EnvironmentPlane> planes,
                                                const HfvcParameter& parameter, double hand_radius,
@@ -233,6 +237,20 @@ struct ExecutionTask {
                                              const HfvcParameter& parameter,
                                              double hand_patch_half_size,
                                              const ExecutionOptions& options);
+
+// Why a translation cannot start (empty when it can, or when `parameter` turns the object):
+// quasi-static, the object slides along the translation t̂ only if a hand force N·f̂, f̂ in the
+// fingertip's friction cone, balances the floor's sliding friction μ_f(mg − N·f̂_z) against t̂ with
+// nothing left across t̂, except what a wall the object slides along (within
+// options.slide_wall_reach, its normal across t̂) takes by its normal force, less that wall's
+// friction along t̂. The moment about the vertical is not judged. Per wall side this is a linear
+// program over the cone's disc of tangential forces, solved in closed form. Frictions are
+// options.hand_friction, options.modes.floor_friction and wall_friction, times
+// options.slide_friction_slack. A lying cylinder rolls: not judged.
+[[nodiscard]] std::string translation_obstruction(const ObjectPrimitive& object,
+                                                  std::span<const EnvironmentPlane> planes,
+                                                  const HfvcParameter& parameter,
+                                                  const ExecutionOptions& options);
 
 // The error measures of the result, also for tests: symmetry-aware rotation error (cuboids: the
 // box's four proper symmetries; cylinders: the angle between axes), ADD over support points under
