@@ -114,7 +114,7 @@ pivot::HfvcParameter parameter(const Isometry3d& X_WG, const Vector3d& p_OC, con
 
 TEST(PullObstruction, TranslationsArePushesOnlyFromBehindOrAcross) {
   const pivot::ObjectPrimitive o = standing_box();
-  const pivot::ExecutionOptions options;  // μ = 1, margin 10°: pulls are motions within 35°
+  const pivot::ExecutionOptions options;  // μ = 1, margin 0: pulls are motions within 45°
   const Isometry3d into = pose(Vector3d(0, 0.1, 0.1), Eigen::Matrix3d::Identity());
   const Isometry3d out = pose(Vector3d(0, -0.1, 0.1), Eigen::Matrix3d::Identity());
   const Isometry3d left = pose(Vector3d(-0.1, 0, 0.1), Eigen::Matrix3d::Identity());
@@ -124,8 +124,8 @@ TEST(PullObstruction, TranslationsArePushesOnlyFromBehindOrAcross) {
   const std::string pull = pivot::pull_obstruction(o, parameter(out, front, n_front), options);
   EXPECT_NE(pull.find("pull"), std::string::npos) << pull;
   EXPECT_NE(pull.find("0°"), std::string::npos) << pull;
-  // A contact normal 30° off the motion (a corner's face): a pull at μ = 1 (needs > 45° less the
-  // margin), allowed with a fingertip of friction tan 70° (needs > 20° less the margin).
+  // A contact normal 30° off the motion (a corner's face): a pull at μ = 1 (needs > 45°), allowed
+  // with a fingertip of friction tan 70° (needs > 20°).
   const Vector3d n30(-std::sin(M_PI / 6), -std::cos(M_PI / 6), 0);
   EXPECT_NE(pivot::pull_obstruction(o, parameter(out, front, n30), options), "");
   pivot::ExecutionOptions grippy = options;
@@ -158,12 +158,16 @@ TEST(PullObstruction, ToppleAboutTheBackEdgeMovesEachContactAlongItsArc) {
   // The top face right above the edge: v = (0, 0.2, 0) ⟂ +z: a drag by friction, allowed.
   EXPECT_EQ(
       pivot::pull_obstruction(o, parameter(X_WG, Vector3d(0, 0.05, 0.1), {0, 0, 1}), options), "");
-  // With a fingertip of friction 0.2 (needs > 78.7° less 10°) the top's front edge is a pull.
+  // With a fingertip of friction 0.2 (needs > 78.7°) the top's front edge is a pull; with a 20°
+  // margin (needs > 58.7°) it is not.
   pivot::ExecutionOptions slippery = options;
   slippery.hand_friction = 0.2;
   const std::string top =
       pivot::pull_obstruction(o, parameter(X_WG, Vector3d(0, -0.05, 0.1), {0, 0, 1}), slippery);
   EXPECT_NE(top.find("63°"), std::string::npos) << top;
+  slippery.pull_margin = 20 * M_PI / 180;
+  EXPECT_EQ(
+      pivot::pull_obstruction(o, parameter(X_WG, Vector3d(0, -0.05, 0.1), {0, 0, 1}), slippery), "");
 }
 
 // topple_obstruction against the analytic threshold. The standing box tipped back about its back

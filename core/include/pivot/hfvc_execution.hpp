@@ -80,7 +80,7 @@ struct ExecutionOptions {
   // asked motion moves within 90° − atan(hand_friction) − pull_margin of its outward normal would
   // need the hand to pull. pull_margin < 0 turns the check off.
   double hand_friction = 1.0;
-  double pull_margin = 0.17453292519943295;  // rad (10°)
+  double pull_margin = 0.0;  // rad (10° rejected 28 fewer on 130 scenes; neither lost a success)
   // A topple must be able to start (topple_obstruction): checked with the fingertip's and the
   // floor's friction both multiplied by this slack; ≤ 0 turns the check off.
   double topple_friction_slack = 1.25;
