@@ -133,6 +133,10 @@ class TaskActions final : public ActionGenerator {
   // The pick-and-place parameters generated for the states so far (PlannerAction::pick_place).
   [[nodiscard]] const std::vector<PickPlaceParameter>& pick_places() const { return pick_places_; }
   void clear() { pick_places_.clear(); }
+  // An HFVC parameter that did not move the object from here: its contact point and subgoal, in W.
+  void remember_failure(const Vector3d& p_W, const Eigen::Isometry3d& X_WG) {
+    failed_.push_back({p_W, X_WG});
+  }
 
   Status actions(const ObjectPrimitive& state, std::span<const EnvironmentPlane> planes, int depth,
                  std::vector<PlannerAction>& out) override {
@@ -154,6 +158,7 @@ class TaskActions final : public ActionGenerator {
     std::unique_ptr<SimSkillRobot> robot;
     PIVOT_RETURN_IF_ERROR(SimSkillRobot::create(scene_, {}, robot));
     for (const PlannerAction& a : hfvc) {
+      if (failed_before(state, a)) continue;
       const Vector3d n_W = state.X_WO.linear() * a.hfvc.contact.n_O;
       const Vector3d p_start = state.X_WO * a.hfvc.contact.p_OC +
                                n_W * (robot->hand_radius() + ExecutionOptions{}.standoff);
@@ -187,7 +192,18 @@ class TaskActions final : public ActionGenerator {
     return Status::ok();
   }
 
+  bool failed_before(const ObjectPrimitive& state, const PlannerAction& a) const {
+    const Vector3d p_W = state.X_WO * a.hfvc.contact.p_OC;
+    for (const auto& [p_failed, X_failed] : failed_) {
+      if ((p_W - p_failed).norm() > 0.01) continue;
+      const PoseComparison c = compare_object_poses(state, a.hfvc.subgoal.X_WO, X_failed);
+      if (c.position_error <= 0.01 && c.rotation_error <= 10 * M_PI / 180) return true;
+    }
+    return false;
+  }
+
   const Scene& scene_;
+  std::vector<std::pair<Vector3d, Eigen::Isometry3d>> failed_;
   bool hfvc_, pick_place_;
   double pick_place_probability_;
   bool aim_ = false;
@@ -357,6 +373,7 @@ Status execute_action(Scene& scene, const ObjectPrimitive& believed,
       execute_and_log(task, action.hfvc.subgoal.slot, *robot, execution, synthesizer, rec, t0, r));
   skill.outcome = std::string(execution_end_name(r.end)) + ", " + execution_outcome_name(r.outcome);
   skill.subgoal_reached = r.within_tolerance;
+  skill.no_motion = r.outcome == ExecutionOutcome::kNoMotion;
   duration = r.duration;
   scene.objects[0].X_WO = robot->data().X_WB[body] * X_BO;
   PIVOT_RETURN_IF_ERROR(settle_object(scene, 1.0));
@@ -447,6 +464,12 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
       PIVOT_RETURN_IF_ERROR(execute_action(scene, believed, seen.planes, node.action, o, generator,
                                            rec, t, skill, duration));
       t += static_cast<std::uint64_t>(std::llround(duration * 1e9)) + 1'000'000;
+      if (node.action.kind == ActionKind::kHfvc) {
+        skill.contact_W = believed.X_WO * node.action.hfvc.contact.p_OC;
+        skill.subgoal_W = node.action.hfvc.subgoal.X_WO;
+        if (o.avoid_failed && skill.no_motion)
+          generator.remember_failure(skill.contact_W, skill.subgoal_W);
+      }
       out.skills.push_back(skill);
       if (o.report)
         o.report("  skill " + std::to_string(out.skills.size()) + ": " + skill.type + ": " +

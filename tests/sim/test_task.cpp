@@ -282,6 +282,43 @@ TEST(TaskLoop, SlidesABoxOffTheWallThenPicksAndPlacesIt) {
   EXPECT_EQ(r.skills.back().type, "pick-place");
 }
 
+// The task of the main job (seed 2), with the shipped model: a side-pivot that does not move the
+// box scores the same from the same perception, and without the memory of failures the planner
+// chose it again (and again); with it, no HFVC skill repeats the contact point and subgoal of one
+// that left the object where it was.
+TEST(TaskLoop, ASkillThatDidNotMoveTheObjectIsNotChosenAgainFromThere) {
+  Task task;
+  ASSERT_TRUE(sample_task(2, {}, task).is_ok());
+  std::unique_ptr<tools::EngineScorer> model;
+  ASSERT_TRUE(
+      tools::EngineScorer::create(tools::default_model_path(), 1, task.scene.seed, model).is_ok());
+  const auto repeats = [](const TaskResult& r) {
+    int n = 0;
+    for (std::size_t i = 0; i < r.skills.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j) {
+        const TaskSkill &a = r.skills[j], &b = r.skills[i];
+        if (!a.no_motion || a.type == "pick-place" || b.type == "pick-place") continue;
+        const double turn =
+            Eigen::AngleAxisd(a.subgoal_W.linear().transpose() * b.subgoal_W.linear()).angle();
+        if ((a.contact_W - b.contact_W).norm() < 0.01 &&
+            (a.subgoal_W.translation() - b.subgoal_W.translation()).norm() < 0.01 && turn < 0.17)
+          ++n;
+      }
+    return n;
+  };
+  TaskRunOptions o;
+  o.planner.seed = task.scene.seed;  // as `pivot run` seeds it
+  o.max_skills = 6;
+  o.avoid_failed = false;
+  TaskResult retried, remembered;
+  ASSERT_TRUE(run_task(task, o, *model, nullptr, retried).is_ok());
+  EXPECT_GT(repeats(retried), 0);
+  o.avoid_failed = true;
+  ASSERT_TRUE(run_task(task, o, *model, nullptr, remembered).is_ok());
+  EXPECT_EQ(repeats(remembered), 0);
+  EXPECT_TRUE(remembered.success) << remembered.end << ": " << remembered.reason;
+}
+
 TEST(TaskLoop, TheSameTaskWritesTheSameLog) {
   Task task;
   ASSERT_TRUE(sample_task(6, {}, task).is_ok());

@@ -7,7 +7,7 @@
 //
 //   bench_tasks [--tasks N] [--first-seed S] [--modes full,no-pc,...] [--model FILE.pvw]
 //               [--no-params-model FILE.pvw] [--jobs J] [--truth] [--max-skills K]
-//               [--softmax-temperature T] [--no-goal-subgoal] [--detail]
+//               [--softmax-temperature T] [--no-goal-subgoal] [--retry-failed] [--detail]
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -37,6 +37,7 @@ struct Options {
   std::vector<std::string> modes = {"full", "no-pc"};
   std::string model, no_params_model;
   bool truth = false, detail = false, goal_subgoal = true;
+  bool avoid_failed = true;  // --retry-failed: offer a parameter that did not move the object again
   double temperature = 0.1;
 };
 
@@ -87,6 +88,7 @@ Row run_one(std::uint64_t seed, const std::string& mode, const Options& o) {
   ro.truth = o.truth;
   ro.max_skills = o.max_skills;
   ro.goal_subgoals = o.goal_subgoal;
+  ro.avoid_failed = o.avoid_failed;
   ro.planner.softmax_temperature = o.temperature;
   ro.planner.seed = seed;
   std::unique_ptr<tools::EngineScorer> model;
@@ -297,6 +299,8 @@ int main(int argc, char** argv) {
       o.truth = true;
     else if (a == "--no-goal-subgoal")
       o.goal_subgoal = false;
+    else if (a == "--retry-failed")
+      o.avoid_failed = false;
     else if (a == "--detail")
       o.detail = true;
     else {

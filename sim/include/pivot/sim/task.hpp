@@ -85,6 +85,11 @@ struct TaskRunOptions {
   double pick_place_probability = 0.94;
   double pick_place_grid = 0.06;  // m, the placement grid's spacing
   bool goal_subgoals = true;      // add the goal-directed HFVC subgoal (skill_parameters.hpp)
+  // An HFVC parameter that left the object where it was (no motion) is not offered again at the
+  // root while the same contact point and subgoal come up (within 1 cm, and 1 cm and 10° over
+  // the primitive's symmetries): the same perception would give it the same score, and the
+  // planner would choose it again (docs/planner.md).
+  bool avoid_failed = true;
   std::string png_dir;            // a debug image of each round, when set
   ExecutionOptions execution;
   // Called with one line per planning round and per executed skill (for a terminal), when set.
@@ -95,6 +100,10 @@ struct TaskSkill {
   std::string type;              // "front-push", ..., "pick-place"
   std::string outcome;           // the execution's end
   bool subgoal_reached = false;  // the skill's own strict label
+  bool no_motion = false;        // an HFVC skill that left the object where it was
+  // An HFVC skill's contact point and subgoal, in W, as planned.
+  Eigen::Vector3d contact_W = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d subgoal_W = Eigen::Isometry3d::Identity();
 };
 
 struct TaskResult {
