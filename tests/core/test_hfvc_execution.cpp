@@ -110,6 +110,27 @@ pivot::HfvcParameter parameter(const Isometry3d& X_WG, const Vector3d& p_OC, con
   return p;
 }
 
+// The floor z = 0 under the standing box, 0.5 × 0.5 m.
+pivot::EnvironmentPlane floor_plane() {
+  pivot::EnvironmentPlane floor;
+  floor.role = pivot::PlaneRole::kFloor;
+  floor.half_size = Eigen::Vector2d(0.25, 0.25);
+  return floor;
+}
+
+// A back wall 1 cm behind the standing box (its back face at y = 0.05).
+pivot::EnvironmentPlane back_wall() {
+  pivot::EnvironmentPlane wall;
+  wall.role = pivot::PlaneRole::kBackWall;
+  wall.normal_W = Vector3d(0, -1, 0);
+  wall.offset = -0.06;
+  wall.centre_W = Vector3d(0, 0.06, 0.15);
+  wall.axis_u_W = Vector3d::UnitX();
+  wall.axis_v_W = Vector3d::UnitZ();
+  wall.half_size = Eigen::Vector2d(0.25, 0.15);
+  return wall;
+}
+
 }  // namespace
 
 TEST(PullObstruction, TranslationsArePushesOnlyFromBehindOrAcross) {
@@ -181,10 +202,7 @@ TEST(ToppleObstruction, AFreeBoxTipsOnlyWhenPushedHighEnough) {
   pivot::HfvcParameter p = parameter(pose(edge + R * (o.X_WO.translation() - edge), R), Vector3d::Zero(),
                                      Vector3d(0, -1, 0));
   p.motion = pivot::MotionType::kTopple;
-  pivot::EnvironmentPlane floor;
-  floor.role = pivot::PlaneRole::kFloor;
-  floor.half_size = Eigen::Vector2d(0.25, 0.1);
-  std::vector<pivot::EnvironmentPlane> planes{floor};
+  std::vector<pivot::EnvironmentPlane> planes{floor_plane()};
   pivot::ExecutionOptions exact;
   exact.topple_friction_slack = 1.0;
   const auto at = [&](double h) {
@@ -205,15 +223,7 @@ TEST(ToppleObstruction, AFreeBoxTipsOnlyWhenPushedHighEnough) {
   grippy.modes.floor_friction = 1.0;
   EXPECT_EQ(pivot::topple_obstruction(o, planes, p, 0.0, grippy), "");
   // A back wall 1 cm behind the box takes the edge's load: not judged.
-  pivot::EnvironmentPlane wall;
-  wall.role = pivot::PlaneRole::kBackWall;
-  wall.normal_W = Vector3d(0, -1, 0);
-  wall.offset = -0.06;
-  wall.centre_W = Vector3d(0, 0.06, 0.15);
-  wall.axis_u_W = Vector3d::UnitX();
-  wall.axis_v_W = Vector3d::UnitZ();
-  wall.half_size = Eigen::Vector2d(0.25, 0.15);
-  planes.push_back(wall);
+  planes.push_back(back_wall());
   EXPECT_EQ(pivot::topple_obstruction(o, planes, p, 0.0, exact), "");
   // Without the wall 3 cm does not tip; as a pivot it is not this check's to judge.
   planes.pop_back();
@@ -229,10 +239,7 @@ TEST(ToppleObstruction, AFreeBoxTipsOnlyWhenPushedHighEnough) {
 // the N; dragged by its top it slides (μ_h·N ≥ μ_f(mg + N) for N ≥ mg); a lying cylinder rolls.
 TEST(TranslationObstruction, ASlideNeedsSomethingToHoldThePressAcrossIt) {
   const pivot::ObjectPrimitive o = standing_box();
-  pivot::EnvironmentPlane floor;
-  floor.role = pivot::PlaneRole::kFloor;
-  floor.half_size = Eigen::Vector2d(0.25, 0.25);
-  std::vector<pivot::EnvironmentPlane> planes{floor};
+  std::vector<pivot::EnvironmentPlane> planes{floor_plane()};
   pivot::ExecutionOptions exact;
   exact.slide_friction_slack = 1.0;
   const Isometry3d into = pose(Vector3d(0, 0.1, 0.1), Eigen::Matrix3d::Identity());
@@ -251,15 +258,7 @@ TEST(TranslationObstruction, ASlideNeedsSomethingToHoldThePressAcrossIt) {
   slippery.hand_friction = 0.8;
   EXPECT_NE(pivot::translation_obstruction(o, planes, parameter(into, front, n40), slippery), "");
   // A back wall 1 cm behind: the front press goes into the wall, the drag μ_h·N ≥ μ_f·mg + μ_w·N.
-  pivot::EnvironmentPlane wall;
-  wall.role = pivot::PlaneRole::kBackWall;
-  wall.normal_W = Vector3d(0, -1, 0);
-  wall.offset = -0.06;
-  wall.centre_W = Vector3d(0, 0.06, 0.15);
-  wall.axis_u_W = Vector3d::UnitX();
-  wall.axis_v_W = Vector3d::UnitZ();
-  wall.half_size = Eigen::Vector2d(0.25, 0.15);
-  planes.push_back(wall);
+  planes.push_back(back_wall());
   EXPECT_EQ(pivot::translation_obstruction(o, planes, parameter(left, front, n_front), exact), "");
   // … but not against a wall grippier than the fingertip: per unit N the best drag, part along
   // the slide and part lifting (which unloads the floor), is max over |v| ≤ 1 of
