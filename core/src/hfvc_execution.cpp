@@ -196,6 +196,25 @@ std::string approach_obstruction(const ObjectPrimitive& object,
 
 namespace {
 
+const EnvironmentPlane* floor_of(std::span<const EnvironmentPlane> planes) {
+  for (const EnvironmentPlane& plane : planes)
+    if (plane.role == PlaneRole::kFloor) return &plane;
+  return nullptr;
+}
+
+// Whether a support point of the object lies within `reach` of the plane, over its patch.
+bool within_reach(const ObjectPrimitive& object, const EnvironmentPlane& plane, double reach) {
+  for (const Vector3d& p_O : primitive_support_points(object)) {
+    const Vector3d p_W = object.X_WO * p_O;
+    const Vector3d q = p_W - plane.centre_W;
+    if (std::abs(plane.normal_W.dot(p_W) - plane.offset) <= reach &&
+        std::abs(q.dot(plane.axis_u_W)) <= plane.half_size.x() + reach &&
+        std::abs(q.dot(plane.axis_v_W)) <= plane.half_size.y() + reach)
+      return true;
+  }
+  return false;
+}
+
 // The fixed axis of the motion from X_WO to X_WG (a point on it and the turn, axis × angle);
 // false for a translation.
 bool screw_axis(const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_WG, Vector3d& c,
@@ -222,24 +241,13 @@ std::string topple_obstruction(const ObjectPrimitive& object,
       parameter.subgoal.against_wall)
     return {};
   const Eigen::Isometry3d& X_WO = object.X_WO;
-  const EnvironmentPlane* floor = nullptr;
-  for (const EnvironmentPlane& plane : planes)
-    if (plane.role == PlaneRole::kFloor) floor = &plane;
+  const EnvironmentPlane* floor = floor_of(planes);
   if (floor == nullptr) return {};
   // A wall the object touches, or slides into, can take the edge's load: not this check's to
   // judge.
-  const double touch = options.topple_wall_reach;
-  for (const EnvironmentPlane& plane : planes) {
-    if (plane.role == PlaneRole::kFloor) continue;
-    for (const Vector3d& p_O : primitive_support_points(object)) {
-      const Vector3d p_W = X_WO * p_O;
-      const Vector3d q = p_W - plane.centre_W;
-      if (std::abs(plane.normal_W.dot(p_W) - plane.offset) <= touch &&
-          std::abs(q.dot(plane.axis_u_W)) <= plane.half_size.x() + touch &&
-          std::abs(q.dot(plane.axis_v_W)) <= plane.half_size.y() + touch)
-        return {};
-    }
-  }
+  for (const EnvironmentPlane& plane : planes)
+    if (plane.role != PlaneRole::kFloor && within_reach(object, plane, options.topple_wall_reach))
+      return {};
   Vector3d c, a;
   double theta = 0;
   if (!screw_axis(X_WO, parameter.subgoal.X_WO, c, a, theta)) return {};
@@ -265,20 +273,19 @@ std::string topple_obstruction(const ObjectPrimitive& object,
       points.push_back(X_WO * parameter.contact.p_OC +
                        hand_patch_half_size * (i * level + j * across));
   constexpr int kAround = 72, kOut = 8;
-  for (const Vector3d& p : points)
   for (int i = 0; i <= kOut; ++i) {
     const double rho = mu_hand * i / kOut;
     for (int j = 0; j < (i == 0 ? 1 : kAround); ++j) {
       const double phi = 2 * M_PI * j / kAround;
       const Vector3d f = -n + rho * (std::cos(phi) * u + std::sin(phi) * w);
-      const double moment = (p - c).cross(f).dot(a);
-      if (moment <= 0) continue;
-      // N ≥ −gravity / moment tips it; the floor's reaction mg·z − N·f inside its cone:
-      // N·(|f across z| + μ f·z) ≤ μ.
-      const double least = std::max(0.0, -gravity / moment);
+      // The floor's reaction mg·z − N·f inside its cone: N·(|f across z| + μ f·z) ≤ μ.
       const double load = (f - z * z.dot(f)).norm() + mu_floor * z.dot(f);
-      const double most = load > 0 ? mu_floor / load : std::numeric_limits<double>::infinity();
-      if (least <= most) return {};
+      const double most = load > 0 ? mu_floor / load : kInfinity;
+      for (const Vector3d& p : points) {
+        // N ≥ −gravity / moment tips it.
+        const double moment = (p - c).cross(f).dot(a);
+        if (moment > 0 && std::max(0.0, -gravity / moment) <= most) return {};
+      }
     }
   }
   return "the topple cannot start: no push in the fingertip's friction cone tips the object about "
@@ -287,8 +294,8 @@ std::string topple_obstruction(const ObjectPrimitive& object,
 
 namespace {
 
-// max over v in the disc |v| ≤ r of v·g subject to v·q = b (and, when side ≠ 0, side·(v·e) ≤ c),
-// for 2-vectors; -inf when infeasible. Used by translation_obstruction.
+// max over v in the disc |v| ≤ r of v·g subject to v·q = b, for 2-vectors; -inf when
+// infeasible. Used by translation_obstruction.
 double disc_max(const Eigen::Vector2d& g, const Eigen::Vector2d& q, double b, double r) {
   if (q.norm() < 1e-12) return std::abs(b) < 1e-12 ? r * g.norm() : -kInfinity;
   const double d = b / q.norm();
@@ -318,9 +325,7 @@ std::string translation_obstruction(const ObjectPrimitive& object,
   Vector3d c, a;
   double theta = 0;
   if (screw_axis(X_WO, parameter.subgoal.X_WO, c, a, theta)) return {};
-  const EnvironmentPlane* floor = nullptr;
-  for (const EnvironmentPlane& plane : planes)
-    if (plane.role == PlaneRole::kFloor) floor = &plane;
+  const EnvironmentPlane* floor = floor_of(planes);
   if (floor == nullptr) return {};
   const Vector3d z = floor->normal_W;
   // A lying cylinder rolls rather than slides: the floor's friction does not oppose it.
@@ -337,17 +342,10 @@ std::string translation_obstruction(const ObjectPrimitive& object,
   // Walls the object slides along, by side: +1 where the wall's normal is along s (the object
   // may press on it towards −s), −1 along −s.
   bool wall_side[2] = {false, false};
-  for (const EnvironmentPlane& plane : planes) {
-    if (plane.role == PlaneRole::kFloor || std::abs(plane.normal_W.dot(t)) > 0.3) continue;
-    for (const Vector3d& p_O : primitive_support_points(object)) {
-      const Vector3d p_W = X_WO * p_O;
-      const Vector3d q = p_W - plane.centre_W;
-      if (std::abs(plane.normal_W.dot(p_W) - plane.offset) <= options.slide_wall_reach &&
-          std::abs(q.dot(plane.axis_u_W)) <= plane.half_size.x() + options.slide_wall_reach &&
-          std::abs(q.dot(plane.axis_v_W)) <= plane.half_size.y() + options.slide_wall_reach)
-        wall_side[plane.normal_W.dot(s) > 0 ? 0 : 1] = true;
-    }
-  }
+  for (const EnvironmentPlane& plane : planes)
+    if (plane.role != PlaneRole::kFloor && std::abs(plane.normal_W.dot(t)) <= 0.3 &&
+        within_reach(object, plane, options.slide_wall_reach))
+      wall_side[plane.normal_W.dot(s) > 0 ? 0 : 1] = true;
   if (wall_side[0] && wall_side[1]) return {};  // held on both sides: any sideways force
   // f = −n + v, v = α u + β w in the cone's disc. Along t̂ the drive per unit N is
   // f·(t + μ_f z) (the floor's friction falls as the hand lifts), less μ_w|f·s| against a wall;
