@@ -164,6 +164,27 @@ bool beyond_divider(const EnvironmentPlane& face, std::span<const EnvironmentPla
   return false;
 }
 
+// Why a fingertip centred at `p` and pressing along `d` does not fit (empty when it does): clear
+// of every plane it hangs over by `clearance`. Its extent towards a plane: its thickness along d,
+// the patch's half side across it (the robot holds one patch edge level, SkillRobot::place_hand).
+std::string fingertip_room(std::span<const EnvironmentPlane> planes, const Vector3d& p,
+                           const Vector3d& d, double r, double patch, double clearance) {
+  for (const EnvironmentPlane& plane : planes) {
+    if (plane.role == PlaneRole::kMiddleWall && beyond_divider(plane, planes, p)) continue;
+    const Vector3d q = p - plane.centre_W;
+    if (std::abs(q.dot(plane.axis_u_W)) > plane.half_size.x() + r + patch ||
+        std::abs(q.dot(plane.axis_v_W)) > plane.half_size.y() + r + patch)
+      continue;
+    const double c = std::abs(plane.normal_W.dot(d));
+    const double needed = r * c + patch * std::sqrt(std::max(0.0, 1 - c * c)) + clearance;
+    const double distance = plane.normal_W.dot(p) - plane.offset;
+    if (distance < needed)
+      return mm(distance) + " mm from the " + plane_role_name(plane.role) + " (needs " +
+             mm(needed) + " mm)";
+  }
+  return {};
+}
+
 }  // namespace
 
 std::string approach_obstruction(const ObjectPrimitive& object,
@@ -172,20 +193,19 @@ std::string approach_obstruction(const ObjectPrimitive& object,
                                  const ExecutionOptions& options) {
   const Vector3d d = -(object.X_WO.linear() * parameter.contact.n_O);  // approach direction
   const Vector3d p_start = object.X_WO * parameter.contact.p_OC - d * (r + options.standoff);
-  for (const EnvironmentPlane& plane : planes) {
-    if (plane.role == PlaneRole::kMiddleWall && beyond_divider(plane, planes, p_start)) continue;
-    const Vector3d q = p_start - plane.centre_W;
-    if (std::abs(q.dot(plane.axis_u_W)) > plane.half_size.x() + r + patch ||
-        std::abs(q.dot(plane.axis_v_W)) > plane.half_size.y() + r + patch)
-      continue;
-    // The fingertip's extent towards the plane: its thickness along the approach, the patch's
-    // half side across it (the robot holds one patch edge level, SkillRobot::place_hand).
-    const double c = std::abs(plane.normal_W.dot(d));
-    const double needed = r * c + patch * std::sqrt(std::max(0.0, 1 - c * c)) + options.clearance;
-    const double distance = plane.normal_W.dot(p_start) - plane.offset;
-    if (distance < needed)
-      return std::string("no room for the fingertip: the approach starts ") + mm(distance) +
-             " mm from the " + plane_role_name(plane.role) + " (needs " + mm(needed) + " mm)";
+  if (std::string room = fingertip_room(planes, p_start, d, r, patch, options.clearance);
+      !room.empty())
+    return "no room for the fingertip: the approach starts " + room;
+  // At the subgoal the fingertip still presses on the contact, which moved with the object: its
+  // thickness must fit there (not its patch's side, which slides on the face as the object turns:
+  // topples that end with the contact near the floor succeed).
+  if (options.end_clearance > -kInfinity) {
+    const Eigen::Isometry3d& X_WG = parameter.subgoal.X_WO;
+    const Vector3d d_end = -(X_WG.linear() * parameter.contact.n_O);
+    const Vector3d p_end = X_WG * parameter.contact.p_OC - d_end * r;
+    if (std::string room = fingertip_room(planes, p_end, d_end, r, 0.0, options.end_clearance);
+        !room.empty())
+      return "no room for the fingertip at the subgoal: it would be " + room;
   }
   if (std::string pull = pull_obstruction(object, parameter, options); !pull.empty()) return pull;
   if (std::string topple = topple_obstruction(object, planes, parameter, patch, options);
@@ -233,6 +253,9 @@ bool screw_axis(const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_WG, Ve
 
 }  // namespace
 
+// cos 30°: a wall whose normal is this close to the topple's axis is across it.
+constexpr double kAcrossAxis = 0.866;
+
 std::string topple_obstruction(const ObjectPrimitive& object,
                                std::span<const EnvironmentPlane> planes,
                                const HfvcParameter& parameter, double hand_patch_half_size,
@@ -243,11 +266,6 @@ std::string topple_obstruction(const ObjectPrimitive& object,
   const Eigen::Isometry3d& X_WO = object.X_WO;
   const EnvironmentPlane* floor = floor_of(planes);
   if (floor == nullptr) return {};
-  // A wall the object touches, or slides into, can take the edge's load: not this check's to
-  // judge.
-  for (const EnvironmentPlane& plane : planes)
-    if (plane.role != PlaneRole::kFloor && within_reach(object, plane, options.topple_wall_reach))
-      return {};
   Vector3d c, a;
   double theta = 0;
   if (!screw_axis(X_WO, parameter.subgoal.X_WO, c, a, theta)) return {};
@@ -255,6 +273,14 @@ std::string topple_obstruction(const ObjectPrimitive& object,
     a = -a;
     theta = -theta;
   }
+  // A wall along the axis cannot hold the edge: the box tips away from it (its contact
+  // separates) or into it (blocked). One across the axis that the object touches or nearly does,
+  // which the tipping box slides along, is not judged: its friction and its hold on the box's yaw
+  // are not modelled here, and such topples do succeed.
+  for (const EnvironmentPlane& plane : planes)
+    if (plane.role != PlaneRole::kFloor && std::abs(plane.normal_W.dot(a)) > kAcrossAxis &&
+        within_reach(object, plane, options.topple_wall_reach))
+      return {};
   const Vector3d z = floor->normal_W;
   const double mu_hand = options.hand_friction * options.topple_friction_slack;
   const double mu_floor = options.modes.floor_friction * options.topple_friction_slack;

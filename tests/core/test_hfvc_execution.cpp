@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <limits>
 
 #include "pivot/hfvc_execution.hpp"
 
@@ -222,14 +223,63 @@ TEST(ToppleObstruction, AFreeBoxTipsOnlyWhenPushedHighEnough) {
   pivot::ExecutionOptions grippy = exact;
   grippy.modes.floor_friction = 1.0;
   EXPECT_EQ(pivot::topple_obstruction(o, planes, p, 0.0, grippy), "");
-  // A back wall 1 cm behind the box takes the edge's load: not judged.
+  // A back wall 1 cm behind the box runs along the edge: it cannot hold it (the box tips into
+  // it), so 3 cm is still judged and does not tip.
   planes.push_back(back_wall());
+  EXPECT_NE(pivot::topple_obstruction(o, planes, p, 0.0, exact), "");
+  // A side wall 1 cm beside it, across the edge, which the box slides along as it tips: not
+  // judged; 3 cm away it is again.
+  pivot::EnvironmentPlane side = back_wall();
+  side.role = pivot::PlaneRole::kLeftWall;
+  side.normal_W = Vector3d::UnitX();
+  side.axis_u_W = Vector3d::UnitY();
+  side.centre_W = Vector3d(-0.06, 0, 0.15);
+  planes.back() = side;
   EXPECT_EQ(pivot::topple_obstruction(o, planes, p, 0.0, exact), "");
+  planes.back().offset = planes.back().centre_W.x() - 0.02;
+  planes.back().centre_W.x() -= 0.02;
+  EXPECT_NE(pivot::topple_obstruction(o, planes, p, 0.0, exact), "");
   // Without the wall 3 cm does not tip; as a pivot it is not this check's to judge.
   planes.pop_back();
   EXPECT_NE(pivot::topple_obstruction(o, planes, p, 0.0, exact), "");
   p.motion = pivot::MotionType::kPivot;
   EXPECT_EQ(pivot::topple_obstruction(o, planes, p, 0.0, exact), "");
+}
+
+// The fingertip at the subgoal: the standing box tipped back about its back bottom edge, dragged
+// by its top face. Away from walls the top's back edge ends level with the floor, which the
+// fingertip's thickness clears (the patch's side is not counted: it slides on the face as the box
+// turns). With the back wall 1 cm behind, the subgoal is moved flush against it and the top face
+// ends pressed on the wall: the fingertip's centre would be a radius inside it.
+TEST(ApproachObstruction, TheFingertipMustFitWhereTheContactEnds) {
+  const pivot::ObjectPrimitive o = standing_box();
+  const Vector3d edge(0, 0.05, 0);
+  const Eigen::Matrix3d R = AngleAxisd(-M_PI / 2, Vector3d::UnitX()).toRotationMatrix();
+  const Isometry3d tipped = pose(edge + R * (o.X_WO.translation() - edge), R);  // y in [0.05, 0.25]
+  const Vector3d top_back(0, 0.05, 0.1), up(0, 0, 1);
+  const double r = 0.01, patch = 0.01;
+  pivot::ExecutionOptions options;
+  options.topple_friction_slack = 0;  // only the room is judged here
+  options.pull_margin = -1;
+  options.slide_friction_slack = 0;
+  pivot::HfvcParameter p = parameter(tipped, top_back, up);
+  p.motion = pivot::MotionType::kTopple;
+  std::vector<pivot::EnvironmentPlane> planes{floor_plane()};
+  planes[0].half_size = Eigen::Vector2d(0.5, 0.5);
+  EXPECT_EQ(pivot::approach_obstruction(o, planes, p, r, patch, options), "");
+  // Flush against the wall (its face at y = 0.06): the box at y in [−0.14, 0.06]; dragged 2 cm in
+  // front of the top's back edge (so that the approach clears the wall), which ends 2 cm up the
+  // back face, pressed on the wall.
+  planes.push_back(back_wall());
+  p.contact.p_OC = Vector3d(0, 0.03, 0.1);
+  p.subgoal.X_WO.translation().y() -= 0.19;
+  p.subgoal.against_wall = true;
+  const std::string trapped = pivot::approach_obstruction(o, planes, p, r, patch, options);
+  EXPECT_NE(trapped.find("at the subgoal"), std::string::npos) << trapped;
+  EXPECT_NE(trapped.find("-10 mm from the back wall"), std::string::npos) << trapped;
+  // Not checked when asked not to.
+  options.end_clearance = -std::numeric_limits<double>::infinity();
+  EXPECT_EQ(pivot::approach_obstruction(o, planes, p, r, patch, options), "");
 }
 
 // translation_obstruction against hand-worked cases, the standing box on a floor of friction 0.5

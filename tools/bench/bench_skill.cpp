@@ -77,6 +77,7 @@ bool set_option(ExecutionOptions& e, const std::string& assignment) {
       {"slide_friction_slack", &e.slide_friction_slack},
       {"slide_wall_reach", &e.slide_wall_reach},
       {"rank_tolerance", &e.hfvc.rank_tolerance},
+      {"end_clearance", &e.end_clearance},
       {"side_topple_normal_force_per_weight", &e.side_topple_normal_force_per_weight},
   };
   if (const auto it = doubles.find(name); it != doubles.end()) {
@@ -334,17 +335,18 @@ int main(int argc, char** argv) {
   std::vector<Outcome> all;
   for (const auto& v : per_scene) all.insert(all.end(), v.begin(), v.end());
   if (o.detail) {
-    std::printf("%-6s %5s %-14s %-17s %-17s %5s %6s %8s %8s %6s %6s %8s %7s %s\n", "seed", "param",
+    std::printf("%-6s %5s %-14s %-17s %-17s %5s %6s %8s %8s %6s %6s %8s %7s %4s %s\n", "seed", "param",
                 "type", "end", "outcome", "label", "strict", "pos mm", "rot deg", "steps", "force",
-                "infeas.", "behind", "object");
+                "infeas.", "behind", "wall", "object");
     for (std::size_t s = 0; s < per_scene.size(); ++s)
       for (const Outcome& x : per_scene[s])
-        std::printf("%-6llu %5d %-14s %-17s %-17s %5d %6d %8.1f %8.1f %6d %6d %8d %7.2f %s\n",
+        std::printf("%-6llu %5d %-14s %-17s %-17s %5d %6d %8.1f %8.1f %6d %6d %8d %7.2f %4d %s\n",
                     static_cast<unsigned long long>(o.first_seed + s), x.parameter, x.type.c_str(),
                     dashed(execution_end_name(x.end)).c_str(),
                     dashed(execution_outcome_name(x.outcome)).c_str(), x.satisfied ? 1 : 0,
                     x.strict ? 1 : 0, 1e3 * x.position_error, x.rotation_error * 180 / M_PI,
-                    x.steps, x.force_steps, x.infeasible, x.behind, x.object.c_str());
+                    x.steps, x.force_steps, x.infeasible, x.behind, x.near_wall ? 1 : 0,
+                    x.object.c_str());
   }
   struct Tally {
     int n = 0, executed = 0, satisfied = 0, strict = 0;

@@ -84,13 +84,16 @@ struct ExecutionOptions {
   // A topple must be able to start (topple_obstruction): checked with the fingertip's and the
   // floor's friction both multiplied by this slack; ≤ 0 turns the check off.
   double topple_friction_slack = 1.25;
-  double topple_wall_reach = 0.02;  // m: a wall this close to the object is not checked
+  double topple_wall_reach = 0.02;  // m: a wall across the edge this close: not checked
   // A translation must be able to start (translation_obstruction), with the same slack on the
   // frictions; ≤ 0 turns the check off. Walls within slide_wall_reach of the object may hold it.
   double slide_friction_slack = 1.25;
   double slide_wall_reach = 0.02;  // m
   double standoff = 0.015;              // m: the approach starts this far off the surface
   double clearance = 0.002;             // m: the fingertip's room required at the approach start
+  // m: and at the subgoal, pressing on the contact that moved with the object (negative: that
+  // much overlap is let through, for the estimate's error; -inf: not checked).
+  double end_clearance = -0.003;
   double approach_speed = 0.05;         // m/s
   double approach_overshoot = 0.03;     // m past the expected contact before "no contact"
   double contact_force = 0.05;          // N: measured force that means contact (a 20 g object
@@ -202,8 +205,11 @@ struct ExecutionTask {
 // sphere of hand_radius, or a square patch of half side hand_patch_half_size and thickness
 // 2·hand_radius, held with an edge level) at the approach start must be clear of every plane it
 // hangs over by options.clearance. Catches contacts on a face against the floor or a wall, and low
-// contacts. Then the motion must not need a pull (pull_obstruction), and a topple or a translation
-// must be able to start (topple_obstruction, translation_obstruction).
+// contacts. At the subgoal, where the contact has moved with the object, the fingertip's thickness
+// must still fit (by options.end_clearance; its patch's side is not counted): catches topples that
+// end with the contact's face pressed on a wall. Then the motion must not need a pull
+// (pull_obstruction), and a topple or a translation must be able to start (topple_obstruction,
+// translation_obstruction).
 [[nodiscard]] std::string approach_obstruction(const ObjectPrimitive& object,
                                                std::span<const EnvironmentPlane> planes,
                                                const HfvcParameter& parameter, double hand_radius,
@@ -230,8 +236,10 @@ struct ExecutionTask {
 // start when one interval is not empty, for the hand's force anywhere on its patch (a square of
 // half side hand_patch_half_size about the contact point, one edge level). Frictions are options.hand_friction and
 // options.modes.floor_friction, both times options.topple_friction_slack. Not checked (empty)
-// when a wall is within options.topple_wall_reach of the object (it slides into it, and the wall
-// holds it while it tips) or the subgoal was moved against a wall.
+// when a wall across the edge (its normal within 30° of the axis) is within
+// options.topple_wall_reach of the object (the box slides along it as it tips; its friction and
+// its hold on the yaw are not modelled), or when the subgoal was moved against a wall. A wall along
+// the edge cannot hold it (the box tips into it or away from it) and does not stop the check.
 [[nodiscard]] std::string topple_obstruction(const ObjectPrimitive& object,
                                              std::span<const EnvironmentPlane> planes,
                                              const HfvcParameter& parameter,
