@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # `pivot run --server` (pivot-run, the DDS client as the planner's scorer) against `pivot serve`
 # plays the task exactly as the in-process model does (the same plans, skills and outcome); without
-# a server it fails within its wait with one line naming the domain.
+# a server it fails within its wait with one line naming the domain. The server is started without a
+# model, so it serves the shipped one: MODEL.pvw (the shipped file) plays the in-process side.
 # Usage: cli_run_server.sh PIVOT MODEL.pvw DOMAIN SCRATCH
 set -euo pipefail
 pivot="$1" model="$2" domain="$3" dir="$4"
 mkdir -p "$dir"
-"$pivot" serve "$model" --domain "$domain" --transport loopback --workers 1 >/dev/null 2>&1 &
+"$pivot" serve --domain "$domain" --transport loopback --workers 1 >/dev/null 2>&1 &
 server=$!
 trap 'kill -9 $server 2>/dev/null || true' EXIT
 strip() { grep -E '^(round|  skill|task )'; }

@@ -6,7 +6,11 @@
 // the learning-rate schedules, bad options are refused.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <map>
+#include <random>
 
 #include "parity_util.hpp"
 #include "pivot/sim/png.hpp"
@@ -140,6 +144,99 @@ TEST(Trainer, LearnsTheGeneratedRuleAndTheEngineReproducesTheExport) {
   }
 }
 
+// The threshold of best balanced accuracy against a brute force over every candidate (each
+// distinct probability, and one above them all), on random scores with ties.
+TEST(Trainer, BalancedThresholdIsTheBestOfEveryCandidate) {
+  std::mt19937_64 rng(3);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<float> p(200);
+    std::vector<int> y(200);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      y[i] = std::bernoulli_distribution(0.3)(rng) ? 1 : 0;
+      // Quantised to 0.01 so that ties occur; positives score higher on average.
+      const double score = std::uniform_real_distribution<double>(0, 1)(rng) + 0.3 * y[i];
+      p[i] = static_cast<float>(std::round(std::min(1.0, score) * 100) / 100);
+    }
+    const auto balanced = [&](double t) {
+      const BinaryMetrics m = compute_metrics(p, y, t);
+      return 0.5 * (static_cast<double>(m.tp) / (m.tp + m.fn) +
+                    static_cast<double>(m.tn) / (m.tn + m.fp));
+    };
+    double best = balanced(2.0);
+    for (float t : p) best = std::max(best, balanced(t));
+    const double t = balanced_threshold(p, y);
+    EXPECT_NEAR(balanced(t), best, 1e-12) << "trial " << trial;
+    EXPECT_NE(std::find(p.begin(), p.end(), static_cast<float>(t)), p.end());
+  }
+  EXPECT_EQ(balanced_threshold({0.2f, 0.9f}, {1, 1}), 0.5);  // one class only
+}
+
+// With a validation split: whole scenes are set apart from the training samples (never from the
+// held-out test samples), about the share asked; the epoch of least validation loss is the one
+// exported and reported (the engine reproduces its test probabilities, not the last epoch's), and
+// the threshold is chosen on validation.
+TEST(Trainer, AValidationSplitChoosesTheEpochAndTheThreshold) {
+  TrainOptions o = trained().options;
+  o.validation_share = 0.2;
+  o.epochs = 6;
+  o.plots_dir.clear();
+  const std::vector<Sample>& samples = trained().samples;
+  const ValidationSplit split{o.validation_share};
+  std::map<std::uint64_t, int> scenes;  // scene → validation count, or -1 when mixed
+  std::map<std::uint64_t, int> sizes;
+  std::size_t validation = 0, test = 0;
+  for (const Sample& s : samples) {
+    ++sizes[s.scene_id];
+    if (o.split.is_test(s)) {
+      ++test;
+      continue;
+    }
+    const bool v = split.is_validation(s);
+    validation += v;
+    scenes[s.scene_id] += v;
+  }
+  int validating = 0;
+  for (const auto& [scene, count] : scenes) {
+    // Every training-side sample of a scene goes the same way.
+    EXPECT_TRUE(count == 0 || count == static_cast<int>(std::count_if(
+                                          samples.begin(), samples.end(), [&](const Sample& s) {
+                                            return s.scene_id == scene && !o.split.is_test(s);
+                                          })))
+        << "scene " << scene;
+    validating += count > 0;
+  }
+  // 300 scenes at 0.2: 60 expected, σ ≈ 6.9.
+  EXPECT_NEAR(validating, 60, 21);
+
+  const TrainResult r = train_model(samples, tiny_config(), o, nullptr);
+  EXPECT_EQ(r.n_validation, validation);
+  EXPECT_EQ(r.n_test, test);
+  EXPECT_EQ(r.n_train + r.n_validation + r.n_test, samples.size());
+  ASSERT_EQ(r.epochs.size(), 6u);
+  int best = 1;
+  for (const EpochReport& e : r.epochs) {
+    EXPECT_EQ(e.validation.n, static_cast<long>(validation));
+    if (e.validation.loss < r.epochs[best - 1].validation.loss) best = e.epoch;
+  }
+  EXPECT_EQ(r.selected_epoch, best);
+  EXPECT_EQ(r.test.tp, r.epochs[best - 1].test.tp);
+  EXPECT_EQ(r.test.fp, r.epochs[best - 1].test.fp);
+  EXPECT_NEAR(r.test.loss, r.epochs[best - 1].test.loss, 1e-12);
+  const BinaryMetrics at = compute_metrics(r.test_probabilities, r.test_labels, r.threshold);
+  EXPECT_EQ(at.tp, r.test_at_threshold.tp);
+  EXPECT_EQ(at.fp, r.test_at_threshold.fp);
+  EXPECT_GT(r.threshold, 0.0);
+  EXPECT_LT(r.threshold, 1.0);
+  // The exported weights are the selected epoch's: the engine gives its test probabilities.
+  const std::vector<float> p =
+      engine_probabilities(r.weights, inference::Isa::kReference, r.test_inputs,
+                           r.test_inputs.size());
+  EXPECT_LT(max_abs_difference(p, r.test_probabilities), 1e-5f);
+  const BinaryMetrics m = compute_metrics(p, r.test_labels);
+  EXPECT_EQ(m.tp, r.test.tp);
+  EXPECT_EQ(m.tn, r.test.tn);
+}
+
 // The No-Params ablation: the same network and data with the parameter inputs zeroed. The rule
 // depends on the parameter, so a model that cannot see it falls well short of one that can, and
 // all it is shown of a parameter is zeros.
@@ -271,9 +368,17 @@ TEST(Trainer, RefusesBadOptionsAndSplits) {
     (void)train_model(samples, tiny_config(), o, nullptr);
     FAIL() << "empty test split accepted";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("leaves 100 training and 0 test samples"),
+    EXPECT_NE(std::string(e.what()).find("leave 100 training, 0 validation and 0 test samples"),
               std::string::npos)
         << e.what();
+  }
+  o = TrainOptions{};
+  o.validation_share = 1.0;
+  try {
+    (void)train_model(samples, tiny_config(), o, nullptr);
+    FAIL() << "validation share 1 accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_STREQ(e.what(), "validation share must be in [0, 1)");
   }
   o = TrainOptions{};
   o.epochs = 3;

@@ -197,7 +197,9 @@ void add_serve_command(CLI::App& app) {
   auto model = std::make_shared<std::string>();
   auto tf = std::make_shared<TransportFlags>();
   auto o = std::make_shared<dds::ServerOptions>();
-  cmd->add_option("model", *model, "weight file (.pvw)")->required();
+  *model = PIVOT_DEFAULT_MODEL;
+  cmd->add_option("model", *model, "weight file (.pvw); default: the shipped model")
+      ->capture_default_str();
   add_transport_flags(cmd, tf.get());
   cmd->add_option("--max-batch", o->max_batch, "parameters per engine call and batch");
   cmd->add_option("--max-delay-ms", o->max_delay_ms, "longest a request waits to be batched");

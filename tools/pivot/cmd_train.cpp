@@ -97,11 +97,29 @@ void run(TrainArgs& a) {
     throw CommandError(e.what());
   }
   check(inference::save_weights(r.weights, a.out), "writing the model");
-  const train::BinaryMetrics& m = r.epochs.back().test;
-  std::printf(
-      "%zu training, %zu test samples; final test accuracy %.4f precision %.4f recall %.4f "
-      "loss %.4f\n",
-      r.n_train, r.n_test, m.accuracy, m.precision, m.recall, m.loss);
+  const train::BinaryMetrics& m = r.test;
+  if (r.n_validation > 0) {
+    const train::BinaryMetrics& v = r.epochs[r.selected_epoch - 1].validation;
+    std::printf(
+        "%zu training, %zu validation, %zu test samples; epoch %d of %d kept (least validation "
+        "loss %.4f, accuracy %.4f); threshold %.4f chosen on validation (balanced accuracy)\n",
+        r.n_train, r.n_validation, r.n_test, r.selected_epoch, a.options.epochs, v.loss,
+        v.accuracy, r.threshold);
+  } else {
+    std::printf("%zu training, %zu test samples (no validation split: the last epoch is kept)\n",
+                r.n_train, r.n_test);
+  }
+  std::printf("test at 0.5: accuracy %.4f precision %.4f recall %.4f loss %.4f\n", m.accuracy,
+              m.precision, m.recall, m.loss);
+  if (r.n_validation > 0) {
+    const train::BinaryMetrics& t = r.test_at_threshold;
+    const double t_tpr = t.tp + t.fn > 0 ? static_cast<double>(t.tp) / (t.tp + t.fn) : 0.0;
+    const double t_tnr = t.tn + t.fp > 0 ? static_cast<double>(t.tn) / (t.tn + t.fp) : 0.0;
+    std::printf(
+        "test at the threshold %.4f: accuracy %.4f precision %.4f recall %.4f balanced accuracy "
+        "%.4f\n",
+        r.threshold, t.accuracy, t.precision, t.recall, 0.5 * (t_tpr + t_tnr));
+  }
   // Beside them, what a classifier that ignores its input gets on the same test set.
   const double positives = m.n > 0 ? static_cast<double>(m.tp + m.fn) / m.n : 0.0;
   const double tpr = m.tp + m.fn > 0 ? static_cast<double>(m.tp) / (m.tp + m.fn) : 0.0;
@@ -146,6 +164,11 @@ void add_train_command(CLI::App& app) {
       ->capture_default_str();
   c->add_option("--test-scale-high", args->options.split.high,
                 "Objects with any axis scale above this are held out")
+      ->capture_default_str();
+  args->options.validation_share = 0.1;
+  c->add_option("--validation-share", args->options.validation_share,
+                "Share of the training scenes set apart to choose the epoch and the threshold "
+                "(0: none, keep the last epoch)")
       ->capture_default_str();
   c->add_flag("--no-params", args->options.no_params,
               "The No-Params ablation: train and test with the parameter inputs zeroed");

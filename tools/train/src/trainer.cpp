@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -36,6 +37,8 @@ void check_options(const TrainOptions& o, const inference::ModelConfig& config) 
     throw std::invalid_argument("warm-up must be at least 0 and shorter than the run's epochs");
   if (!(o.split.low < o.split.high))
     throw std::invalid_argument("test split: low scale must be below high scale");
+  if (!(o.validation_share >= 0 && o.validation_share < 1))
+    throw std::invalid_argument("validation share must be in [0, 1)");
   const logs::Status s = inference::validate_weights(inference::random_weights(config, 0));
   if (!s.is_ok()) throw std::invalid_argument("model " + s.message());
   if (config.param_dim != 12)
@@ -79,12 +82,17 @@ struct Progress {
     const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
     const double rate = elapsed > 0 ? done / elapsed : 0.0;
     const double eta = rate > 0 ? (total - done) / rate : 0.0;
+    char validation[96] = "";
+    if (r.validation.n > 0)
+      std::snprintf(validation, sizeof validation, " | val loss %.4f acc %.3f prec %.3f rec %.3f",
+                    r.validation.loss, r.validation.accuracy, r.validation.precision,
+                    r.validation.recall);
     std::fprintf(out,
-                 "%sepoch %d/%d  lr %.2e  train loss %.4f acc %.3f prec %.3f rec %.3f | test loss "
-                 "%.4f acc %.3f prec %.3f rec %.3f | %.0f samples/s  ETA %s\n",
+                 "%sepoch %d/%d  lr %.2e  train loss %.4f acc %.3f prec %.3f rec %.3f%s | test "
+                 "loss %.4f acc %.3f prec %.3f rec %.3f | %.0f samples/s  ETA %s\n",
                  tty ? "\r" : "", r.epoch, epochs, r.lr, r.train.loss, r.train.accuracy,
-                 r.train.precision, r.train.recall, r.test.loss, r.test.accuracy, r.test.precision,
-                 r.test.recall, rate, format_duration(eta).c_str());
+                 r.train.precision, r.train.recall, validation, r.test.loss, r.test.accuracy,
+                 r.test.precision, r.test.recall, rate, format_duration(eta).c_str());
     std::fflush(out);
   }
 };
@@ -149,17 +157,66 @@ logs::Status write_curve_plots(const std::string& dir, const std::vector<float>&
   return plot_curve(roc_curve(probabilities, labels), (d / "roc.png").string());
 }
 
+bool ValidationSplit::is_validation(const Sample& s) const {
+  if (!(share > 0)) return false;
+  // splitmix64 of the scene id, salted, as a uniform number in [0, 1).
+  std::uint64_t z = s.scene_id ^ 0x76616c6964617465ull;
+  z += 0x9e3779b97f4a7c15ull;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53 < share;
+}
+
+double balanced_threshold(const std::vector<float>& probabilities, const std::vector<int>& labels) {
+  if (probabilities.size() != labels.size())
+    throw std::invalid_argument("balanced_threshold: probabilities and labels differ in length");
+  std::vector<std::size_t> order(probabilities.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return probabilities[a] > probabilities[b]; });
+  long positives = 0;
+  for (int l : labels) positives += l != 0;
+  const long negatives = static_cast<long>(labels.size()) - positives;
+  if (positives == 0 || negatives == 0) return 0.5;
+  double best = -1, threshold = 0.5;
+  long tp = 0, fp = 0;
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    (labels[order[k]] != 0 ? tp : fp) += 1;
+    // All samples down to this probability are predicted positive.
+    if (k + 1 < order.size() && probabilities[order[k + 1]] == probabilities[order[k]]) continue;
+    const double balanced = 0.5 * (static_cast<double>(tp) / positives +
+                                   static_cast<double>(negatives - fp) / negatives);
+    if (balanced >= best) {
+      best = balanced;
+      threshold = probabilities[order[k]];
+    }
+  }
+  return threshold;
+}
+
 TrainResult train_model(const std::vector<Sample>& samples, const inference::ModelConfig& config,
                         const TrainOptions& o, std::FILE* progress_out) {
   check_options(o, config);
-  std::vector<std::size_t> train_ids, test_ids;
-  for (std::size_t i = 0; i < samples.size(); ++i)
-    (o.split.is_test(samples[i]) ? test_ids : train_ids).push_back(i);
-  if (train_ids.size() < 2 || test_ids.empty()) {
+  const ValidationSplit validation{o.validation_share};
+  std::vector<std::size_t> train_ids, validation_ids, test_ids;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (o.split.is_test(samples[i]))
+      test_ids.push_back(i);
+    else
+      (validation.is_validation(samples[i]) ? validation_ids : train_ids).push_back(i);
+  }
+  if (train_ids.size() < 2 || test_ids.empty() || (o.validation_share > 0 && validation_ids.empty())) {
+    const bool validating = o.validation_share > 0;
     throw std::invalid_argument(
-        "the scale split leaves " + std::to_string(train_ids.size()) + " training and " +
-        std::to_string(test_ids.size()) + " test samples (need at least 2 and 1; scales outside [" +
-        std::to_string(o.split.low) + ", " + std::to_string(o.split.high) + "] are held out)");
+        "the splits leave " + std::to_string(train_ids.size()) + " training, " +
+        std::to_string(validation_ids.size()) + " validation and " +
+        std::to_string(test_ids.size()) + " test samples (need at least 2 training, " +
+        (validating ? "1 validation, " : "") + "1 test; scales outside [" +
+        std::to_string(o.split.low) + ", " + std::to_string(o.split.high) + "] are held out" +
+        (validating ? ", and about " + std::to_string(o.validation_share) +
+                          " of the other scenes validate)"
+                    : ")"));
   }
   set_up_torch_runtime();
   if (o.threads > 0) torch::set_num_threads(o.threads);
@@ -169,6 +226,7 @@ TrainResult train_model(const std::vector<Sample>& samples, const inference::Mod
   // The test inputs are subsampled once, so every epoch is scored on the same points.
   TrainResult result;
   result.n_train = train_ids.size();
+  result.n_validation = validation_ids.size();
   result.n_test = test_ids.size();
   std::vector<NetInput> test_inputs(test_ids.size());
   {
@@ -179,6 +237,18 @@ TrainResult train_model(const std::vector<Sample>& samples, const inference::Mod
       result.test_labels.push_back(samples[test_ids[i]].label);
     }
   }
+  std::vector<NetInput> validation_inputs(validation_ids.size());
+  std::vector<int> validation_labels;
+  {
+    std::mt19937_64 validation_rng(o.seed ^ 0x7a11du);
+    for (std::size_t i = 0; i < validation_ids.size(); ++i) {
+      prepare_input(samples[validation_ids[i]], config, validation_rng, validation_inputs[i]);
+      if (o.no_params) validation_inputs[i].q.fill(0.0f);
+      validation_labels.push_back(samples[validation_ids[i]].label);
+    }
+  }
+  std::vector<float> selected_validation;
+  double best_loss = std::numeric_limits<double>::infinity();
 
   PointNet net(config);
   torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(o.lr));
@@ -232,14 +302,32 @@ TrainResult train_model(const std::vector<Sample>& samples, const inference::Mod
     r.lr = lr;
     r.train = compute_metrics(train_p, train_labels);
     r.train.loss = loss_sum / static_cast<double>(train_p.size());
-    result.test_probabilities = predict(net, test_inputs, config);
-    r.test = compute_metrics(result.test_probabilities, result.test_labels);
+    std::vector<float> test_p = predict(net, test_inputs, config);
+    r.test = compute_metrics(test_p, result.test_labels);
+    std::vector<float> validation_p;
+    if (!validation_inputs.empty()) {
+      validation_p = predict(net, validation_inputs, config);
+      r.validation = compute_metrics(validation_p, validation_labels);
+    }
+    // Keep this epoch's model when it validates best (or, without validation, the last).
+    if (validation_inputs.empty() || r.validation.loss < best_loss) {
+      best_loss = r.validation.loss;
+      result.selected_epoch = epoch;
+      result.test_probabilities = std::move(test_p);
+      selected_validation = std::move(validation_p);
+      if (!validation_inputs.empty()) result.weights = export_weights(net, o.version);
+    }
     r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     result.epochs.push_back(r);
     progress.epoch_done(r, o.epochs);
   }
   net->eval();
-  result.weights = export_weights(net, o.version);
+  if (validation_inputs.empty()) result.weights = export_weights(net, o.version);
+  if (!validation_inputs.empty())
+    result.threshold = balanced_threshold(selected_validation, validation_labels);
+  result.test = result.epochs[result.selected_epoch - 1].test;
+  result.test_at_threshold =
+      compute_metrics(result.test_probabilities, result.test_labels, result.threshold);
   if (!o.plots_dir.empty()) {
     const logs::Status s =
         write_curve_plots(o.plots_dir, result.test_probabilities, result.test_labels);

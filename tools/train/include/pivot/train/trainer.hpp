@@ -35,6 +35,11 @@ struct TrainOptions {
   double warmup_epochs = 0;      // linear warm-up from lr / warm-up steps to lr (may be fractional)
   std::uint64_t seed = 1;        // model initialisation, shuffling, subsampling and dropout
   ScaleSplit split;              // which samples are held out
+  // The validation split, taken from the training samples by scene (ValidationSplit): each
+  // epoch is scored on it, the epoch of least validation loss is the one exported and reported,
+  // and the decision threshold is chosen on it. 0: no validation split (the last epoch is kept
+  // and the threshold stays 0.5).
+  double validation_share = 0.0;
   std::string plots_dir;         // PR and ROC PNGs of the final test predictions (empty: none)
   int threads = 0;               // torch intra-op threads (0: torch's default)
   double dynamics_weight = 1.0;  // weight of the reached-delta loss (dynamics head only)
@@ -45,10 +50,24 @@ struct TrainOptions {
   std::string version = "pivot train";  // written into the weight file's config
 };
 
+// Which training samples are set apart for validation: a scene's samples all go together, chosen
+// by a hash of the scene id (fixed, independent of the training seed), about `share` of the scenes.
+struct ValidationSplit {
+  double share = 0.0;
+  [[nodiscard]] bool is_validation(const Sample& s) const;
+};
+
+// The threshold that maximises balanced accuracy (the mean of the true positive and true negative
+// rates) over `probabilities`, among their distinct values (a sample is positive at p >= it); the
+// lowest such. 0.5 when the labels hold one class only.
+[[nodiscard]] double balanced_threshold(const std::vector<float>& probabilities,
+                                        const std::vector<int>& labels);
+
 struct EpochReport {
   int epoch = 0;
-  BinaryMetrics train;  // from the training-mode forward passes of the epoch
-  BinaryMetrics test;   // eval mode, on the fixed test subsample
+  BinaryMetrics train;       // from the training-mode forward passes of the epoch
+  BinaryMetrics validation;  // eval mode, on the fixed validation subsample (n = 0 without one)
+  BinaryMetrics test;        // eval mode, on the fixed test subsample
   double lr = 0;        // learning rate of the epoch's last step
   double seconds = 0;
 };
@@ -56,8 +75,14 @@ struct EpochReport {
 struct TrainResult {
   std::vector<EpochReport> epochs;
   inference::WeightFile weights;  // the exported model (batch norm folded)
-  std::size_t n_train = 0, n_test = 0;
-  // Eval-mode probabilities of the final model on the test inputs (each test sample subsampled
+  std::size_t n_train = 0, n_validation = 0, n_test = 0;
+  // The exported epoch (1-based): the least validation loss, or the last without validation.
+  int selected_epoch = 0;
+  // The decision threshold chosen on validation at the selected epoch (balanced_threshold), and
+  // the test metrics of the selected epoch at 0.5 and at that threshold.
+  double threshold = 0.5;
+  BinaryMetrics test, test_at_threshold;
+  // Eval-mode probabilities of the selected model on the test inputs (each test sample subsampled
   // once with a fixed seed), with their labels; the inputs themselves when keep_test_inputs.
   std::vector<float> test_probabilities;
   std::vector<int> test_labels;
