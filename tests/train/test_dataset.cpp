@@ -197,16 +197,36 @@ TEST(Synthetic, DeterministicFromTheSeed) {
   EXPECT_THROW((void)make_synthetic_samples(small(7, 0.5f)), std::invalid_argument);
 }
 
-// The rule recomputed from the sample's geometry only: the box's half sizes from its scale, the
-// contact face from the contact point, the wall gap from the object points' largest y.
-int label_from_geometry(const Sample& s) {
+// The contact point in the world, from the contract: q[9..11] + the object points' centroid; and
+// relative to the centre of the points' bounding box (the box's centre within the points' 1 mm
+// noise), with the box's half sizes from its scale.
+struct Contact {
+  std::array<float, 3> relative{}, half{};
+};
+Contact contact_of(const Sample& s) {
   const float base[3] = {0.10f, 0.08f, 0.14f};
-  int face = -1;
-  for (int k = 0; k < 3 && face < 0; ++k) {
-    const float half = 0.5f * base[k] * s.object_scale[k];
-    const float c = s.param[9 + k];
-    if (std::fabs(std::fabs(c) - half) < 1e-5f) face = k == 2 ? 4 : 2 * k + (c < 0 ? 1 : 0);
+  Contact c;
+  for (int k = 0; k < 3; ++k) {
+    float lo = 1e9f, hi = -1e9f, sum = 0.0f;
+    for (int i = 0; i < s.n_object(); ++i) {
+      const float v = s.object_xyz[3 * i + k];
+      lo = std::min(lo, v), hi = std::max(hi, v), sum += v;
+    }
+    c.relative[k] = s.param[9 + k] + sum / s.n_object() - 0.5f * (lo + hi);
+    c.half[k] = 0.5f * base[k] * s.object_scale[k];
   }
+  return c;
+}
+
+// The rule recomputed from the sample's geometry only: the box's half sizes from its scale, the
+// contact face from the contact point (the axis where it lies at the box's half size; on the
+// others it is within 0.8 of it), the wall gap from the object points' largest y.
+int label_from_geometry(const Sample& s) {
+  const Contact c = contact_of(s);
+  int face = -1, axis = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::fabs(c.relative[k]) / c.half[k] > std::fabs(c.relative[axis]) / c.half[axis]) axis = k;
+  face = axis == 2 ? 4 : 2 * axis + (c.relative[axis] < 0 ? 1 : 0);
   EXPECT_GE(face, 0);
   float max_y = -1e9f;
   for (int i = 0; i < s.n_object(); ++i) max_y = std::max(max_y, s.object_xyz[3 * i + 1]);
@@ -215,6 +235,22 @@ int label_from_geometry(const Sample& s) {
   const float len = std::hypot(s.param[0], s.param[1]);
   const bool from_behind = (n[face][0] * s.param[0] + n[face][1] * s.param[1]) / len <= -0.5f;
   return from_behind && s.param[1] <= gap ? 1 : 0;
+}
+
+// The contact point follows the contract (relative to the object points' centroid): put back in
+// the world, it lies on the box's surface, at its half size along one axis to within the points'
+// noise (a contact relative to the box's centre would be off by the centroid's 5–9 mm offset).
+TEST(Synthetic, TheContactPointIsRelativeToTheObjectPointsCentroid) {
+  for (const Sample& s : make_synthetic_samples(small(9, 0.0f))) {
+    const Contact c = contact_of(s);
+    float most = 0.0f;
+    int axis = 0;
+    for (int k = 0; k < 3; ++k) {
+      const float r = std::fabs(c.relative[k]) / c.half[k];
+      if (r > most) most = r, axis = k;
+    }
+    EXPECT_NEAR(std::fabs(c.relative[axis]), c.half[axis], 0.003f) << "axis " << axis;
+  }
 }
 
 TEST(Synthetic, LabelsFollowTheRuleAndNoiseFlipsTheStatedFraction) {

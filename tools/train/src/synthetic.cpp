@@ -145,10 +145,17 @@ std::vector<Sample> make_synthetic_samples(const SyntheticOptions& o) {
     for (int k = 0; k < 3; ++k) base.object_scale[k] = scale[k];
     object_points(rng, box, o.object_points, base.object_xyz);
     env_points(rng, box, o.env_points, base.env_xyz);
+    // The contract's contact point is relative to the object points' centroid, not the box's
+    // centre (the points are spread over the faces unevenly and carry noise).
+    float shift[3] = {0.0f, 0.0f, 0.0f};
+    for (int j = 0; j < o.object_points; ++j)
+      for (int k = 0; k < 3; ++k) shift[k] += base.object_xyz[3 * j + k];
+    for (int k = 0; k < 3; ++k) shift[k] = box.centre[k] - shift[k] / o.object_points;
     for (int i = 0; i < o.params_per_scene; ++i) {
       Sample s = base;
       int face = 0;
       draw_parameter(rng, box, s.param, face);
+      for (int k = 0; k < 3; ++k) s.param[9 + k] += shift[k];
       s.label = synthetic_rule(s.param, face, box.wall_gap);
       if (uniform(rng, 0.0f, 1.0f) < o.label_noise) s.label = 1 - s.label;
       out.push_back(std::move(s));
