@@ -33,6 +33,10 @@ function(pivot_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Werror)
 endfunction()
 
+# The shipped precondition model: the default of the main job, `pivot run` and `pivot serve`
+# (inference/models/README.md).
+set(PIVOT_DEFAULT_MODEL "${PROJECT_SOURCE_DIR}/inference/models/precondition_skill_medium.pvw")
+
 add_subdirectory(logs)
 add_subdirectory(core)
 add_subdirectory(sim)

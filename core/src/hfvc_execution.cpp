@@ -251,10 +251,10 @@ bool screw_axis(const Eigen::Isometry3d& X_WO, const Eigen::Isometry3d& X_WG, Ve
   return true;
 }
 
-}  // namespace
-
 // cos 30°: a wall whose normal is this close to the topple's axis is across it.
 constexpr double kAcrossAxis = 0.866;
+
+}  // namespace
 
 std::string topple_obstruction(const ObjectPrimitive& object,
                                std::span<const EnvironmentPlane> planes,

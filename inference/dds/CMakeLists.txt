@@ -43,8 +43,7 @@ target_include_directories(pivot_dds PRIVATE ${CMAKE_SOURCE_DIR}/tools/pivot)
 target_link_libraries(pivot_dds PRIVATE pivot_serve pivot_inference CLI11::CLI11 Threads::Threads)
 # `pivot serve` without a model serves the shipped one (inference/models/README.md), as the main
 # job scores with it (tools/pivot/engine_scorer.cpp).
-target_compile_definitions(pivot_dds PRIVATE
-  PIVOT_DEFAULT_MODEL="${PROJECT_SOURCE_DIR}/inference/models/precondition_skill_medium.pvw")
+target_compile_definitions(pivot_dds PRIVATE PIVOT_DEFAULT_MODEL="${PIVOT_DEFAULT_MODEL}")
 set_target_properties(pivot_dds PROPERTIES OUTPUT_NAME pivot-dds
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)
 pivot_target_defaults(pivot_dds)

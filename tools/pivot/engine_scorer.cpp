@@ -44,7 +44,7 @@ Status model_scene(const PlanningScene& scene, int n_object, int n_env, std::uin
 }
 
 std::string default_model_path() {
-  return std::string(PIVOT_MODEL_DIR) + "/precondition_skill_medium.pvw";
+  return PIVOT_DEFAULT_MODEL;
 }
 
 EngineScorer::~EngineScorer() = default;
