@@ -509,6 +509,67 @@ PoseComparison compare_object_poses(const ObjectPrimitive& object, const Eigen::
   return c;
 }
 
+namespace {
+
+// The synthesizer's task for a skill: its contacts (found at the contact, or at the estimate for
+// the first-step check), the hand's contact point in O, the split and the normal-force floor for
+// the parameter's motion.
+HfvcTask skill_task(const ExecutionTask& task, const std::vector<EnvironmentContact>& contacts,
+                    const Vector3d& p_OH, double hand_patch_half_size,
+                    const ExecutionOptions& options) {
+  const HfvcParameter& parameter = task.parameter;
+  HfvcTask hfvc_task;
+  hfvc_task.object = task.object;
+  hfvc_task.mass = task.mass;
+  hfvc_task.contacts = contacts;
+  hfvc_task.p_OH = p_OH;
+  hfvc_task.n_OH = -parameter.contact.n_O;
+  hfvc_task.X_WG = parameter.subgoal.X_WO;
+  hfvc_task.hand_patch_half_size = hand_patch_half_size;
+  if (options.update_contacts) hfvc_task.planes = task.planes;
+  hfvc_task.modes = options.modes;
+  hfvc_task.split = split_for(parameter.motion, options);
+  if (parameter.motion == MotionType::kTopple && parameter.side != ContactSide::kTop &&
+      task.object.type == PrimitiveType::kCuboid)
+    hfvc_task.hand_normal_force_per_weight = options.side_topple_normal_force_per_weight;
+  return hfvc_task;
+}
+
+}  // namespace
+
+std::string start_balance_obstruction(const ObjectPrimitive& object, double mass,
+                                      std::span<const EnvironmentPlane> planes,
+                                      const HfvcParameter& parameter, double hand_patch_half_size,
+                                      const ExecutionOptions& options,
+                                      HfvcSynthesizer& synthesizer, double* residual) {
+  if (residual != nullptr) *residual = std::numeric_limits<double>::quiet_NaN();
+  if (!(options.max_start_residual < kInfinity)) return {};
+  ExecutionTask task;
+  task.object = object;
+  task.planes.assign(planes.begin(), planes.end());
+  task.parameter = parameter;
+  task.mass = mass;
+  std::vector<EnvironmentContact> contacts;
+  if (!find_environment_contacts(object, object.X_WO, parameter.subgoal.X_WO, planes, options.modes,
+                                 contacts)
+           .is_ok())
+    return {};
+  HfvcTask first = skill_task(task, contacts, parameter.contact.p_OC, hand_patch_half_size, options);
+  first.hand_normal_force_per_weight = -1.0;  // whether any force balances, not how hard
+  if (!synthesizer.set_task(first).is_ok()) return {};
+  HfvcCommand command;
+  HfvcStepReport report;
+  const Status step = synthesizer.synthesize(object.X_WO, command, report);
+  if (!step.is_ok() && !report.force_infeasible) return {};
+  if (residual != nullptr) *residual = report.balance_residual;
+  if (!(report.balance_residual > options.max_start_residual)) return {};
+  char share[48];
+  std::snprintf(share, sizeof share, "%.0f %% of its weight", 100 * report.balance_residual);
+  return std::string("no contact forces move the object as asked from its start: the first "
+                     "step's force QP leaves ") +
+         share + " unbalanced";
+}
+
 Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const ExecutionOptions& options,
                     HfvcSynthesizer& synthesizer, ExecutionResult& result,
                     const ExecutionObserver& observer) {
@@ -536,6 +597,16 @@ Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const Executio
     finish(task, o.X_WO, 0.0, options, result);
     return Status::ok();
   }
+  // The first control step at the estimate, before anything moves: when no contact forces can
+  // balance the object under the motion asked, the parameter is not tried.
+  result.reason = start_balance_obstruction(task.object, task.mass, task.planes, parameter,
+                                            robot.hand_patch_half_size(), options, synthesizer,
+                                            &result.start_residual);
+  if (!result.reason.empty()) {
+    result.end = ExecutionEnd::kRejected;
+    finish(task, o.X_WO, 0.0, options, result);
+    return Status::ok();
+  }
   if (const Status placed = robot.place_hand(p_start, -n_W); !placed.is_ok()) {
     result.end = ExecutionEnd::kRejected;
     result.reason = "the hand cannot reach the approach start: " + placed.message();
@@ -554,21 +625,8 @@ Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const Executio
   // The contact mode, fixed for the skill, from the pose at contact and the subgoal.
   PIVOT_RETURN_IF_ERROR(find_environment_contacts(task.object, o.X_WO, parameter.subgoal.X_WO,
                                                   task.planes, options.modes, result.contacts));
-  HfvcTask hfvc_task;
-  hfvc_task.object = task.object;
-  hfvc_task.mass = task.mass;
-  hfvc_task.contacts = result.contacts;
-  hfvc_task.p_OH = result.p_OH;
-  hfvc_task.n_OH = -parameter.contact.n_O;
-  hfvc_task.X_WG = parameter.subgoal.X_WO;
-  hfvc_task.hand_patch_half_size = robot.hand_patch_half_size();
-  if (options.update_contacts) hfvc_task.planes = task.planes;
-  hfvc_task.modes = options.modes;
-  hfvc_task.split = split_for(parameter.motion, options);
-  if (parameter.motion == MotionType::kTopple && parameter.side != ContactSide::kTop &&
-      task.object.type == PrimitiveType::kCuboid)
-    hfvc_task.hand_normal_force_per_weight = options.side_topple_normal_force_per_weight;
-  PIVOT_RETURN_IF_ERROR(synthesizer.set_task(hfvc_task));
+  PIVOT_RETURN_IF_ERROR(synthesizer.set_task(
+      skill_task(task, result.contacts, result.p_OH, robot.hand_patch_half_size(), options)));
 
   // The loop: synthesise, command, step, until the errors stop improving.
   const double t_hfvc = o.time;

@@ -288,6 +288,10 @@ Status HfvcSynthesizer::force_step(const Eigen::Isometry3d& X_WO, HfvcStepReport
   }
   if (!result.converged) return Status::error("HFVC force QP: " + result.status);
   const double residual = result.x.tail(6).cwiseAbs().maxCoeff();
+  const double weight = mass_ * options_.gravity;
+  if (weight > 0)
+    report.balance_residual = std::max(result.x.tail(6).head<3>().cwiseAbs().maxCoeff() / weight,
+                                       result.x.tail(3).cwiseAbs().maxCoeff() / (weight * length_));
   if (residual > kBalanceTolerance) {
     report.solver_status = "infeasible: no contact forces balance the object (residual " +
                            std::to_string(residual) + ")";

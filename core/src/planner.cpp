@@ -69,6 +69,12 @@ Status FeasibleScorer::score(const PlanningScene&, std::span<const PlannerAction
   return Status::ok();
 }
 
+void HfvcActionGenerator::set_execution(const ExecutionOptions& options, double mass) {
+  execution_ = options;
+  mass_ = mass;
+  synthesizer_.reset();
+}
+
 Status HfvcActionGenerator::actions(const ObjectPrimitive& state,
                                     std::span<const EnvironmentPlane> planes, int,
                                     std::vector<PlannerAction>& out) {
@@ -82,8 +88,13 @@ Status HfvcActionGenerator::actions(const ObjectPrimitive& state,
   std::vector<HfvcParameter> parameters;
   if (Status s = parameters_for_subgoals(state, planes, subgoals, parameters); !s.is_ok())
     return s.with_context("HFVC parameters");
+  if (!synthesizer_) synthesizer_ = std::make_shared<HfvcSynthesizer>(execution_.hfvc);
   for (const HfvcParameter& parameter : parameters) {
-    if (!approach_obstruction(state, planes, parameter, hand_radius_, hand_patch_half_size_, {})
+    if (!approach_obstruction(state, planes, parameter, hand_radius_, hand_patch_half_size_,
+                              execution_)
+             .empty() ||
+        !start_balance_obstruction(state, mass_, planes, parameter, hand_patch_half_size_,
+                                   execution_, *synthesizer_)
              .empty())
       continue;
     PlannerAction a;

@@ -121,6 +121,7 @@ class TaskActions final : public ActionGenerator {
         pick_place_probability_(o.pick_place_probability),
         base_(0.5 * skill_fingertip().box_size.z(),
               0.5 * skill_fingertip().box_size.head<2>().minCoeff()) {
+    base_.set_execution(o.execution, scene.objects.empty() ? 0.3 : scene.objects[0].mass);
     if (X_WO_goal) base_.set_goal(*X_WO_goal);
     aim_ = X_WO_goal != nullptr;
     pick_options_.grid_spacing = o.pick_place_grid;

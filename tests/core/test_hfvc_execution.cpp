@@ -336,3 +336,66 @@ TEST(TranslationObstruction, ASlideNeedsSomethingToHoldThePressAcrossIt) {
                                            exact),
             "");
 }
+
+// start_balance_obstruction against the statics of a box dragged along the floor by a fingertip
+// pressing on its top (N down, friction F forward). Sliding, the floor's friction is μ_f(mg + N)
+// at floor level, so about the leading bottom edge F·H = μ_f(mg + N)·H tips the box and
+// mg·D/2 + N·(D/2 + a) at most rights it (D the depth along the motion, a the patch's half side:
+// its centre of pressure may sit up to a behind the contact). So the box stays flat for any press
+// when μ_f·H ≤ D/2, for a hard enough one when μ_f·H < D/2 + a, and for none beyond. With
+// D = 0.06, a = 0.01, μ_f = 0.5: H ≤ 0.06 m balances, H < 0.08 m balances pressing harder, and
+// taller boxes leave a residual that grows with H.
+TEST(StartBalanceObstruction, ATallBoxDraggedByItsTopTipsAFlatOneSlides) {
+  const double mu_f = pivot::ExecutionOptions{}.modes.floor_friction, a = 0.01, mass = 0.3;
+  ASSERT_DOUBLE_EQ(mu_f, 0.5);
+  std::vector<pivot::EnvironmentPlane> planes{floor_plane()};
+  pivot::HfvcSynthesizer synthesizer;
+  const pivot::ExecutionOptions options;
+  pivot::ExecutionOptions measure = options;
+  measure.max_start_residual = 1e9;  // checked, never rejected: the residual alone
+  const auto drag = [&](double H, const pivot::ExecutionOptions& o, double& residual) {
+    pivot::ObjectPrimitive box;
+    box.type = pivot::PrimitiveType::kCuboid;
+    box.dimensions = Vector3d(0.06, 0.08, H);
+    box.X_WO = pose(Vector3d(0, 0, H / 2), Eigen::Matrix3d::Identity());
+    const Isometry3d goal = pose(Vector3d(0.05, 0, H / 2), Eigen::Matrix3d::Identity());
+    return pivot::start_balance_obstruction(
+        box, mass, planes, parameter(goal, Vector3d(0, 0, H / 2), Vector3d(0, 0, 1)), a, o,
+        synthesizer, &residual);
+  };
+  double last = 0;
+  for (double H : {0.03, 0.06, 0.07, 0.09, 0.12, 0.2}) {
+    double residual = -1;
+    EXPECT_EQ(drag(H, measure, residual), "") << H;
+    if (H < (0.03 + a) / mu_f) {
+      EXPECT_LT(residual, 1e-3) << "H " << H;
+    } else {
+      EXPECT_GT(residual, 0.1) << "H " << H;
+      EXPECT_GT(residual, last) << "H " << H;
+    }
+    last = residual;
+  }
+  double residual = 0;
+  const std::string tips = drag(0.2, options, residual);
+  EXPECT_NE(tips.find("unbalanced"), std::string::npos) << tips;
+  EXPECT_GT(residual, options.max_start_residual);
+  EXPECT_EQ(drag(0.06, options, residual), "");
+  // The tall box lying on its side, its long axis along the motion: D = 0.2, H = 0.06,
+  // μ_f·H = 0.03 ≤ D/2 = 0.1. Its top face is its −x face (O's x axis points down).
+  pivot::ObjectPrimitive flat;
+  flat.type = pivot::PrimitiveType::kCuboid;
+  flat.dimensions = Vector3d(0.06, 0.08, 0.2);
+  const Eigen::Matrix3d R = AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix();
+  flat.X_WO = pose(Vector3d(0, 0, 0.03), R);
+  const Isometry3d flat_goal = pose(Vector3d(0.05, 0, 0.03), R);
+  EXPECT_EQ(pivot::start_balance_obstruction(
+                flat, mass, planes, parameter(flat_goal, Vector3d(-0.03, 0, 0), {-1, 0, 0}), a,
+                options, synthesizer, &residual),
+            "");
+  EXPECT_LT(residual, 1e-3);
+  // Not checked when the option is off: no reason and no residual.
+  pivot::ExecutionOptions off = options;
+  off.max_start_residual = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(drag(0.2, off, residual), "");
+  EXPECT_TRUE(std::isnan(residual));
+}

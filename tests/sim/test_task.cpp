@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "engine_scorer.hpp"
@@ -309,6 +310,10 @@ TEST(TaskLoop, ASkillThatDidNotMoveTheObjectIsNotChosenAgainFromThere) {
   TaskRunOptions o;
   o.planner.seed = task.scene.seed;  // as `pivot run` seeds it
   o.max_skills = 6;
+  // What is tested is the memory of failed skills: without the start-balance check, which skips
+  // most parameters that would not move the object before any is tried, this task's plan
+  // starts with one that does not.
+  o.execution.max_start_residual = std::numeric_limits<double>::infinity();
   o.avoid_failed = false;
   TaskResult retried, remembered;
   ASSERT_TRUE(run_task(task, o, *model, nullptr, retried).is_ok());

@@ -18,9 +18,10 @@
 // topples.
 //
 // With --detail, one line per execution before the summary (scene seed, parameter index, type,
-// end, outcome, both labels, errors, steps, and for translations how squarely the hand is behind
-// the motion: 1 pushes, −1 would have to pull), for looking into failures with `pivot skill
-// --seed S --param K`.
+// end, outcome, both labels, errors, steps, for translations how squarely the hand is behind
+// the motion: 1 pushes, −1 would have to pull, and the share of the weight its first step leaves
+// unbalanced, start_balance_obstruction's residual, −1 where not computed), for looking into
+// failures with `pivot skill --seed S --param K`.
 //
 //   bench_skill [--scenes N] [--per-scene K] [--first-seed S] [--threads T] [--truth] [--no-arm]
 //               [--detail] [--set NAME=VALUE]...
@@ -78,6 +79,7 @@ bool set_option(ExecutionOptions& e, const std::string& assignment) {
       {"slide_wall_reach", &e.slide_wall_reach},
       {"rank_tolerance", &e.hfvc.rank_tolerance},
       {"end_clearance", &e.end_clearance},
+      {"max_start_residual", &e.max_start_residual},
       {"side_topple_normal_force_per_weight", &e.side_topple_normal_force_per_weight},
   };
   if (const auto it = doubles.find(name); it != doubles.end()) {
@@ -114,6 +116,7 @@ struct Outcome {
   int steps = 0, failures = 0, infeasible = 0;
   int parameter = -1, force_steps = 0;
   double position_error = 0.0, rotation_error = 0.0;  // m, rad: reached vs subgoal
+  double start_residual = 0.0;  // share of the weight the first step leaves unbalanced (-1: none)
   double behind = 0.0;  // −n·t̂: 1 when the hand is square behind the translation, −1 in front
   std::string object;   // catalogue name
   bool near_wall = false, cylinder = false, rotates = false;  // planar rotation or topple
@@ -127,21 +130,22 @@ std::string dashed(std::string name) {
 
 // One execution as one line through the workers' pipes.
 void write_outcome(FILE* w, int scene, const Outcome& x) {
-  std::fprintf(w, "x %d %s %d %d %d %d %.17g %.17g %d %d %d %d %d %.17g %.17g %.17g %s %d %d %d\n",
+  std::fprintf(w, "x %d %s %d %d %d %d %.17g %.17g %d %d %d %d %d %.17g %.17g %.17g %s %d %d %d %.17g\n",
                scene, x.type.c_str(), static_cast<int>(x.end), static_cast<int>(x.outcome),
                x.satisfied ? 1 : 0, x.strict ? 1 : 0, x.add, x.sim_seconds, x.steps, x.failures,
                x.infeasible, x.parameter, x.force_steps, x.position_error, x.rotation_error,
                x.behind, x.object.c_str(), x.near_wall ? 1 : 0, x.cylinder ? 1 : 0,
-               x.rotates ? 1 : 0);
+               x.rotates ? 1 : 0, x.start_residual);
 }
 
 bool read_outcome(const char* line, int& scene, Outcome& x) {
   char type[64], object[64];
   int end, outcome, sat, strict, near, cylinder, rotates;
-  if (std::sscanf(line, "x %d %63s %d %d %d %d %lg %lg %d %d %d %d %d %lg %lg %lg %63s %d %d %d",
+  if (std::sscanf(line, "x %d %63s %d %d %d %d %lg %lg %d %d %d %d %d %lg %lg %lg %63s %d %d %d %lg",
                   &scene, type, &end, &outcome, &sat, &strict, &x.add, &x.sim_seconds, &x.steps,
                   &x.failures, &x.infeasible, &x.parameter, &x.force_steps, &x.position_error,
-                  &x.rotation_error, &x.behind, object, &near, &cylinder, &rotates) != 20)
+                  &x.rotation_error, &x.behind, object, &near, &cylinder, &rotates,
+                  &x.start_residual) != 21)
     return false;
   x.type = type;
   x.object = object;
@@ -233,6 +237,7 @@ void run_scene(std::uint64_t seed, const Options& o, std::vector<Outcome>& out, 
                 task.parameter.subgoal.planar_rotation != 0;
     x.position_error = result.position_error;
     x.rotation_error = result.rotation_error;
+    x.start_residual = std::isnan(result.start_residual) ? -1.0 : result.start_residual;
     const Eigen::Vector3d t = task.parameter.subgoal.translation_W;
     if (t.norm() > 0)
       x.behind = -(object.X_WO.linear() * task.parameter.contact.n_O).dot(t.normalized());
@@ -335,18 +340,18 @@ int main(int argc, char** argv) {
   std::vector<Outcome> all;
   for (const auto& v : per_scene) all.insert(all.end(), v.begin(), v.end());
   if (o.detail) {
-    std::printf("%-6s %5s %-14s %-17s %-17s %5s %6s %8s %8s %6s %6s %8s %7s %4s %s\n", "seed", "param",
-                "type", "end", "outcome", "label", "strict", "pos mm", "rot deg", "steps", "force",
-                "infeas.", "behind", "wall", "object");
+    std::printf("%-6s %5s %-14s %-17s %-17s %5s %6s %8s %8s %6s %6s %8s %7s %4s %-16s %s\n", "seed",
+                "param", "type", "end", "outcome", "label", "strict", "pos mm", "rot deg", "steps",
+                "force", "infeas.", "behind", "wall", "object", "start");
     for (std::size_t s = 0; s < per_scene.size(); ++s)
       for (const Outcome& x : per_scene[s])
-        std::printf("%-6llu %5d %-14s %-17s %-17s %5d %6d %8.1f %8.1f %6d %6d %8d %7.2f %4d %s\n",
+        std::printf("%-6llu %5d %-14s %-17s %-17s %5d %6d %8.1f %8.1f %6d %6d %8d %7.2f %4d %-16s %.4f\n",
                     static_cast<unsigned long long>(o.first_seed + s), x.parameter, x.type.c_str(),
                     dashed(execution_end_name(x.end)).c_str(),
                     dashed(execution_outcome_name(x.outcome)).c_str(), x.satisfied ? 1 : 0,
                     x.strict ? 1 : 0, 1e3 * x.position_error, x.rotation_error * 180 / M_PI,
                     x.steps, x.force_steps, x.infeasible, x.behind, x.near_wall ? 1 : 0,
-                    x.object.c_str());
+                    x.object.c_str(), x.start_residual);
   }
   struct Tally {
     int n = 0, executed = 0, satisfied = 0, strict = 0;

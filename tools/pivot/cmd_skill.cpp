@@ -107,8 +107,15 @@ void prepare_skill(const sim::Scene& scene, const SkillRunOptions& options, Skil
   if (out.parameters.empty())
     throw CommandError("skill: no subgoal survived the environment filter");
   // The arm must reach the approach start (as execute_hfvc places the hand: the fingertip's
-  // radius and the standoff off the contact, along its normal), from its home configuration.
+  // radius and the standoff off the contact, along its normal), from its home configuration;
+  // and some contact forces must balance its first step (start_balance_obstruction).
+  HfvcSynthesizer synthesizer;
   const auto reachable = [&](const HfvcParameter& p) {
+    if (!start_balance_obstruction(out.object, scene.objects[0].mass, out.planes, p,
+                                   sim::skill_fingertip().box_size.head<2>().minCoeff() / 2,
+                                   ExecutionOptions{}, synthesizer)
+             .empty())
+      return false;
     std::unique_ptr<sim::SimSkillRobot> robot;
     if (!sim::SimSkillRobot::create(scene, {}, robot).is_ok()) return false;
     const Eigen::Vector3d n_W = out.object.X_WO.linear() * p.contact.n_O;

@@ -10,6 +10,7 @@
 
 #include <Eigen/Geometry>
 #include <functional>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -94,6 +95,12 @@ struct ExecutionOptions {
   // m: and at the subgoal, pressing on the contact that moved with the object (negative: that
   // much overlap is let through, for the estimate's error; -inf: not checked).
   double end_clearance = -0.003;
+  // The first control step, synthesised before the approach at the estimated pose with the
+  // contact where the parameter puts it: a parameter whose force QP leaves more than this share
+  // of the object's weight unbalanced (HfvcStepReport::balance_residual) is rejected: no contact
+  // forces move the object as asked from where it is. Infinity: not checked. On bench_skill's 130
+  // scenes, 0.3 rejects 384 of 853 executions, 29 of them reaching the label (docs/skills.md).
+  double max_start_residual = 0.3;
   double approach_speed = 0.05;         // m/s
   double approach_overshoot = 0.03;     // m past the expected contact before "no contact"
   double contact_force = 0.05;          // N: measured force that means contact (a 20 g object
@@ -171,6 +178,11 @@ struct ExecutionResult {
   int infeasible_force_steps = 0;  // of the failed, least-violating force commanded
   int force_controlled_steps = 0;  // steps with force-controlled directions
   int contact_lost_steps = 0;      // steps whose measured hand force was below contact_force
+  // The force QP's balance residual of the first step (a share of the object's weight,
+  // HfvcStepReport::balance_residual), synthesised at the estimated start pose before the
+  // approach (ExecutionOptions::max_start_residual); NaN where it was not synthesised (rejected
+  // before, or a synthesis error).
+  double start_residual = std::numeric_limits<double>::quiet_NaN();
   std::vector<EnvironmentContact> contacts;        // with their modes
   Eigen::Vector3d p_OH = Eigen::Vector3d::Zero();  // where the hand touched, in O
 };
@@ -215,6 +227,22 @@ struct ExecutionTask {
                                                const HfvcParameter& parameter, double hand_radius,
                                                double hand_patch_half_size,
                                                const ExecutionOptions& options);
+
+// Why no contact forces can start `parameter`'s motion (empty when some can): the skill's first
+// control step, synthesised at the object's pose (object.X_WO) with the hand touching at the
+// parameter's contact point and the contacts and modes found there for the motion to the subgoal,
+// leaves more than options.max_start_residual of the object's weight unbalanced
+// (HfvcStepReport::balance_residual, with the hand's default normal-force floor: whether any force
+// balances, not how hard the skill will press). `residual` receives that share (NaN when the step
+// failed for another reason: not rejected). The synthesizer's task is replaced. Checks nothing
+// (empty) when max_start_residual is infinite.
+[[nodiscard]] std::string start_balance_obstruction(const ObjectPrimitive& object, double mass,
+                                                    std::span<const EnvironmentPlane> planes,
+                                                    const HfvcParameter& parameter,
+                                                    double hand_patch_half_size,
+                                                    const ExecutionOptions& options,
+                                                    HfvcSynthesizer& synthesizer,
+                                                    double* residual = nullptr);
 
 // Why the hand cannot drive `parameter`'s motion (empty when it can): the fingertip only pushes,
 // within its friction cone, so the hand does work on the object only when the contact point's

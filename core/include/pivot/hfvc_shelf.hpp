@@ -149,6 +149,11 @@ struct HfvcStepReport {
   // The force QP found no contact forces that balance the object under the fixed contact mode,
   // and the command carries the least-violating force (synthesize() then returns an error).
   bool force_infeasible = false;
+  // The force QP's balance residual: the largest slack of its three force rows over the object's
+  // weight, and of its three torque rows over the weight times the object's half diagonal (so 0.05
+  // is 5 % of the weight left unbalanced, or its torque at the half diagonal); 0 when no force QP
+  // ran (velocity control only).
+  double balance_residual = 0.0;
   std::string solver_status;
   double kkt_stationarity = 0.0, max_violation = 0.0;  // of the force QP's answer
 };

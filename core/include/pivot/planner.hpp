@@ -18,10 +18,12 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
+#include "pivot/hfvc_execution.hpp"
 #include "pivot/logs/status.hpp"
 #include "pivot/perception.hpp"
 #include "pivot/skill_parameters.hpp"
@@ -98,12 +100,19 @@ class HfvcActionGenerator final : public ActionGenerator {
     X_WO_goal_ = X_WO_goal;
     goal_options_ = options;
   }
+  // The execution's options and the object's mass (kg): the parameters the skill would reject
+  // before it moves (approach_obstruction, start_balance_obstruction) are not actions. Until
+  // set, ExecutionOptions' defaults and a mass of 0.3 kg.
+  void set_execution(const ExecutionOptions& options, double mass);
   [[nodiscard]] logs::Status actions(const ObjectPrimitive& state,
                                      std::span<const EnvironmentPlane> planes, int depth,
                                      std::vector<PlannerAction>& out) override;
 
  private:
   double hand_radius_, hand_patch_half_size_;
+  ExecutionOptions execution_;
+  double mass_ = 0.3;
+  std::shared_ptr<HfvcSynthesizer> synthesizer_;  // for the start check, made on first use
   bool has_goal_ = false;
   Eigen::Isometry3d X_WO_goal_ = Eigen::Isometry3d::Identity();
   GoalSubgoalOptions goal_options_;
