@@ -137,6 +137,12 @@ pivot_test(test_train_torch_model SOURCES train/test_torch_model.cpp LIBS pivot_
 pivot_test(test_train_trainer SOURCES train/test_trainer.cpp LIBS pivot_train pivot_inference pivot_sim LABELS train)
 set(PIVOT_TRAIN_CLI_DIR ${CMAKE_BINARY_DIR}/test-scratch/cli_train)
 add_test(NAME cli_train COMMAND sh -c "$<TARGET_FILE:pivot> train --make-dataset ${PIVOT_TRAIN_CLI_DIR}/data --scenes 80 --params-per-scene 3 --shards 2 && $<TARGET_FILE:pivot> train ${PIVOT_TRAIN_CLI_DIR}/data --out ${PIVOT_TRAIN_CLI_DIR}/tiny.pvw --config ${CMAKE_CURRENT_SOURCE_DIR}/train/tiny_config.json --epochs 2 --threads 1 --plots-dir ${PIVOT_TRAIN_CLI_DIR}/plots && test -s ${PIVOT_TRAIN_CLI_DIR}/plots/roc.png && echo cli_train_ok")
+# The shipped model on fresh executions of pivot's skill (datagen on seeds it never saw), scored
+# with the runtime engine by `pivot train --evaluate`: it measured ROC area 0.80 and balanced
+# accuracy 0.70 on these 203 samples (2026-12-24); the bounds leave room for the engine's ISA.
+add_test(NAME shipped_model_metrics COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train/shipped_model_metrics.sh
+  $<TARGET_FILE:pivot> ${PIVOT_DEFAULT_MODEL} ${CMAKE_BINARY_DIR}/test-scratch/shipped_model 0.75 0.65)
+set_tests_properties(shipped_model_metrics PROPERTIES LABELS "train;datagen" PASS_REGULAR_EXPRESSION "shipped_model_ok")
 add_test(NAME cli_train_bad_shard COMMAND sh -c "$<TARGET_FILE:pivot> train ${PIVOT_TRAIN_CLI_DIR}/none.mcap --out ${PIVOT_TRAIN_CLI_DIR}/x.pvw 2>&1; echo rc=$?")
 set_tests_properties(cli_train PROPERTIES PASS_REGULAR_EXPRESSION "wrote .*tiny.pvw and plots.*cli_train_ok" LABELS train)
 set_tests_properties(cli_train_bad_shard PROPERTIES PASS_REGULAR_EXPRESSION "pivot: error: reading the dataset: [^\n]*none.mcap: no such file[\r\n]+rc=1" LABELS train)

@@ -76,7 +76,7 @@ void HfvcActionGenerator::set_execution(const ExecutionOptions& options, double 
 }
 
 Status HfvcActionGenerator::actions(const ObjectPrimitive& state,
-                                    std::span<const EnvironmentPlane> planes, int,
+                                    std::span<const EnvironmentPlane> planes, int depth,
                                     std::vector<PlannerAction>& out) {
   out.clear();
   std::vector<Subgoal> subgoals;
@@ -93,9 +93,10 @@ Status HfvcActionGenerator::actions(const ObjectPrimitive& state,
     if (!approach_obstruction(state, planes, parameter, hand_radius_, hand_patch_half_size_,
                               execution_)
              .empty() ||
-        !start_balance_obstruction(state, mass_, planes, parameter, hand_patch_half_size_,
-                                   execution_, *synthesizer_)
-             .empty())
+        (depth == 0 &&
+         !start_balance_obstruction(state, mass_, planes, parameter, hand_patch_half_size_,
+                                    execution_, *synthesizer_)
+              .empty()))
       continue;
     PlannerAction a;
     a.kind = ActionKind::kHfvc;

@@ -1,16 +1,22 @@
 // `pivot train DATASET... --out MODEL.pvw`: trains the precondition model on MCAP shards (files or
 // directories of *.mcap) and exports the weight file; `pivot train --make-dataset DIR` writes the
-// generated dataset with a learnable rule (docs/training.md).
+// generated dataset with a learnable rule (docs/training.md); `pivot train --evaluate MODEL.pvw
+// DATASET...` scores every sample of the shards with the in-process engine and prints the metrics.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <random>
 #include <sstream>
 #include <stdexcept>
 
 #include "commands.hpp"
+#include "pivot/inference/engine.hpp"
 #include "pivot/train/dataset.hpp"
+#include "pivot/train/metrics.hpp"
+#include "pivot/train/prepare.hpp"
 #include "pivot/train/synthetic.hpp"
 #include "pivot/train/trainer.hpp"
 
@@ -24,6 +30,7 @@ struct TrainArgs {
   std::string config;  // JSON text or a file holding it; empty: the contract's defaults
   std::string plots_dir;
   std::string make_dataset;
+  std::string evaluate;  // a weight file to score the datasets with, instead of training
   train::TrainOptions options;
   train::SyntheticOptions synthetic;
   int shards = 4;
@@ -77,8 +84,60 @@ void make_dataset(const TrainArgs& a) {
               a.synthetic.params_per_scene, paths.size(), a.make_dataset.c_str());
 }
 
+// Scores every sample with the runtime engine (the fp32 path this CPU runs best), each sample's
+// points subsampled and centred as training does (seeded by --seed), and prints the metrics at
+// 0.5, the balanced accuracy, the ROC area and what the trivial classifier gets on the same labels.
+void evaluate(const TrainArgs& a) {
+  if (a.datasets.empty()) throw CommandError("--evaluate: no dataset shards given");
+  std::shared_ptr<const inference::Model> model;
+  check(inference::Model::load(a.evaluate, &model), "--evaluate " + a.evaluate);
+  const inference::ModelConfig& config = model->config();
+  std::vector<train::Sample> samples;
+  check(train::read_dataset(shard_paths(a.datasets), samples), "reading the dataset");
+  if (samples.empty()) throw CommandError("--evaluate: the shards hold no samples");
+  inference::EngineOptions eo;
+  eo.threads = std::max(1, a.options.threads);
+  eo.max_batch = 64;
+  std::unique_ptr<inference::Engine> engine;
+  check(inference::Engine::create(model, eo, &engine), "the engine");
+  const int no = config.n_object_points, ne = config.n_env_points, dq = config.param_dim;
+  std::vector<float> object(static_cast<std::size_t>(eo.max_batch) * no * 3);
+  std::vector<float> env(static_cast<std::size_t>(eo.max_batch) * ne * 3);
+  std::vector<float> params(static_cast<std::size_t>(eo.max_batch) * dq, 0.0f);
+  std::vector<float> probabilities(samples.size());
+  std::vector<int> labels(samples.size());
+  std::mt19937_64 rng(a.options.seed);
+  train::NetInput in;
+  for (std::size_t first = 0; first < samples.size(); first += eo.max_batch) {
+    const int n = static_cast<int>(std::min<std::size_t>(eo.max_batch, samples.size() - first));
+    for (int k = 0; k < n; ++k) {
+      train::prepare_input(samples[first + k], config, rng, in);
+      std::copy(in.xyz.begin(), in.xyz.begin() + 3 * no, object.begin() + 3L * no * k);
+      std::copy(in.xyz.begin() + 3 * no, in.xyz.begin() + 3 * (no + ne),
+                env.begin() + 3L * ne * k);
+      for (int j = 0; j < dq; ++j)
+        params[static_cast<std::size_t>(k) * dq + j] = a.options.no_params ? 0.0f : in.q[j];
+      labels[first + k] = samples[first + k].label;
+    }
+    check(engine->score_samples(object.data(), env.data(), params.data(), n,
+                                probabilities.data() + first),
+          "scoring samples " + std::to_string(first) + ".." + std::to_string(first + n - 1));
+  }
+  const train::BinaryMetrics m = train::compute_metrics(probabilities, labels, 0.5);
+  const double positives = static_cast<double>(m.tp + m.fn) / m.n;
+  const double tpr = m.tp + m.fn > 0 ? static_cast<double>(m.tp) / (m.tp + m.fn) : 0.0;
+  const double tnr = m.tn + m.fp > 0 ? static_cast<double>(m.tn) / (m.tn + m.fp) : 0.0;
+  const double auc = train::area_under(train::roc_curve(probabilities, labels));
+  std::printf("%s on %ld samples (%.1f%% positive): accuracy %.4f precision %.4f recall %.4f "
+              "loss %.4f at 0.5; balanced accuracy %.4f; ROC area %.4f; the trivial classifier "
+              "(always the majority class) scores accuracy %.4f\n",
+              a.evaluate.c_str(), m.n, 100 * positives, m.accuracy, m.precision, m.recall, m.loss,
+              0.5 * (tpr + tnr), auc, std::max(positives, 1 - positives));
+}
+
 void run(TrainArgs& a) {
   if (!a.make_dataset.empty()) return make_dataset(a);
+  if (!a.evaluate.empty()) return evaluate(a);
   if (a.datasets.empty()) throw CommandError("no dataset shards given (or use --make-dataset DIR)");
   if (a.out.empty()) throw CommandError("--out MODEL.pvw is required for training");
   const inference::ModelConfig config = read_config(a.config);
@@ -172,6 +231,9 @@ void add_train_command(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--no-params", args->options.no_params,
               "The No-Params ablation: train and test with the parameter inputs zeroed");
+  c->add_option("--evaluate", args->evaluate,
+                "Instead of training, score the datasets' samples with this weight file (the "
+                "runtime engine) and print accuracy, precision, recall and ROC area");
   c->add_option("--make-dataset", args->make_dataset,
                 "Instead of training, write the generated dataset into this directory");
   c->add_option("--scenes", args->synthetic.scenes, "Generated dataset: scenes")

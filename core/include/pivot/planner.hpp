@@ -101,8 +101,10 @@ class HfvcActionGenerator final : public ActionGenerator {
     goal_options_ = options;
   }
   // The execution's options and the object's mass (kg): the parameters the skill would reject
-  // before it moves (approach_obstruction, start_balance_obstruction) are not actions. Until
-  // set, ExecutionOptions' defaults and a mass of 0.3 kg.
+  // before it moves are not actions (approach_obstruction at every state; at the perceived state,
+  // depth 0, also start_balance_obstruction: one force QP per parameter, too slow for every
+  // expanded state, and deeper states are planned again from a new estimate before they are
+  // executed). Until set, ExecutionOptions' defaults and a mass of 0.3 kg.
   void set_execution(const ExecutionOptions& options, double mass);
   [[nodiscard]] logs::Status actions(const ObjectPrimitive& state,
                                      std::span<const EnvironmentPlane> planes, int depth,
