@@ -175,10 +175,27 @@ const char* plan_outcome_name(PlanOutcome outcome) {
   return "?";
 }
 
+Status PreconditionScorer::score_dynamics(const PlanningScene&, std::span<const PlannerAction>,
+                                          std::span<double>, std::span<std::array<double, 3>>) {
+  return Status::error("scorer " + name() + " has no dynamics head");
+}
+
+Eigen::Isometry3d apply_planar_delta(const Eigen::Isometry3d& X_WG,
+                                     const std::array<double, 3>& delta) {
+  Eigen::Isometry3d X = X_WG;
+  X.linear() = Eigen::AngleAxisd(delta[2], Eigen::Vector3d::UnitZ()).toRotationMatrix() *
+               X_WG.linear();
+  X.translation() += Eigen::Vector3d(delta[0], delta[1], 0.0);
+  return X;
+}
+
 Status plan(const PlanningProblem& problem, ActionGenerator& generator, PreconditionScorer& scorer,
             const PlannerOptions& options, PlanResult& out) {
   out = PlanResult{};
   if (Status s = check_planner_options(options); !s.is_ok()) return s;
+  if (options.use_dynamics && !scorer.has_dynamics())
+    return Status::error("planner: use_dynamics needs a scorer with a dynamics head (" +
+                         scorer.name() + " has none)");
   if (!finite_pose(problem.object.X_WO))
     return Status::error("planner: the start pose is not finite");
   if (!finite_pose(problem.X_WO_goal)) return Status::error("planner: the goal pose is not finite");
@@ -207,6 +224,7 @@ Status plan(const PlanningProblem& problem, ActionGenerator& generator, Precondi
   std::vector<PlannerAction> to_score;
   std::vector<int> score_index;
   std::vector<double> p, scored_p;
+  std::vector<std::array<double, 3>> delta, scored_delta;
   std::vector<float> state_xyz;
   int found = -1;
   while (static_cast<int>(out.expansion_order.size()) < options.max_expansions) {
@@ -238,6 +256,7 @@ Status plan(const PlanningProblem& problem, ActionGenerator& generator, Precondi
 
     // One scorer call with every scored action of the state.
     p.assign(actions.size(), 0.0);
+    delta.assign(actions.size(), {0.0, 0.0, 0.0});
     to_score.clear();
     score_index.clear();
     for (std::size_t i = 0; i < actions.size(); ++i) {
@@ -256,11 +275,27 @@ Status plan(const PlanningProblem& problem, ActionGenerator& generator, Precondi
     if (!to_score.empty()) {
       scored_p.assign(to_score.size(), 0.0);
       const PlanningScene scene{state, problem.planes, state_xyz, problem.env_xyz, p_W_centroid};
-      if (Status s = scorer.score(scene, to_score, scored_p); !s.is_ok())
+      Status s;
+      if (options.use_dynamics) {
+        scored_delta.assign(to_score.size(), {0.0, 0.0, 0.0});
+        s = scorer.score_dynamics(scene, to_score, scored_p, scored_delta);
+      } else {
+        s = scorer.score(scene, to_score, scored_p);
+      }
+      if (!s.is_ok())
         return s.with_context("planner: scoring state " + std::to_string(best) + " (" +
                               scorer.name() + ")");
       out.scored += static_cast<int>(to_score.size());
-      for (std::size_t j = 0; j < to_score.size(); ++j) p[score_index[j]] = scored_p[j];
+      for (std::size_t j = 0; j < to_score.size(); ++j) {
+        p[score_index[j]] = scored_p[j];
+        if (!options.use_dynamics || to_score[j].kind != ActionKind::kHfvc) continue;
+        for (double v : scored_delta[j])
+          if (!std::isfinite(v))
+            return Status::error("planner: action " + std::to_string(score_index[j]) +
+                                 " of state " + std::to_string(best) +
+                                 " has a non-finite predicted delta");
+        delta[score_index[j]] = scored_delta[j];
+      }
     }
     for (std::size_t i = 0; i < actions.size(); ++i)
       if (!(std::isfinite(p[i]) && p[i] >= 0 && p[i] <= 1))
@@ -275,7 +310,8 @@ Status plan(const PlanningProblem& problem, ActionGenerator& generator, Precondi
       child.parent = best;
       child.depth = node.depth + 1;
       child.action = actions[i];
-      child.X_WO = actions[i].X_WO_next;
+      child.X_WO = options.use_dynamics ? apply_planar_delta(actions[i].X_WO_next, delta[i])
+                                        : actions[i].X_WO_next;
       child.probability = p[i];
       child.g = node.g + pose_distance(object, node.X_WO, child.X_WO, options.rotation_weight);
       child.h = p[i] * pose_distance(object, child.X_WO, X_Wg, options.rotation_weight) +

@@ -392,6 +392,9 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
   if (!(o.skill_time_limit > 0 && o.skill_time_limit <= 60))
     return Status::error("task: the skill time limit must be in (0, 60] s");
   PIVOT_RETURN_IF_ERROR(check_goal(task));
+  if (o.mode == PlannerMode::kDyn && !scorer.has_dynamics())
+    return Status::error("task: mode dyn needs a model with the dynamics head (" + scorer.name() +
+                         " has none)");
   FeasibleScorer feasible;
   PreconditionScorer& score = o.mode == PlannerMode::kNoPc ? feasible : scorer;
   Scene scene = task.scene;
@@ -424,6 +427,7 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
     generator.set_goal(X_Wg);
     PlannerOptions po = o.planner;
     po.seed = mix_seed(o.planner.seed, 4, static_cast<std::uint64_t>(round));
+    if (o.mode == PlannerMode::kDyn) po.use_dynamics = true;
     generator.clear();
     PlanResult plan;
     const auto t_plan = std::chrono::steady_clock::now();

@@ -238,19 +238,21 @@ const char* planner_mode_name(PlannerMode mode) {
       return "only-pick-place";
     case PlannerMode::kNoReplan:
       return "no-replan";
+    case PlannerMode::kDyn:
+      return "dyn";
   }
   return "?";
 }
 
 Status parse_planner_mode(const std::string& name, PlannerMode& out) {
   for (PlannerMode m : {PlannerMode::kFull, PlannerMode::kNoPc, PlannerMode::kNoParams,
-                        PlannerMode::kOnlyPickPlace, PlannerMode::kNoReplan})
+                        PlannerMode::kOnlyPickPlace, PlannerMode::kNoReplan, PlannerMode::kDyn})
     if (name == planner_mode_name(m)) {
       out = m;
       return Status::ok();
     }
   return fail("unknown planner mode '" + name +
-              "' (full, no-pc, no-params, only-pick-place, no-replan)");
+              "' (full, no-pc, no-params, only-pick-place, no-replan, dyn)");
 }
 
 }  // namespace pivot::sim

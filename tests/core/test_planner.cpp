@@ -40,7 +40,7 @@ class GraphGenerator final : public ActionGenerator {
     if (it == graph_.end()) return logs::Status::ok();
     for (std::size_t i = 0; i < it->second.size(); ++i) {
       PlannerAction a;
-      a.kind = ActionKind::kPickPlace;  // not HFVC: the planner encodes nothing
+      a.kind = kind;  // by default not HFVC: the planner encodes nothing
       a.pick_place = static_cast<int>(i);
       a.X_WO_next = at_x(it->second[i].to);
       a.group = it->second[i].group;
@@ -52,6 +52,7 @@ class GraphGenerator final : public ActionGenerator {
   }
   int calls = 0;
   int delay_ms = 0;
+  ActionKind kind = ActionKind::kPickPlace;
 
  private:
   Graph graph_;
@@ -70,6 +71,29 @@ class TableScorer final : public PreconditionScorer {
   std::string name() const override { return "table"; }
   int calls = 0;
   std::vector<int> batch_sizes;
+};
+
+// As TableScorer, with a dynamics head that predicts `delta` for every action of group `group`
+// (zero for the others).
+class DynamicsScorer final : public PreconditionScorer {
+ public:
+  logs::Status score(const PlanningScene&, std::span<const PlannerAction>,
+                     std::span<double>) override {
+    return logs::Status::error("DynamicsScorer: score() called in a dynamics plan");
+  }
+  bool has_dynamics() const override { return true; }
+  logs::Status score_dynamics(const PlanningScene&, std::span<const PlannerAction> actions,
+                              std::span<double> p,
+                              std::span<std::array<double, 3>> deltas) override {
+    for (std::size_t i = 0; i < actions.size(); ++i) {
+      p[i] = actions[i].fixed_probability;
+      deltas[i] = actions[i].group == group ? delta : std::array<double, 3>{0, 0, 0};
+    }
+    return logs::Status::ok();
+  }
+  std::string name() const override { return "dynamics table"; }
+  int group = 0;
+  std::array<double, 3> delta{0, 0, 0};
 };
 
 PlanningProblem problem_from(double x0, double xg) {
@@ -302,6 +326,49 @@ TEST(Planner, GoalTestUsesThePrimitivesSymmetries) {
   bad.max_depth = 0;
   EXPECT_EQ(plan(problem_from(0.2, 1.0), gen, scorer, bad, r).message(),
             "planner: max_depth must be at least 1");
+}
+
+TEST(Planner, DynamicsCorrectTheSuccessorOfEachHfvcAction) {
+  // From 0 towards 0.5: group 0's subgoal is 0.45, 5 cm short of the goal; the head predicts the
+  // object ends 4.5 cm farther along x, inside the 1.5 cm: with dynamics the first expansion finds
+  // the goal there (the action keeps its subgoal), without them no depth-1 state is a goal.
+  Graph g;
+  g[key(0.0)] = {{0.45, 0.8, 0}, {0.2, 0.9, 1}};
+  GraphGenerator gen(g);
+  gen.kind = ActionKind::kHfvc;
+  DynamicsScorer scorer;
+  scorer.delta = {0.045, 0.0, 0.0};
+  PlannerOptions o;
+  o.use_dynamics = true;
+  o.max_expansions = 1;
+  PlanResult r;
+  ASSERT_TRUE(plan(problem_from(0, 0.5), gen, scorer, o, r).is_ok());
+  EXPECT_EQ(r.outcome, PlanOutcome::kFound);
+  ASSERT_EQ(r.path.size(), 1u);
+  const PlanNode& n = r.nodes[r.path[0]];
+  EXPECT_NEAR(n.X_WO.translation().x(), 0.495, 1e-12);
+  EXPECT_NEAR(n.action.X_WO_next.translation().x(), 0.45, 1e-12);
+  EXPECT_NEAR(n.g, 0.495, 1e-9);  // the edge cost runs to the corrected pose
+  o.use_dynamics = false;
+  TableScorer plain;
+  ASSERT_TRUE(plan(problem_from(0, 0.5), gen, plain, o, r).is_ok());
+  EXPECT_EQ(r.outcome, PlanOutcome::kPartial);
+
+  // A turn: dyaw about world z through the subgoal's origin, then the shift.
+  Eigen::Isometry3d X = at_x(0.3);
+  X.linear() = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Isometry3d Y = apply_planar_delta(X, {0.01, -0.02, 0.25});
+  EXPECT_TRUE(Y.translation().isApprox(Eigen::Vector3d(0.31, -0.02, 0.05), 1e-12));
+  EXPECT_TRUE(Y.linear().isApprox(
+      Eigen::AngleAxisd(0.25, Eigen::Vector3d::UnitZ()).toRotationMatrix() * X.linear(), 1e-12));
+
+  // A scorer without the head, and a head that predicts NaN, are errors.
+  o.use_dynamics = true;
+  logs::Status s = plan(problem_from(0, 0.5), gen, plain, o, r);
+  EXPECT_NE(s.message().find("dynamics head"), std::string::npos) << s.message();
+  scorer.delta = {0.0, std::nan(""), 0.0};
+  s = plan(problem_from(0, 0.5), gen, scorer, o, r);
+  EXPECT_NE(s.message().find("non-finite predicted delta"), std::string::npos) << s.message();
 }
 
 }  // namespace

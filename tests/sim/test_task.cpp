@@ -7,10 +7,14 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <random>
 #include <sstream>
 
 #include "engine_scorer.hpp"
+#include "pivot/inference/engine.hpp"
+#include "pivot/inference/weights.hpp"
 #include "pivot/logs/recorder.hpp"
+#include "pivot/parameter_encoding.hpp"
 #include "pivot/planner.hpp"
 #include "pivot/sim/capture.hpp"
 #include "pivot/sim/skill_robot.hpp"
@@ -377,6 +381,81 @@ TEST(TaskLoop, BadGoalsAreErrorsAndImpossibleOnesEndWithAReason) {
   EXPECT_FALSE(r.success);
   EXPECT_FALSE(r.end.empty());
   EXPECT_LE(r.skills.size(), 2u);
+}
+
+// The in-process scorer's dynamics are the engine's head on the state's points prepared as for
+// the probabilities (the same subset and centring), and its probabilities do not change with them;
+// a model without the head offers none, and mode dyn refuses it.
+TEST(EngineScorer, DynamicsAreTheEnginesHeadOnTheSameInput) {
+  inference::ModelConfig c;
+  ASSERT_TRUE(inference::config_from_json(
+                  R"({"model": "pointnet2_ssg_precondition", "version": "dyn-test",
+                      "n_object_points": 64, "n_env_points": 64, "param_dim": 12,
+                      "contact_relative": true,
+                      "sa1": {"centroids": 16, "radius": 0.08, "neighbours": 8, "mlp": [16, 16]},
+                      "sa2": {"centroids": 8, "radius": 0.2, "neighbours": 8, "mlp": [16, 32]},
+                      "sa3_mlp": [32, 32], "head": [32, 16], "dynamics_head": true})",
+                  &c)
+                  .is_ok());
+  const std::string dir = std::string(PIVOT_TEST_LOG_DIR);
+  ASSERT_TRUE(inference::save_weights(inference::random_weights(c, 5), dir + "/dyn.pvw").is_ok());
+  c.dynamics_head = false;
+  ASSERT_TRUE(inference::save_weights(inference::random_weights(c, 5), dir + "/nodyn.pvw").is_ok());
+
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<float> u(-0.05f, 0.05f);
+  std::vector<float> object_xyz, env_xyz;
+  for (int i = 0; i < 300; ++i) object_xyz.insert(object_xyz.end(), {0.4f + u(rng), u(rng), 0.05f + u(rng)});
+  for (int i = 0; i < 500; ++i) env_xyz.insert(env_xyz.end(), {0.4f + 4 * u(rng), 4 * u(rng), 0.0f});
+  ObjectPrimitive object;
+  object.X_WO.translation() = Eigen::Vector3d(0.4, 0, 0.05);
+  const PlanningScene scene{object, {}, object_xyz, env_xyz, centroid_of_points(object_xyz)};
+  std::vector<PlannerAction> actions(7);
+  for (PlannerAction& a : actions)
+    for (float& q : a.q) q = u(rng) * 10;
+
+  std::unique_ptr<tools::EngineScorer> with, again, without;
+  ASSERT_TRUE(tools::EngineScorer::create(dir + "/dyn.pvw", 1, 9, with).is_ok());
+  ASSERT_TRUE(tools::EngineScorer::create(dir + "/dyn.pvw", 1, 9, again).is_ok());
+  ASSERT_TRUE(tools::EngineScorer::create(dir + "/nodyn.pvw", 1, 9, without).is_ok());
+  EXPECT_TRUE(with->has_dynamics());
+  EXPECT_FALSE(without->has_dynamics());
+  std::vector<double> p(actions.size()), p_plain(actions.size());
+  std::vector<std::array<double, 3>> d(actions.size());
+  ASSERT_TRUE(with->score_dynamics(scene, actions, p, d).is_ok());
+  ASSERT_TRUE(again->score(scene, actions, p_plain).is_ok());
+  EXPECT_EQ(p, p_plain);
+
+  // The engine itself on the scorer's first call's input (seed 9, call 1).
+  std::vector<float> obj, env;
+  ASSERT_TRUE(tools::model_scene(scene, 64, 64, 9 * 0x9E3779B97F4A7C15ull + 1, obj, env).is_ok());
+  std::shared_ptr<const inference::Model> model;
+  ASSERT_TRUE(inference::Model::load(dir + "/dyn.pvw", &model).is_ok());
+  std::unique_ptr<inference::Engine> engine;
+  ASSERT_TRUE(inference::Engine::create(model, {}, &engine).is_ok());
+  ASSERT_TRUE(engine->set_scene(obj.data(), 64, env.data(), 64).is_ok());
+  std::vector<float> params, pe(actions.size()), de(3 * actions.size());
+  for (const PlannerAction& a : actions) params.insert(params.end(), a.q.begin(), a.q.end());
+  ASSERT_TRUE(engine->score(params.data(), static_cast<int>(actions.size()), pe.data(), nullptr,
+                            de.data())
+                  .is_ok());
+  double spread = 0;
+  for (std::size_t i = 0; i < actions.size(); ++i) {
+    EXPECT_EQ(p[i], pe[i]) << i;
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(d[i][k], de[3 * i + k]) << i << " " << k;
+    spread += std::abs(d[i][0] - d[0][0]);
+  }
+  EXPECT_GT(spread, 0);  // the head depends on the parameter: a test that could fail
+
+  const logs::Status none = without->score_dynamics(scene, actions, p, d);
+  EXPECT_NE(none.message().find("no dynamics head"), std::string::npos) << none.message();
+  TaskRunOptions o;
+  o.mode = PlannerMode::kDyn;
+  TaskResult r;
+  const logs::Status refused = run_task(push_task(), o, *without, nullptr, r);
+  EXPECT_NE(refused.message().find("mode dyn needs a model with the dynamics head"),
+            std::string::npos)
+      << refused.message();
 }
 
 }  // namespace

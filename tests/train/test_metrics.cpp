@@ -82,5 +82,46 @@ TEST(Metrics, PlotIsAPngWithTheCurveDrawn) {
   EXPECT_FALSE(plot_curve(diagonal, dir + "/no/such/dir/x.png").is_ok());
 }
 
+TEST(DynamicsAdd, TranslationAndRotationOfARing) {
+  // A ring of radius r about the origin: a pure shift d moves every point by |d|; a turn by θ moves
+  // every point by the chord 2 r sin(θ / 2); a prediction equal to the truth leaves nothing.
+  const double r = 0.05;
+  std::vector<float> ring;
+  for (int i = 0; i < 360; ++i) {
+    const double a = 2 * M_PI * i / 360;
+    ring.insert(ring.end(), {static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)),
+                             0.02f * (i % 3)});
+  }
+  double add = -1;
+  ASSERT_TRUE(planar_delta_add(ring, {0.03f, -0.04f, 0.0f}, {0, 0, 0}, &add).is_ok());
+  EXPECT_NEAR(add, 0.05, 1e-7);
+  ASSERT_TRUE(planar_delta_add(ring, {0.01f, 0.02f, 0.0f}, {0.04f, 0.06f, 0.0f}, &add).is_ok());
+  EXPECT_NEAR(add, 0.05, 1e-7);
+  const float theta = 0.3f;
+  ASSERT_TRUE(planar_delta_add(ring, {0, 0, theta}, {0, 0, 0}, &add).is_ok());
+  EXPECT_NEAR(add, 2 * r * std::sin(theta / 2.0), 1e-7);
+  ASSERT_TRUE(planar_delta_add(ring, {0, 0, theta}, {0, 0, -theta}, &add).is_ok());
+  EXPECT_NEAR(add, 2 * r * std::sin(theta), 1e-7);
+  ASSERT_TRUE(planar_delta_add(ring, {0.01f, 0.02f, theta}, {0.01f, 0.02f, theta}, &add).is_ok());
+  EXPECT_NEAR(add, 0.0, 1e-9);
+  const logs::Status bad = planar_delta_add(std::vector<float>(4, 0.0f), {}, {}, &add);
+  EXPECT_NE(bad.message().find("4 floats"), std::string::npos) << bad.message();
+  EXPECT_FALSE(planar_delta_add({}, {}, {}, &add).is_ok());
+}
+
+TEST(DynamicsAdd, PointsAtTheSubgoalAreCentredAndTurned) {
+  // Points around (1, 2, 3) turned by 90° about z (q's columns (0, 1, 0) and (−1, 0, 0)): the
+  // offset (0.1, 0, 0) becomes (0, 0.1, 0); z offsets stay.
+  const std::vector<float> xyz = {1.1f, 2.0f, 3.0f, 0.9f, 2.0f, 3.0f, 1.0f, 2.0f, 3.2f,
+                                  1.0f, 2.0f, 2.8f};
+  std::array<float, 12> q{};
+  q[4] = 1.0f;
+  q[6] = -1.0f;
+  const std::vector<float> at = points_at_subgoal(xyz, q);
+  ASSERT_EQ(at.size(), xyz.size());
+  const float expected[12] = {0, 0.1f, 0, 0, -0.1f, 0, 0, 0, 0.2f, 0, 0, -0.2f};
+  for (int i = 0; i < 12; ++i) EXPECT_NEAR(at[i], expected[i], 1e-6) << i;
+}
+
 }  // namespace
 }  // namespace pivot::train

@@ -3,10 +3,12 @@
 // closed loop in each planner mode; per mode the task success rate, planning time per round (wall
 // clock, median and mean), plan length, skills executed and replans, overall and per segment.
 // Tasks run on --jobs worker processes (fork; each task is independent and seeded, so the table
-// does not depend on the job count, only the times do).
+// does not depend on the job count, only the times do). Mode dyn scores with --dyn-model, else
+// --model, which must have the dynamics head.
 //
 //   bench_tasks [--tasks N] [--first-seed S] [--modes full,no-pc,...] [--model FILE.pvw]
-//               [--no-params-model FILE.pvw] [--jobs J] [--truth] [--max-skills K]
+//               [--no-params-model FILE.pvw] [--dyn-model FILE.pvw] [--jobs J] [--truth]
+//               [--max-skills K]
 //               [--softmax-temperature T] [--no-goal-subgoal] [--retry-failed] [--detail]
 #include <sys/wait.h>
 #include <unistd.h>
@@ -35,7 +37,7 @@ struct Options {
   int tasks = 200, jobs = 2, max_skills = 10;
   std::uint64_t first_seed = 1;
   std::vector<std::string> modes = {"full", "no-pc"};
-  std::string model, no_params_model;
+  std::string model, no_params_model, dyn_model;
   bool truth = false, detail = false, goal_subgoal = true;
   bool avoid_failed = true;  // --retry-failed: offer a parameter that did not move the object again
   double temperature = 0.1;
@@ -97,6 +99,7 @@ Row run_one(std::uint64_t seed, const std::string& mode, const Options& o) {
   if (ro.mode != sim::PlannerMode::kNoPc) {
     std::string path = o.model.empty() ? tools::default_model_path() : o.model;
     if (ro.mode == sim::PlannerMode::kNoParams) path = o.no_params_model;
+    if (ro.mode == sim::PlannerMode::kDyn && !o.dyn_model.empty()) path = o.dyn_model;
     if (const logs::Status s = tools::EngineScorer::create(path, 1, seed, model); !s.is_ok()) {
       std::fprintf(stderr, "bench_tasks: %s\n", s.message().c_str());
       std::exit(2);
@@ -289,6 +292,8 @@ int main(int argc, char** argv) {
       o.model = next();
     else if (a == "--no-params-model")
       o.no_params_model = next();
+    else if (a == "--dyn-model")
+      o.dyn_model = next();
     else if (a == "--jobs")
       o.jobs = std::atoi(next().c_str());
     else if (a == "--max-skills")

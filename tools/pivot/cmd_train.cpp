@@ -4,6 +4,7 @@
 // DATASET...` scores every sample of the shards with the in-process engine and prints the metrics.
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -105,6 +106,7 @@ void evaluate(const TrainArgs& a) {
   std::vector<float> env(static_cast<std::size_t>(eo.max_batch) * ne * 3);
   std::vector<float> params(static_cast<std::size_t>(eo.max_batch) * dq, 0.0f);
   std::vector<float> probabilities(samples.size());
+  std::vector<float> dynamics(config.dynamics_head ? samples.size() * 3 : 0);
   std::vector<int> labels(samples.size());
   std::mt19937_64 rng(a.options.seed);
   train::NetInput in;
@@ -120,7 +122,8 @@ void evaluate(const TrainArgs& a) {
       labels[first + k] = samples[first + k].label;
     }
     check(engine->score_samples(object.data(), env.data(), params.data(), n,
-                                probabilities.data() + first),
+                                probabilities.data() + first, nullptr,
+                                config.dynamics_head ? dynamics.data() + 3 * first : nullptr),
           "scoring samples " + std::to_string(first) + ".." + std::to_string(first + n - 1));
   }
   const train::BinaryMetrics m = train::compute_metrics(probabilities, labels, 0.5);
@@ -133,6 +136,39 @@ void evaluate(const TrainArgs& a) {
               "(always the majority class) scores accuracy %.4f\n",
               a.evaluate.c_str(), m.n, 100 * positives, m.accuracy, m.precision, m.recall, m.loss,
               0.5 * (tpr + tnr), auc, std::max(positives, 1 - positives));
+  if (!config.dynamics_head) return;
+  // The dynamics head against using the subgoal itself, over the successes (their reached pose is
+  // what the planner's successor stands for), as ADDs of the sample's points placed at the subgoal.
+  std::vector<double> add_subgoal, add_head;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const train::Sample& s = samples[i];
+    if (s.label != 1 || !s.has_reached_delta) continue;
+    const std::vector<float> points = train::points_at_subgoal(s.object_xyz, s.param);
+    const std::array<float, 3> predicted = {dynamics[3 * i], dynamics[3 * i + 1],
+                                            dynamics[3 * i + 2]};
+    double d0 = 0, d1 = 0;
+    check(train::planar_delta_add(points, s.reached_delta, {0, 0, 0}, &d0), "sample " + std::to_string(i));
+    check(train::planar_delta_add(points, s.reached_delta, predicted, &d1), "sample " + std::to_string(i));
+    add_subgoal.push_back(d0);
+    add_head.push_back(d1);
+  }
+  if (add_subgoal.empty()) {
+    std::printf("dynamics head: no successes to measure it on\n");
+    return;
+  }
+  const auto mean = [](const std::vector<double>& v) {
+    double t = 0;
+    for (double x : v) t += x;
+    return t / static_cast<double>(v.size());
+  };
+  const auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  std::printf("dynamics head on the %zu successes: planar ADD of the subgoal %.2f mm mean, %.2f mm "
+              "median; of the subgoal corrected by the head %.2f mm mean, %.2f mm median\n",
+              add_subgoal.size(), 1e3 * mean(add_subgoal), 1e3 * median(add_subgoal),
+              1e3 * mean(add_head), 1e3 * median(add_head));
 }
 
 void run(TrainArgs& a) {

@@ -33,6 +33,22 @@ Status DdsScorer::create(const DdsScorerOptions& o, std::unique_ptr<DdsScorer>& 
 
 Status DdsScorer::score(const PlanningScene& scene, std::span<const PlannerAction> actions,
                         std::span<double> probabilities) {
+  return run(scene, actions, probabilities, {});
+}
+
+Status DdsScorer::score_dynamics(const PlanningScene& scene,
+                                 std::span<const PlannerAction> actions,
+                                 std::span<double> probabilities,
+                                 std::span<std::array<double, 3>> deltas) {
+  if (!options_.dynamics)
+    return Status::error("server scorer: not set up for a model with a dynamics head");
+  if (deltas.size() != actions.size())
+    return Status::error("server scorer: as many deltas as actions are needed");
+  return run(scene, actions, probabilities, deltas);
+}
+
+Status DdsScorer::run(const PlanningScene& scene, std::span<const PlannerAction> actions,
+                      std::span<double> probabilities, std::span<std::array<double, 3>> deltas) {
   if (actions.size() != probabilities.size())
     return Status::error("server scorer: as many outputs as actions are needed");
   PIVOT_RETURN_IF_ERROR(model_scene(scene, options_.object_points, options_.env_points,
@@ -57,7 +73,15 @@ Status DdsScorer::score(const PlanningScene& scene, std::span<const PlannerActio
   if (reply.probabilities.size() != actions.size())
     return Status::error("server scorer: " + std::to_string(reply.probabilities.size()) +
                          " probabilities for " + std::to_string(actions.size()) + " parameters");
-  for (std::size_t i = 0; i < actions.size(); ++i) probabilities[i] = reply.probabilities[i];
+  if (!deltas.empty() && reply.dynamics.size() != 3 * actions.size())
+    return Status::error("server scorer: the reply has " + std::to_string(reply.dynamics.size()) +
+                         " dynamics values for " + std::to_string(actions.size()) +
+                         " parameters (does the served model have the dynamics head?)");
+  for (std::size_t i = 0; i < actions.size(); ++i) {
+    probabilities[i] = reply.probabilities[i];
+    if (!deltas.empty())
+      for (int k = 0; k < 3; ++k) deltas[i][k] = reply.dynamics[3 * i + k];
+  }
   return Status::ok();
 }
 

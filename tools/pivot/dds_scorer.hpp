@@ -24,6 +24,9 @@ struct DdsScorerOptions {
   double timeout_s = 10;                      // for each reply
   int object_points = 256, env_points = 256;  // the served model's (the shipped model's)
   std::uint64_t seed = 1;
+  // The served model has the dynamics head (planner mode dyn): score_dynamics is offered, and a
+  // reply without its deltas is an error.
+  bool dynamics = false;
 };
 
 // Move-only (it owns the client and its participant).
@@ -42,9 +45,17 @@ class DdsScorer final : public PreconditionScorer {
                                    std::span<const PlannerAction> actions,
                                    std::span<double> probabilities) override;
   [[nodiscard]] std::string name() const override { return name_; }
+  [[nodiscard]] bool has_dynamics() const override { return options_.dynamics; }
+  [[nodiscard]] logs::Status score_dynamics(const PlanningScene& scene,
+                                            std::span<const PlannerAction> actions,
+                                            std::span<double> probabilities,
+                                            std::span<std::array<double, 3>> deltas) override;
 
  private:
   DdsScorer() = default;
+  [[nodiscard]] logs::Status run(const PlanningScene& scene, std::span<const PlannerAction> actions,
+                                 std::span<double> probabilities,
+                                 std::span<std::array<double, 3>> deltas);
   std::unique_ptr<dds::Client> client_;
   DdsScorerOptions options_;
   std::string name_;

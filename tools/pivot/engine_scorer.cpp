@@ -69,10 +69,31 @@ Status EngineScorer::create(const std::string& path, int threads, std::uint64_t 
   return Status::ok();
 }
 
+bool EngineScorer::has_dynamics() const {
+  return engine_->model().config().dynamics_head;
+}
+
 Status EngineScorer::score(const PlanningScene& scene, std::span<const PlannerAction> actions,
                            std::span<double> probabilities) {
+  return run(scene, actions, probabilities, {});
+}
+
+Status EngineScorer::score_dynamics(const PlanningScene& scene,
+                                    std::span<const PlannerAction> actions,
+                                    std::span<double> probabilities,
+                                    std::span<std::array<double, 3>> deltas) {
+  if (!has_dynamics()) return Status::error("engine scorer: " + name_ + " has no dynamics head");
+  if (deltas.size() != actions.size())
+    return Status::error("engine scorer: as many deltas as actions are needed");
+  return run(scene, actions, probabilities, deltas);
+}
+
+Status EngineScorer::run(const PlanningScene& scene, std::span<const PlannerAction> actions,
+                         std::span<double> probabilities,
+                         std::span<std::array<double, 3>> deltas) {
   if (actions.size() != probabilities.size())
     return Status::error("engine scorer: as many outputs as actions are needed");
+  const bool dynamics = !deltas.empty();
   const inference::ModelConfig& c = engine_->model().config();
   PIVOT_RETURN_IF_ERROR(model_scene(scene, c.n_object_points, c.n_env_points,
                                     seed_ * 0x9E3779B97F4A7C15ull + ++calls_, object_, env_));
@@ -91,8 +112,14 @@ Status EngineScorer::score(const PlanningScene& scene, std::span<const PlannerAc
                              " is not an HFVC parameter (the model scores only those)");
       std::copy(a.q.begin(), a.q.end(), params_.begin() + 12 * i);
     }
-    PIVOT_RETURN_IF_ERROR(engine_->score(params_.data(), n, p_.data()));
-    for (int i = 0; i < n; ++i) probabilities[start + i] = p_[i];
+    dyn_.resize(dynamics ? 3 * static_cast<std::size_t>(n) : 0);
+    PIVOT_RETURN_IF_ERROR(
+        engine_->score(params_.data(), n, p_.data(), nullptr, dynamics ? dyn_.data() : nullptr));
+    for (int i = 0; i < n; ++i) {
+      probabilities[start + i] = p_[i];
+      if (dynamics)
+        for (int k = 0; k < 3; ++k) deltas[start + i][k] = dyn_[3 * static_cast<std::size_t>(i) + k];
+    }
   }
   return Status::ok();
 }

@@ -32,13 +32,22 @@ class EngineScorer final : public PreconditionScorer {
                                    std::span<const PlannerAction> actions,
                                    std::span<double> probabilities) override;
   [[nodiscard]] std::string name() const override { return name_; }
+  [[nodiscard]] bool has_dynamics() const override;
+  // The model's dynamics head (dx, dy, dyaw per action). Errors: as score(), a model without it.
+  [[nodiscard]] logs::Status score_dynamics(const PlanningScene& scene,
+                                            std::span<const PlannerAction> actions,
+                                            std::span<double> probabilities,
+                                            std::span<std::array<double, 3>> deltas) override;
 
  private:
   EngineScorer() = default;
+  [[nodiscard]] logs::Status run(const PlanningScene& scene, std::span<const PlannerAction> actions,
+                                 std::span<double> probabilities,
+                                 std::span<std::array<double, 3>> deltas);
   std::unique_ptr<inference::Engine> engine_;
   std::string name_;
   std::uint64_t seed_ = 1, calls_ = 0;
-  std::vector<float> object_, env_, params_, p_;
+  std::vector<float> object_, env_, params_, p_, dyn_;
 };
 
 // The model's input for one planning state, as the trainer prepares a sample (prepare_input): a

@@ -68,7 +68,22 @@ class PreconditionScorer {
                                            std::span<const PlannerAction> actions,
                                            std::span<double> probabilities) = 0;
   [[nodiscard]] virtual std::string name() const = 0;
+  // Whether score_dynamics predicts where each action leaves the object (a model with the
+  // dynamics head).
+  [[nodiscard]] virtual bool has_dynamics() const { return false; }
+  // As score(), and also, per action, the reached pose's planar delta from its subgoal: dx, dy
+  // (metres, world axes) and dyaw (radians about world z through the subgoal's origin), as the
+  // trainer's reached_delta (deltas.size() == actions.size()). Default: an error naming the scorer.
+  [[nodiscard]] virtual logs::Status score_dynamics(const PlanningScene& scene,
+                                                    std::span<const PlannerAction> actions,
+                                                    std::span<double> probabilities,
+                                                    std::span<std::array<double, 3>> deltas);
 };
+
+// The successor a planar delta (dx, dy, dyaw, as score_dynamics gives it) predicts from a subgoal
+// pose: turned by dyaw about world z through the subgoal's origin, then shifted by (dx, dy, 0).
+[[nodiscard]] Eigen::Isometry3d apply_planar_delta(const Eigen::Isometry3d& X_WO_subgoal,
+                                                   const std::array<double, 3>& delta);
 
 // Every action feasible (p = 1): the paper's No-PC ablation. Copyable.
 class FeasibleScorer final : public PreconditionScorer {
@@ -137,6 +152,10 @@ struct PlannerOptions {
   // (the appendix stops at any; a path whose last skill the model gives 0.01 is no plan to
   // commit to while likelier ones may be an expansion away). Goal states are never expanded.
   double min_goal_probability = 0.1;
+  // The paper's Dyn: a scored HFVC action's successor is its subgoal corrected by the scorer's
+  // predicted delta (score_dynamics; the scorer must have a dynamics head), not the subgoal itself.
+  // Costs, the heuristic and the goal test use the corrected pose; the action keeps its subgoal.
+  bool use_dynamics = false;
   std::uint64_t seed = 1;  // of the pruning draws
 };
 

@@ -122,4 +122,43 @@ logs::Status plot_curve(const std::vector<CurvePoint>& curve, const std::string&
   return sim::write_png(path, img);
 }
 
+logs::Status planar_delta_add(std::span<const float> points, const std::array<float, 3>& reached,
+                        const std::array<float, 3>& predicted, double* add) {
+  if (points.empty() || points.size() % 3 != 0)
+    return logs::Status::error("planar_delta_add: " + std::to_string(points.size()) +
+                         " floats of points (a positive multiple of 3 is needed)");
+  const double ca = std::cos(reached[2]), sa = std::sin(reached[2]);
+  const double cb = std::cos(predicted[2]), sb = std::sin(predicted[2]);
+  double sum = 0;
+  const std::size_t n = points.size() / 3;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = points[3 * i], y = points[3 * i + 1];
+    // Each delta turns the point about the origin, then shifts it; z is not moved by either.
+    const double ex = (ca * x - sa * y + reached[0]) - (cb * x - sb * y + predicted[0]);
+    const double ey = (sa * x + ca * y + reached[1]) - (sb * x + cb * y + predicted[1]);
+    sum += std::hypot(ex, ey);
+  }
+  *add = sum / static_cast<double>(n);
+  return logs::Status::ok();
+}
+
+std::vector<float> points_at_subgoal(std::span<const float> xyz, const std::array<float, 12>& q) {
+  const std::size_t n = xyz.size() / 3;
+  double c[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < n; ++i)
+    for (int k = 0; k < 3; ++k) c[k] += xyz[3 * i + k];
+  for (double& v : c) v /= std::max<std::size_t>(n, 1);
+  // R's columns: q[3..5], q[6..8], and their cross product.
+  const double a[3] = {q[3], q[4], q[5]}, b[3] = {q[6], q[7], q[8]};
+  const double e[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                       a[0] * b[1] - a[1] * b[0]};
+  std::vector<float> out(3 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r[3] = {xyz[3 * i] - c[0], xyz[3 * i + 1] - c[1], xyz[3 * i + 2] - c[2]};
+    for (int k = 0; k < 3; ++k)
+      out[3 * i + k] = static_cast<float>(a[k] * r[0] + b[k] * r[1] + e[k] * r[2]);
+  }
+  return out;
+}
+
 }  // namespace pivot::train

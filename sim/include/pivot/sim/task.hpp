@@ -69,6 +69,7 @@ enum class PlannerMode {
   kNoParams,       // a model trained without the parameter inputs (the scorer given)
   kOnlyPickPlace,  // no HFVC skills
   kNoReplan,       // the first plan executed open loop
+  kDyn,            // as full, successors corrected by the model's dynamics head (the scorer's)
 };
 [[nodiscard]] const char* planner_mode_name(PlannerMode mode);
 [[nodiscard]] Status parse_planner_mode(const std::string& name, PlannerMode& out);

@@ -2,6 +2,8 @@
 // them (drawn into an RGB buffer, written with the repo's PNG writer).
 #pragma once
 
+#include <array>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -38,5 +40,21 @@ struct CurvePoint {
 // PNG at `path`. Errors are the PNG writer's (naming the path).
 [[nodiscard]] logs::Status plot_curve(const std::vector<CurvePoint>& curve, const std::string& path,
                                       int size = 512);
+
+// The dynamics head's error as an ADD: the mean distance, over the object's points placed at the
+// subgoal (x, y, z interleaved, relative to the subgoal's origin, metres), between where a planar
+// delta (dx, dy metres, dyaw radians about world z through the origin, as a sample's reached_delta)
+// puts each point and where another puts it. With `predicted` all zeros it is the ADD of using the
+// subgoal itself as the prediction. Errors: no points, a size not a multiple of 3.
+[[nodiscard]] logs::Status planar_delta_add(std::span<const float> points_at_subgoal,
+                                            const std::array<float, 3>& reached,
+                                            const std::array<float, 3>& predicted, double* add);
+
+// A sample's object points (world frame) as they lie at its subgoal, relative to the subgoal's
+// origin: moved to their centroid and turned by the encoding's rotation q[3..8] (the first two
+// columns of R_WOgoal · R_WOᵀ). The centroid stands in for the object's origin (for a cuboid's
+// visible faces it is a few centimetres off the centre), for the subgoal and a prediction alike.
+[[nodiscard]] std::vector<float> points_at_subgoal(std::span<const float> object_xyz,
+                                                   const std::array<float, 12>& q);
 
 }  // namespace pivot::train
