@@ -3,7 +3,9 @@
 # on fresh seeds (labels from the contact engine's outcomes, not from any model), then
 # `pivot train --evaluate` scores every sample with the runtime engine. The model must rank
 # successes above failures (ROC area) and beat the trivial classifier's balanced accuracy of 0.5
-# by a margin. The seeds are past every range the shipped model was trained on (1001–4400).
+# by a margin. The seeds are past every range the shipped model was trained on. Where this CPU has
+# the bf16 path, its probabilities on the same inputs must stay within the bound docs/inference.md
+# states for this model (largest difference 0.02, at most 1 % of decisions at 0.5 changed).
 # Usage: shipped_model_metrics.sh PIVOT_BINARY MODEL.pvw SCRATCH_DIR MIN_ROC_AREA MIN_BALANCED
 set -euo pipefail
 pivot="$1"
@@ -15,7 +17,22 @@ rm -rf "$dir"
 mkdir -p "$dir"
 "$pivot" datagen --out "$dir/shards" --first-seed 90001 --scenes 60 --shard-scenes 30 \
   --workers 2 --params-per-scene 20 --executed-only
-line="$("$pivot" train --evaluate "$model" "$dir/shards" --threads 2)"
+if out="$("$pivot" train --evaluate "$model" "$dir/shards" --threads 2 --compare-isa avx512bf16 2>&1)"; then
+  echo "$out"
+  largest="$(sed -n 's/.*largest \([0-9.e+-]*\);.*/\1/p' <<<"$out")"
+  flips="$(sed -n 's/.*; \([0-9]*\) of \([0-9]*\) decisions.*/\1 \2/p' <<<"$out")"
+  [ -n "$largest" ] && [ -n "$flips" ] || { echo "FAIL: no bf16 comparison in the output"; exit 1; }
+  awk -v l="$largest" -v f="$flips" 'BEGIN { split(f, x, " ");
+    if (l + 0 > 0.02) { printf "FAIL: bf16 moved a probability by %s > 0.02\n", l; exit 1 }
+    if (x[1] * 100 > x[2]) { printf "FAIL: bf16 changed %s of %s decisions\n", x[1], x[2]; exit 1 }
+    printf "bf16 within its bound: largest %s, %s of %s decisions\n", l, x[1], x[2] }'
+elif grep -q "not available\|not supported" <<<"$out"; then
+  echo "bf16 comparison skipped: $out"
+else
+  echo "$out"
+  exit 1
+fi
+line="$("$pivot" train --evaluate "$model" "$dir/shards" --threads 2 | head -1)"
 echo "$line"
 auc="$(sed -n 's/.*ROC area \([0-9.]*\).*/\1/p' <<<"$line")"
 balanced="$(sed -n 's/.*balanced accuracy \([0-9.]*\).*/\1/p' <<<"$line")"

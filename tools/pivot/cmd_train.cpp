@@ -32,6 +32,7 @@ struct TrainArgs {
   std::string plots_dir;
   std::string make_dataset;
   std::string evaluate;  // a weight file to score the datasets with, instead of training
+  std::string compare_isa;  // --evaluate: also score with this kernel path and compare
   train::TrainOptions options;
   train::SyntheticOptions synthetic;
   int shards = 4;
@@ -99,8 +100,14 @@ void evaluate(const TrainArgs& a) {
   inference::EngineOptions eo;
   eo.threads = std::max(1, a.options.threads);
   eo.max_batch = 64;
-  std::unique_ptr<inference::Engine> engine;
+  std::unique_ptr<inference::Engine> engine, other;
   check(inference::Engine::create(model, eo, &engine), "the engine");
+  if (!a.compare_isa.empty()) {
+    inference::EngineOptions oo = eo;
+    check(inference::parse_isa(a.compare_isa, &oo.isa), "--compare-isa");
+    check(inference::Engine::create(model, oo, &other), "--compare-isa " + a.compare_isa);
+  }
+  std::vector<float> other_p(other ? samples.size() : 0);
   const int no = config.n_object_points, ne = config.n_env_points, dq = config.param_dim;
   std::vector<float> object(static_cast<std::size_t>(eo.max_batch) * no * 3);
   std::vector<float> env(static_cast<std::size_t>(eo.max_batch) * ne * 3);
@@ -125,6 +132,10 @@ void evaluate(const TrainArgs& a) {
                                 probabilities.data() + first, nullptr,
                                 config.dynamics_head ? dynamics.data() + 3 * first : nullptr),
           "scoring samples " + std::to_string(first) + ".." + std::to_string(first + n - 1));
+    if (other)
+      check(other->score_samples(object.data(), env.data(), params.data(), n,
+                                 other_p.data() + first),
+            "--compare-isa: scoring samples " + std::to_string(first));
   }
   const train::BinaryMetrics m = train::compute_metrics(probabilities, labels, 0.5);
   const double positives = static_cast<double>(m.tp + m.fn) / m.n;
@@ -136,6 +147,22 @@ void evaluate(const TrainArgs& a) {
               "(always the majority class) scores accuracy %.4f\n",
               a.evaluate.c_str(), m.n, 100 * positives, m.accuracy, m.precision, m.recall, m.loss,
               0.5 * (tpr + tnr), auc, std::max(positives, 1 - positives));
+  if (other) {
+    std::vector<double> diff(samples.size());
+    long flips = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      diff[i] = std::abs(static_cast<double>(other_p[i]) - probabilities[i]);
+      flips += (other_p[i] >= 0.5f) != (probabilities[i] >= 0.5f);
+    }
+    std::sort(diff.begin(), diff.end());
+    const auto at = [&](double q) {
+      return diff[std::min(diff.size() - 1, static_cast<std::size_t>(q * diff.size()))];
+    };
+    std::printf("%s against %s: |p difference| median %.2e, 99th percentile %.2e, largest %.2e; "
+                "%ld of %zu decisions at 0.5 differ\n",
+                inference::isa_name(other->isa()), inference::isa_name(engine->isa()), at(0.5),
+                at(0.99), diff.back(), flips, samples.size());
+  }
   if (!config.dynamics_head) return;
   // The dynamics head against using the subgoal itself, over the successes (their reached pose is
   // what the planner's successor stands for), as ADDs of the sample's points placed at the subgoal.
@@ -267,6 +294,9 @@ void add_train_command(CLI::App& app) {
       ->capture_default_str();
   c->add_flag("--no-params", args->options.no_params,
               "The No-Params ablation: train and test with the parameter inputs zeroed");
+  c->add_option("--compare-isa", args->compare_isa,
+                 "with --evaluate: also score with this kernel path (ref, avx2, avx512, "
+                 "avx512bf16, amx) and print how far its probabilities are from the default's");
   c->add_option("--evaluate", args->evaluate,
                 "Instead of training, score the datasets' samples with this weight file (the "
                 "runtime engine) and print accuracy, precision, recall and ROC area");
