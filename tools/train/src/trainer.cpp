@@ -281,9 +281,12 @@ TrainResult train_model(const std::vector<Sample>& samples, const inference::Mod
       torch::Tensor loss = torch::binary_cross_entropy_with_logits(out.logit, b.labels);
       loss_sum += loss.item<double>() * static_cast<double>(count);
       if (config.dynamics_head) {
-        // Reached-delta regression on positive samples that carry one.
+        // Reached-delta regression on positive samples that carry one, each component in units
+        // of its typical size (2 cm, 2 cm, 0.2 rad): in metres and radians the squared position
+        // errors (~1e-4) would leave the head learning the turn only.
         const torch::Tensor w = b.has_reached * b.labels;
-        const torch::Tensor se = (out.reached_delta - b.reached_delta).pow(2).sum(1);
+        const torch::Tensor unit = torch::tensor({50.0f, 50.0f, 5.0f}).view({1, 3});
+        const torch::Tensor se = ((out.reached_delta - b.reached_delta) * unit).pow(2).mean(1);
         loss = loss + o.dynamics_weight * (se * w).sum() / w.sum().clamp_min(1.0);
       }
       lr = learning_rate(o, step++, total_steps, batches);

@@ -42,7 +42,9 @@ struct TrainOptions {
   double validation_share = 0.0;
   std::string plots_dir;         // PR and ROC PNGs of the final test predictions (empty: none)
   int threads = 0;               // torch intra-op threads (0: torch's default)
-  double dynamics_weight = 1.0;  // weight of the reached-delta loss (dynamics head only)
+  // Weight of the reached-delta loss (dynamics head only): the mean squared error of dx, dy, dyaw
+  // in units of 2 cm, 2 cm and 0.2 rad, over the successes of the batch.
+  double dynamics_weight = 1.0;
   // The No-Params ablation (Table 5): the parameter inputs are zeroed in training and testing, so
   // the network sees the points only and can learn no more than a scene's base rate.
   bool no_params = false;
