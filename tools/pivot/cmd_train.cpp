@@ -292,6 +292,10 @@ void add_train_command(CLI::App& app) {
                 "Share of the training scenes set apart to choose the epoch and the threshold "
                 "(0: none, keep the last epoch)")
       ->capture_default_str();
+  c->add_option("--dynamics-weight", args->options.dynamics_weight,
+                 "weight of the dynamics head's loss (models with dynamics_head) beside the "
+                 "precondition's cross-entropy")
+      ->capture_default_str();
   c->add_flag("--no-params", args->options.no_params,
               "The No-Params ablation: train and test with the parameter inputs zeroed");
   c->add_option("--compare-isa", args->compare_isa,

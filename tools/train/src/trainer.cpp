@@ -39,6 +39,8 @@ void check_options(const TrainOptions& o, const inference::ModelConfig& config) 
     throw std::invalid_argument("test split: low scale must be below high scale");
   if (!(o.validation_share >= 0 && o.validation_share < 1))
     throw std::invalid_argument("validation share must be in [0, 1)");
+  if (!(o.dynamics_weight >= 0 && std::isfinite(o.dynamics_weight)))
+    throw std::invalid_argument("dynamics weight must be finite and at least 0");
   const logs::Status s = inference::validate_weights(inference::random_weights(config, 0));
   if (!s.is_ok()) throw std::invalid_argument("model " + s.message());
   if (config.param_dim != 12)
