@@ -93,10 +93,9 @@ Status HfvcActionGenerator::actions(const ObjectPrimitive& state,
     if (!approach_obstruction(state, planes, parameter, hand_radius_, hand_patch_half_size_,
                               execution_)
              .empty() ||
-        (depth == 0 &&
-         !start_balance_obstruction(state, mass_, planes, parameter, hand_patch_half_size_,
-                                    execution_, *synthesizer_)
-              .empty()))
+        (depth == 0 && !start_balance_obstruction(state, mass_, planes, parameter,
+                                                  hand_patch_half_size_, execution_, *synthesizer_)
+                            .empty()))
       continue;
     PlannerAction a;
     a.kind = ActionKind::kHfvc;
@@ -183,8 +182,8 @@ Status PreconditionScorer::score_dynamics(const PlanningScene&, std::span<const 
 Eigen::Isometry3d apply_planar_delta(const Eigen::Isometry3d& X_WG,
                                      const std::array<double, 3>& delta) {
   Eigen::Isometry3d X = X_WG;
-  X.linear() = Eigen::AngleAxisd(delta[2], Eigen::Vector3d::UnitZ()).toRotationMatrix() *
-               X_WG.linear();
+  X.linear() =
+      Eigen::AngleAxisd(delta[2], Eigen::Vector3d::UnitZ()).toRotationMatrix() * X_WG.linear();
   X.translation() += Eigen::Vector3d(delta[0], delta[1], 0.0);
   return X;
 }

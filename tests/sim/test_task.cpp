@@ -405,8 +405,10 @@ TEST(EngineScorer, DynamicsAreTheEnginesHeadOnTheSameInput) {
   std::mt19937 rng(2);
   std::uniform_real_distribution<float> u(-0.05f, 0.05f);
   std::vector<float> object_xyz, env_xyz;
-  for (int i = 0; i < 300; ++i) object_xyz.insert(object_xyz.end(), {0.4f + u(rng), u(rng), 0.05f + u(rng)});
-  for (int i = 0; i < 500; ++i) env_xyz.insert(env_xyz.end(), {0.4f + 4 * u(rng), 4 * u(rng), 0.0f});
+  for (int i = 0; i < 300; ++i)
+    object_xyz.insert(object_xyz.end(), {0.4f + u(rng), u(rng), 0.05f + u(rng)});
+  for (int i = 0; i < 500; ++i)
+    env_xyz.insert(env_xyz.end(), {0.4f + 4 * u(rng), 4 * u(rng), 0.0f});
   ObjectPrimitive object;
   object.X_WO.translation() = Eigen::Vector3d(0.4, 0, 0.05);
   const PlanningScene scene{object, {}, object_xyz, env_xyz, centroid_of_points(object_xyz)};
@@ -436,9 +438,9 @@ TEST(EngineScorer, DynamicsAreTheEnginesHeadOnTheSameInput) {
   ASSERT_TRUE(engine->set_scene(obj.data(), 64, env.data(), 64).is_ok());
   std::vector<float> params, pe(actions.size()), de(3 * actions.size());
   for (const PlannerAction& a : actions) params.insert(params.end(), a.q.begin(), a.q.end());
-  ASSERT_TRUE(engine->score(params.data(), static_cast<int>(actions.size()), pe.data(), nullptr,
-                            de.data())
-                  .is_ok());
+  ASSERT_TRUE(
+      engine->score(params.data(), static_cast<int>(actions.size()), pe.data(), nullptr, de.data())
+          .is_ok());
   double spread = 0;
   for (std::size_t i = 0; i < actions.size(); ++i) {
     EXPECT_EQ(p[i], pe[i]) << i;

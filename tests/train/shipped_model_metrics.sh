@@ -26,14 +26,15 @@ if out="$("$pivot" train --evaluate "$model" "$dir/shards" --threads 2 --compare
     if (l + 0 > 0.02) { printf "FAIL: bf16 moved a probability by %s > 0.02\n", l; exit 1 }
     if (x[1] * 100 > x[2]) { printf "FAIL: bf16 changed %s of %s decisions\n", x[1], x[2]; exit 1 }
     printf "bf16 within its bound: largest %s, %s of %s decisions\n", l, x[1], x[2] }'
+  line="$(head -1 <<<"$out")"
 elif grep -q "not available\|not supported" <<<"$out"; then
   echo "bf16 comparison skipped: $out"
+  line="$("$pivot" train --evaluate "$model" "$dir/shards" --threads 2 | head -1)"
+  echo "$line"
 else
   echo "$out"
   exit 1
 fi
-line="$("$pivot" train --evaluate "$model" "$dir/shards" --threads 2 | head -1)"
-echo "$line"
 auc="$(sed -n 's/.*ROC area \([0-9.]*\).*/\1/p' <<<"$line")"
 balanced="$(sed -n 's/.*balanced accuracy \([0-9.]*\).*/\1/p' <<<"$line")"
 [ -n "$auc" ] && [ -n "$balanced" ] || { echo "FAIL: no metrics in the output"; exit 1; }

@@ -89,8 +89,8 @@ TEST(DynamicsAdd, TranslationAndRotationOfARing) {
   std::vector<float> ring;
   for (int i = 0; i < 360; ++i) {
     const double a = 2 * M_PI * i / 360;
-    ring.insert(ring.end(), {static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)),
-                             0.02f * (i % 3)});
+    ring.insert(ring.end(), {static_cast<float>(r * std::cos(a)),
+                             static_cast<float>(r * std::sin(a)), 0.02f * (i % 3)});
   }
   double add = -1;
   ASSERT_TRUE(planar_delta_add(ring, {0.03f, -0.04f, 0.0f}, {0, 0, 0}, &add).is_ok());
@@ -112,8 +112,8 @@ TEST(DynamicsAdd, TranslationAndRotationOfARing) {
 TEST(DynamicsAdd, PointsAtTheSubgoalAreCentredAndTurned) {
   // Points around (1, 2, 3) turned by 90° about z (q's columns (0, 1, 0) and (−1, 0, 0)): the
   // offset (0.1, 0, 0) becomes (0, 0.1, 0); z offsets stay.
-  const std::vector<float> xyz = {1.1f, 2.0f, 3.0f, 0.9f, 2.0f, 3.0f, 1.0f, 2.0f, 3.2f,
-                                  1.0f, 2.0f, 2.8f};
+  const std::vector<float> xyz = {1.1f, 2.0f, 3.0f, 0.9f, 2.0f, 3.0f,
+                                  1.0f, 2.0f, 3.2f, 1.0f, 2.0f, 2.8f};
   std::array<float, 12> q{};
   q[4] = 1.0f;
   q[6] = -1.0f;

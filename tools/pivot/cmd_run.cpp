@@ -98,7 +98,9 @@ void add_run_command(CLI::App& app) {
   run->add_option("--seed", a->seed, "seed of the sampled task")->capture_default_str();
   run->add_option("--task", a->task_file, "task file (JSON: scene and goal) instead of --seed");
   run->add_option("--save-task", a->save_task, "write the task to this file");
-  run->add_option("--mode", a->mode, "full, no-pc, no-params, only-pick-place, no-replan, dyn (a --model with the dynamics head)")
+  run->add_option("--mode", a->mode,
+                  "full, no-pc, no-params, only-pick-place, no-replan, dyn (a --model with the "
+                  "dynamics head)")
       ->capture_default_str();
   run->add_option("--model", a->model, "precondition weights (.pvw; default: the shipped model)");
   run->add_option("--threads", a->threads, "threads of the model")->capture_default_str();

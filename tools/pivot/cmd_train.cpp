@@ -31,7 +31,7 @@ struct TrainArgs {
   std::string config;  // JSON text or a file holding it; empty: the contract's defaults
   std::string plots_dir;
   std::string make_dataset;
-  std::string evaluate;  // a weight file to score the datasets with, instead of training
+  std::string evaluate;     // a weight file to score the datasets with, instead of training
   std::string compare_isa;  // --evaluate: also score with this kernel path and compare
   train::TrainOptions options;
   train::SyntheticOptions synthetic;
@@ -122,8 +122,7 @@ void evaluate(const TrainArgs& a) {
     for (int k = 0; k < n; ++k) {
       train::prepare_input(samples[first + k], config, rng, in);
       std::copy(in.xyz.begin(), in.xyz.begin() + 3 * no, object.begin() + 3L * no * k);
-      std::copy(in.xyz.begin() + 3 * no, in.xyz.begin() + 3 * (no + ne),
-                env.begin() + 3L * ne * k);
+      std::copy(in.xyz.begin() + 3 * no, in.xyz.begin() + 3 * (no + ne), env.begin() + 3L * ne * k);
       for (int j = 0; j < dq; ++j)
         params[static_cast<std::size_t>(k) * dq + j] = a.options.no_params ? 0.0f : in.q[j];
       labels[first + k] = samples[first + k].label;
@@ -133,20 +132,21 @@ void evaluate(const TrainArgs& a) {
                                 config.dynamics_head ? dynamics.data() + 3 * first : nullptr),
           "scoring samples " + std::to_string(first) + ".." + std::to_string(first + n - 1));
     if (other)
-      check(other->score_samples(object.data(), env.data(), params.data(), n,
-                                 other_p.data() + first),
-            "--compare-isa: scoring samples " + std::to_string(first));
+      check(
+          other->score_samples(object.data(), env.data(), params.data(), n, other_p.data() + first),
+          "--compare-isa: scoring samples " + std::to_string(first));
   }
   const train::BinaryMetrics m = train::compute_metrics(probabilities, labels, 0.5);
   const double positives = static_cast<double>(m.tp + m.fn) / m.n;
   const double tpr = m.tp + m.fn > 0 ? static_cast<double>(m.tp) / (m.tp + m.fn) : 0.0;
   const double tnr = m.tn + m.fp > 0 ? static_cast<double>(m.tn) / (m.tn + m.fp) : 0.0;
   const double auc = train::area_under(train::roc_curve(probabilities, labels));
-  std::printf("%s on %ld samples (%.1f%% positive): accuracy %.4f precision %.4f recall %.4f "
-              "loss %.4f at 0.5; balanced accuracy %.4f; ROC area %.4f; the trivial classifier "
-              "(always the majority class) scores accuracy %.4f\n",
-              a.evaluate.c_str(), m.n, 100 * positives, m.accuracy, m.precision, m.recall, m.loss,
-              0.5 * (tpr + tnr), auc, std::max(positives, 1 - positives));
+  std::printf(
+      "%s on %ld samples (%.1f%% positive): accuracy %.4f precision %.4f recall %.4f "
+      "loss %.4f at 0.5; balanced accuracy %.4f; ROC area %.4f; the trivial classifier "
+      "(always the majority class) scores accuracy %.4f\n",
+      a.evaluate.c_str(), m.n, 100 * positives, m.accuracy, m.precision, m.recall, m.loss,
+      0.5 * (tpr + tnr), auc, std::max(positives, 1 - positives));
   if (other) {
     std::vector<double> diff(samples.size());
     long flips = 0;
@@ -158,10 +158,11 @@ void evaluate(const TrainArgs& a) {
     const auto at = [&](double q) {
       return diff[std::min(diff.size() - 1, static_cast<std::size_t>(q * diff.size()))];
     };
-    std::printf("%s against %s: |p difference| median %.2e, 99th percentile %.2e, largest %.2e; "
-                "%ld of %zu decisions at 0.5 differ\n",
-                inference::isa_name(other->isa()), inference::isa_name(engine->isa()), at(0.5),
-                at(0.99), diff.back(), flips, samples.size());
+    std::printf(
+        "%s against %s: |p difference| median %.2e, 99th percentile %.2e, largest %.2e; "
+        "%ld of %zu decisions at 0.5 differ\n",
+        inference::isa_name(other->isa()), inference::isa_name(engine->isa()), at(0.5), at(0.99),
+        diff.back(), flips, samples.size());
   }
   if (!config.dynamics_head) return;
   // The dynamics head against using the subgoal itself, over the successes (their reached pose is
@@ -174,8 +175,10 @@ void evaluate(const TrainArgs& a) {
     const std::array<float, 3> predicted = {dynamics[3 * i], dynamics[3 * i + 1],
                                             dynamics[3 * i + 2]};
     double d0 = 0, d1 = 0;
-    check(train::planar_delta_add(points, s.reached_delta, {0, 0, 0}, &d0), "sample " + std::to_string(i));
-    check(train::planar_delta_add(points, s.reached_delta, predicted, &d1), "sample " + std::to_string(i));
+    check(train::planar_delta_add(points, s.reached_delta, {0, 0, 0}, &d0),
+          "sample " + std::to_string(i));
+    check(train::planar_delta_add(points, s.reached_delta, predicted, &d1),
+          "sample " + std::to_string(i));
     add_subgoal.push_back(d0);
     add_head.push_back(d1);
   }
@@ -192,10 +195,11 @@ void evaluate(const TrainArgs& a) {
     std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
     return v[v.size() / 2];
   };
-  std::printf("dynamics head on the %zu successes: planar ADD of the subgoal %.2f mm mean, %.2f mm "
-              "median; of the subgoal corrected by the head %.2f mm mean, %.2f mm median\n",
-              add_subgoal.size(), 1e3 * mean(add_subgoal), 1e3 * median(add_subgoal),
-              1e3 * mean(add_head), 1e3 * median(add_head));
+  std::printf(
+      "dynamics head on the %zu successes: planar ADD of the subgoal %.2f mm mean, %.2f mm "
+      "median; of the subgoal corrected by the head %.2f mm mean, %.2f mm median\n",
+      add_subgoal.size(), 1e3 * mean(add_subgoal), 1e3 * median(add_subgoal), 1e3 * mean(add_head),
+      1e3 * median(add_head));
 }
 
 void run(TrainArgs& a) {
@@ -293,14 +297,14 @@ void add_train_command(CLI::App& app) {
                 "(0: none, keep the last epoch)")
       ->capture_default_str();
   c->add_option("--dynamics-weight", args->options.dynamics_weight,
-                 "weight of the dynamics head's loss (models with dynamics_head) beside the "
-                 "precondition's cross-entropy")
+                "weight of the dynamics head's loss (models with dynamics_head) beside the "
+                "precondition's cross-entropy")
       ->capture_default_str();
   c->add_flag("--no-params", args->options.no_params,
               "The No-Params ablation: train and test with the parameter inputs zeroed");
   c->add_option("--compare-isa", args->compare_isa,
-                 "with --evaluate: also score with this kernel path (ref, avx2, avx512, "
-                 "avx512bf16, amx) and print how far its probabilities are from the default's");
+                "with --evaluate: also score with this kernel path (ref, avx2, avx512, "
+                "avx512bf16, amx) and print how far its probabilities are from the default's");
   c->add_option("--evaluate", args->evaluate,
                 "Instead of training, score the datasets' samples with this weight file (the "
                 "runtime engine) and print accuracy, precision, recall and ROC area");

@@ -36,8 +36,7 @@ Status DdsScorer::score(const PlanningScene& scene, std::span<const PlannerActio
   return run(scene, actions, probabilities, {});
 }
 
-Status DdsScorer::score_dynamics(const PlanningScene& scene,
-                                 std::span<const PlannerAction> actions,
+Status DdsScorer::score_dynamics(const PlanningScene& scene, std::span<const PlannerAction> actions,
                                  std::span<double> probabilities,
                                  std::span<std::array<double, 3>> deltas) {
   if (!options_.dynamics)

@@ -69,9 +69,7 @@ Status EngineScorer::create(const std::string& path, int threads, std::uint64_t 
   return Status::ok();
 }
 
-bool EngineScorer::has_dynamics() const {
-  return engine_->model().config().dynamics_head;
-}
+bool EngineScorer::has_dynamics() const { return engine_->model().config().dynamics_head; }
 
 Status EngineScorer::score(const PlanningScene& scene, std::span<const PlannerAction> actions,
                            std::span<double> probabilities) {
@@ -89,8 +87,7 @@ Status EngineScorer::score_dynamics(const PlanningScene& scene,
 }
 
 Status EngineScorer::run(const PlanningScene& scene, std::span<const PlannerAction> actions,
-                         std::span<double> probabilities,
-                         std::span<std::array<double, 3>> deltas) {
+                         std::span<double> probabilities, std::span<std::array<double, 3>> deltas) {
   if (actions.size() != probabilities.size())
     return Status::error("engine scorer: as many outputs as actions are needed");
   const bool dynamics = !deltas.empty();
@@ -118,7 +115,8 @@ Status EngineScorer::run(const PlanningScene& scene, std::span<const PlannerActi
     for (int i = 0; i < n; ++i) {
       probabilities[start + i] = p_[i];
       if (dynamics)
-        for (int k = 0; k < 3; ++k) deltas[start + i][k] = dyn_[3 * static_cast<std::size_t>(i) + k];
+        for (int k = 0; k < 3; ++k)
+          deltas[start + i][k] = dyn_[3 * static_cast<std::size_t>(i) + k];
     }
   }
   return Status::ok();

@@ -123,10 +123,10 @@ logs::Status plot_curve(const std::vector<CurvePoint>& curve, const std::string&
 }
 
 logs::Status planar_delta_add(std::span<const float> points, const std::array<float, 3>& reached,
-                        const std::array<float, 3>& predicted, double* add) {
+                              const std::array<float, 3>& predicted, double* add) {
   if (points.empty() || points.size() % 3 != 0)
     return logs::Status::error("planar_delta_add: " + std::to_string(points.size()) +
-                         " floats of points (a positive multiple of 3 is needed)");
+                               " floats of points (a positive multiple of 3 is needed)");
   const double ca = std::cos(reached[2]), sa = std::sin(reached[2]);
   const double cb = std::cos(predicted[2]), sb = std::sin(predicted[2]);
   double sum = 0;
