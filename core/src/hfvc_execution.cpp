@@ -509,6 +509,38 @@ PoseComparison compare_object_poses(const ObjectPrimitive& object, const Eigen::
   return c;
 }
 
+std::array<double, 3> planar_delta_over_symmetries(const ObjectPrimitive& object,
+                                                   const Eigen::Isometry3d& X_WA,
+                                                   const Eigen::Isometry3d& X_WB) {
+  const Vector3d d = X_WB.translation() - X_WA.translation();
+  const Matrix3d& R_A = X_WA.linear();
+  if (object.type == PrimitiveType::kCylinder) {
+    // Lying in both: the turn between the axes' horizontal directions, either way round (within
+    // ±90°). Standing in either: a turn about its own axis is no motion, and tilts have no yaw.
+    const Vector3d z = Vector3d::UnitZ();
+    const Vector3d a = R_A.col(2), b = X_WB.linear().col(2);
+    const Vector3d ha = a - a.dot(z) * z, hb = b - b.dot(z) * z;
+    double yaw = 0.0;
+    if (ha.norm() > 0.5 && hb.norm() > 0.5) {
+      yaw = std::atan2(ha.cross(hb).dot(z), ha.dot(hb));
+      if (yaw > M_PI / 2) yaw -= M_PI;
+      if (yaw <= -M_PI / 2) yaw += M_PI;
+    }
+    return {d.x(), d.y(), yaw};
+  }
+  // The symmetric equivalent R_B·S nearest R_A, then the yaw of R_B·S·R_Aᵀ.
+  Matrix3d best = X_WB.linear();
+  double least = 4.0;
+  for (const Vector3d& s :
+       {Vector3d(1, 1, 1), Vector3d(1, -1, -1), Vector3d(-1, 1, -1), Vector3d(-1, -1, 1)}) {
+    const Matrix3d R = X_WB.linear() * s.asDiagonal().toDenseMatrix();
+    const double angle = std::abs(Eigen::AngleAxisd(R * R_A.transpose()).angle());
+    if (angle < least) least = angle, best = R;
+  }
+  const Matrix3d R = best * R_A.transpose();
+  return {d.x(), d.y(), std::atan2(R(1, 0), R(0, 0))};
+}
+
 namespace {
 
 // The synthesizer's task for a skill: its contacts (found at the contact, or at the estimate for

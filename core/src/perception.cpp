@@ -610,17 +610,22 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
   if (diag.object_clusters > 1) {
     const std::string sizes = std::to_string(diag.cluster_sizes[0]) + " and " +
                               std::to_string(diag.cluster_sizes[1]) + " points";
-    if (!options.allow_multiple_objects)
+    if (!options.allow_multiple_objects && !options.merge_object_clusters)
       return Status::error(std::to_string(diag.object_clusters) + " objects found (" + sizes +
                            "): perception handles one object per scene");
-    diag.warnings.push_back(std::to_string(diag.object_clusters) + " objects found (" + sizes +
-                            "): kept the largest");
+    diag.warnings.push_back(std::to_string(diag.object_clusters) + " clusters (" + sizes +
+                            (options.merge_object_clusters ? "): merged into the one object"
+                                                           : "): kept the largest"));
   }
   std::vector<Eigen::Vector3d>& object_points = ws.object_points;
   object_points.clear();
   const int object_cluster = ws.cluster_order[0];
+  const auto is_object = [&](int cluster) {
+    return cluster == object_cluster ||
+           (options.merge_object_clusters && ws.cluster_size[cluster] >= options.min_object_points);
+  };
   for (std::size_t c = 0; c < candidates.size(); ++c) {
-    if (ws.point_cluster[c] == object_cluster) {
+    if (is_object(ws.point_cluster[c])) {
       object_points.push_back(candidates[c]);
       result.object_indices.push_back(index[candidate_index[c]]);
     } else {

@@ -58,6 +58,36 @@ std::vector<int> prune_groups(const std::vector<PlannerAction>& actions,
   return kept;
 }
 
+// How far the object at X_WO leaves a floor patch, as the largest share of its extent along one
+// of the patch's axes that lies beyond the patch's edge (0: all over it).
+double floor_overhang(const ObjectPrimitive& object, const Eigen::Isometry3d& X_WO,
+                      std::span<const EnvironmentPlane> planes) {
+  double least = 0.0;  // over the floor patches: the one the object rests on best
+  bool first = true;
+  for (const EnvironmentPlane& p : planes) {
+    if (p.role != PlaneRole::kFloor) continue;
+    const Eigen::Vector3d r = X_WO.translation() - p.centre_W;
+    double worst = 0.0;
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Vector3d axis = k == 0 ? p.axis_u_W : p.axis_v_W;
+      const Eigen::Vector3d u = X_WO.linear().transpose() * axis;  // in O
+      const Eigen::Vector3d& d = object.dimensions;
+      double half = 0.5 * (d.x() * std::abs(u.x()) + d.y() * std::abs(u.y()) +
+                           d.z() * std::abs(u.z()));
+      if (object.type == PrimitiveType::kCylinder) {
+        const double a = std::min(1.0, std::abs(u.z()));
+        half = 0.5 * d.z() * a + 0.5 * d.x() * std::sqrt(1 - a * a);
+      }
+      if (!(half > 0)) continue;
+      const double beyond = std::abs(r.dot(axis)) + half - p.half_size(k);
+      worst = std::max(worst, beyond / (2 * half));
+    }
+    least = first ? worst : std::min(least, worst);
+    first = false;
+  }
+  return least;
+}
+
 }  // namespace
 
 Status FeasibleScorer::score(const PlanningScene&, std::span<const PlannerAction> actions,
@@ -90,6 +120,9 @@ Status HfvcActionGenerator::actions(const ObjectPrimitive& state,
     return s.with_context("HFVC parameters");
   if (!synthesizer_) synthesizer_ = std::make_shared<HfvcSynthesizer>(execution_.hfvc);
   for (const HfvcParameter& parameter : parameters) {
+    if (parameter.subgoal.slot != kGoalSubgoalSlot &&
+        floor_overhang(state, parameter.subgoal.X_WO, planes) > overhang_limit_)
+      continue;
     if (!approach_obstruction(state, planes, parameter, hand_radius_, hand_patch_half_size_,
                               execution_)
              .empty() ||
@@ -118,6 +151,8 @@ Status check_planner_options(const PlannerOptions& o) {
     return Status::error("planner: rotation_weight must be finite and not negative");
   if (!(std::isfinite(o.failure_penalty) && o.failure_penalty >= 0))
     return Status::error("planner: failure_penalty must be finite and not negative");
+  if (!(std::isfinite(o.path_cost_weight) && o.path_cost_weight >= 0))
+    return Status::error("planner: path_cost_weight must be finite and not negative");
   if (!positive(o.softmax_temperature))
     return Status::error("planner: softmax_temperature must be positive");
   if (!(o.min_goal_probability >= 0 && o.min_goal_probability <= 1))
@@ -226,13 +261,16 @@ Status plan(const PlanningProblem& problem, ActionGenerator& generator, Precondi
   std::vector<std::array<double, 3>> delta, scored_delta;
   std::vector<float> state_xyz;
   int found = -1;
+  const auto f = [&](int i) {
+    return options.path_cost_weight * out.nodes[i].g + out.nodes[i].h;
+  };
   while (static_cast<int>(out.expansion_order.size()) < options.max_expansions) {
     // Best f among unexpanded states that may still grow (ties: generation order).
     int best = -1;
     for (std::size_t i = 0; i < out.nodes.size(); ++i) {
       const PlanNode& n = out.nodes[i];
       if (n.expanded || n.goal || n.depth >= options.max_depth) continue;
-      if (best < 0 || n.g + n.h < out.nodes[best].g + out.nodes[best].h) best = static_cast<int>(i);
+      if (best < 0 || f(static_cast<int>(i)) < f(best)) best = static_cast<int>(i);
     }
     if (best < 0) break;
     if (elapsed() >= options.budget) {
@@ -312,14 +350,16 @@ Status plan(const PlanningProblem& problem, ActionGenerator& generator, Precondi
       child.X_WO = options.use_dynamics ? apply_planar_delta(actions[i].X_WO_next, delta[i])
                                         : actions[i].X_WO_next;
       child.probability = p[i];
+      child.path_probability = node.path_probability * p[i];
+      const double q = options.path_probability ? child.path_probability : p[i];
       child.g = node.g + pose_distance(object, node.X_WO, child.X_WO, options.rotation_weight);
-      child.h = p[i] * pose_distance(object, child.X_WO, X_Wg, options.rotation_weight) +
-                (1 - p[i]) * options.failure_penalty;
+      child.h = q * pose_distance(object, child.X_WO, X_Wg, options.rotation_weight) +
+                (1 - q) * options.failure_penalty;
       child.goal = at_goal(object, child.X_WO, X_Wg, options);
       out.nodes.push_back(child);
       const int k = static_cast<int>(out.nodes.size()) - 1;
-      if (child.goal && child.probability >= options.min_goal_probability &&
-          (found < 0 || child.g + child.h < out.nodes[found].g + out.nodes[found].h))
+      if (child.goal && q >= options.min_goal_probability &&
+          (found < 0 || f(k) < f(found)))
         found = k;
     }
     if (found >= 0) break;
@@ -332,7 +372,7 @@ Status plan(const PlanningProblem& problem, ActionGenerator& generator, Precondi
       for (std::size_t i = 1; i < out.nodes.size(); ++i) {
         const PlanNode& n = out.nodes[i];
         if (pass == 0 && n.expanded) continue;
-        if (end < 0 || n.g + n.h < out.nodes[end].g + out.nodes[end].h) end = static_cast<int>(i);
+        if (end < 0 || f(static_cast<int>(i)) < f(end)) end = static_cast<int>(i);
       }
   }
   if (end < 0) {

@@ -160,13 +160,13 @@ DatagenSample make_sample(const SceneRun& run, int k, const ExecutionResult& res
   s.param = encode_parameter(run.object, parameter, centroid_of_points(run.object_xyz));
   s.label = label_of(result) ? 1 : 0;
   s.strict_label = strict_label_of(result) ? 1 : 0;
-  // The reached pose from the subgoal: world x, y and the yaw about world z.
-  const Eigen::Isometry3d& X_WG = parameter.subgoal.X_WO;
-  const Eigen::Matrix3d R = result.X_WO_reached.linear() * X_WG.linear().transpose();
-  const Eigen::Vector3d d = result.X_WO_reached.translation() - X_WG.translation();
+  // The reached pose from the subgoal: world x, y and the yaw about world z, to the reached pose's
+  // symmetric equivalent nearest the subgoal (a box's half turn is no turn to the head).
+  const std::array<double, 3> d =
+      planar_delta_over_symmetries(run.object, parameter.subgoal.X_WO, result.X_WO_reached);
   s.has_reached_delta = true;
-  s.reached_delta = {static_cast<float>(d.x()), static_cast<float>(d.y()),
-                     static_cast<float>(std::atan2(R(1, 0), R(0, 0)))};
+  s.reached_delta = {static_cast<float>(d[0]), static_cast<float>(d[1]),
+                     static_cast<float>(d[2])};
   for (int i = 0; i < 3; ++i) s.object_scale[i] = static_cast<float>(object.scale[i]);
   s.object_name = object.name;
   s.parameter_type = parameter_type_name(parameter);

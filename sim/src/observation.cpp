@@ -43,7 +43,7 @@ void keep_points(const std::vector<Eigen::Vector3f>& points, std::vector<int> in
 
 std::string observe_for_model(const Scene& scene, const SceneCapture& capture, bool truth,
                               int object_points, int env_points, std::uint64_t seed,
-                              ModelObservation& out) {
+                              ModelObservation& out, bool one_object) {
   std::vector<int> object_indices, env_indices;
   if (truth) {
     out.object = true_primitive(scene.objects[0]);
@@ -51,7 +51,9 @@ std::string observe_for_model(const Scene& scene, const SceneCapture& capture, b
     truth_indices(capture.fused, object_indices, env_indices);
   } else {
     PerceptionResult r;
-    if (const Status s = perceive(capture.fused.positions, {}, r); !s.is_ok())
+    PerceptionOptions options;
+    options.merge_object_clusters = one_object;
+    if (const Status s = perceive(capture.fused.positions, options, r); !s.is_ok())
       return "perception: " + s.message();
     out.object = r.object;
     out.planes = r.planes;

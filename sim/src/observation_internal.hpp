@@ -35,8 +35,12 @@ struct ModelObservation {
   std::vector<float> object_xyz, env_xyz;
 };
 // Empty when it worked; else why not ("perception: ...", "no object or no environment points").
+// one_object: the scene is known to hold one object, so every object cluster is a piece of it (a
+// toppled object split by its own shadow), fitted together (PerceptionOptions::
+// merge_object_clusters); otherwise more than one cluster is an error.
 [[nodiscard]] std::string observe_for_model(const Scene& scene, const SceneCapture& capture,
                                             bool truth, int object_points, int env_points,
-                                            std::uint64_t seed, ModelObservation& out);
+                                            std::uint64_t seed, ModelObservation& out,
+                                            bool one_object = false);
 
 }  // namespace pivot::sim::internal

@@ -89,7 +89,9 @@ void perceive_round(const Scene& scene, bool truth, std::uint64_t seed, Perceive
     return;
   }
   internal::ModelObservation seen;
-  failure = internal::observe_for_model(scene, out.capture, truth, 1024, 2048, seed, seen);
+  // The loop's world holds the task's one object: a second cluster is a piece of it.
+  failure = internal::observe_for_model(scene, out.capture, truth, 1024, 2048, seed, seen,
+                                        scene.objects.size() == 1);
   if (!failure.empty()) {
     if (failure.rfind("perception: ", 0) != 0) failure = "perception: " + failure;
     return;
@@ -122,6 +124,7 @@ class TaskActions final : public ActionGenerator {
         base_(0.5 * skill_fingertip().box_size.z(),
               0.5 * skill_fingertip().box_size.head<2>().minCoeff()) {
     base_.set_execution(o.execution, scene.objects.empty() ? 0.3 : scene.objects[0].mass);
+    base_.set_overhang_limit(o.overhang_limit);
     if (X_WO_goal) base_.set_goal(*X_WO_goal);
     aim_ = X_WO_goal != nullptr;
     pick_options_.grid_spacing = o.pick_place_grid;

@@ -150,10 +150,16 @@ Status sample_task(std::uint64_t seed, const TaskSamplerOptions& o, Task& out) {
     out.same_stable_pose = !other_pose;
     std::mt19937_64 rng(scene_seed * 0x9E3779B97F4A7C15ull + 77);
     const ObjectPrimitive start = true_primitive(out.scene.objects[0]);
+    // A divider spans the shelf's whole depth and height: no skill carries the object past it, so
+    // the goal stays on the start's side (S x of the same sign).
+    const Eigen::Isometry3d X_SW = out.scene.shelf.X_WS().inverse();
+    const bool divided = out.scene.shelf.variant == ShelfVariant::kMiddleWall;
     for (int draw = 0; draw < 200; ++draw) {
       Eigen::Isometry3d X_Wg;
       if (!draw_goal(out, o, goal_wall, other_pose, rng, X_Wg)) continue;
       if (pose_distance(start, start.X_WO, X_Wg, 0.5) < o.min_distance) continue;
+      if (divided && (X_SW * start.X_WO.translation()).x() * (X_SW * X_Wg.translation()).x() <= 0)
+        continue;
       out.X_WO_goal = X_Wg;
       if (check_goal(out).is_ok()) return Status::ok();
     }

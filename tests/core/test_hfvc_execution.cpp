@@ -80,6 +80,38 @@ TEST(PoseComparison, QuarterTurnOfABox) {
   EXPECT_TRUE(c.same_stable_pose);
 }
 
+// The planar delta reads a turn over the primitive's symmetries: a box turned π + 0.1 about z has
+// turned 0.1 (and one turned by an x half turn as well, 0.1); a standing can spun 1 rad has not
+// turned; a lying can turned π − 0.2 has turned −0.2. The shift is the centres' difference.
+TEST(PlanarDelta, TurnsAreReadOverTheSymmetries) {
+  const Eigen::Matrix3d R0 = AngleAxisd(0.3, Vector3d::UnitZ()).matrix();
+  const Isometry3d A = pose(Vector3d(0.1, 0.2, 0.05), R0);
+  const auto delta = [&](const pivot::ObjectPrimitive& o, const Eigen::Matrix3d& R,
+                         const Vector3d& shift) {
+    return pivot::planar_delta_over_symmetries(o, A, pose(A.translation() + shift, R));
+  };
+  std::array<double, 3> d =
+      delta(box(), AngleAxisd(M_PI + 0.1, Vector3d::UnitZ()).matrix() * R0, {0.01, -0.02, 0});
+  EXPECT_NEAR(d[0], 0.01, 1e-12);
+  EXPECT_NEAR(d[1], -0.02, 1e-12);
+  EXPECT_NEAR(d[2], 0.1, 1e-9);
+  d = delta(box(),
+            AngleAxisd(-0.1, Vector3d::UnitZ()).matrix() * R0 *
+                AngleAxisd(M_PI, Vector3d::UnitX()).matrix(),
+            Vector3d::Zero());
+  EXPECT_NEAR(d[2], -0.1, 1e-9);
+  EXPECT_NEAR(delta(box(), AngleAxisd(0.2, Vector3d::UnitZ()).matrix() * R0, Vector3d::Zero())[2],
+              0.2, 1e-9);  // no symmetry is nearer than the turn itself
+  EXPECT_NEAR(
+      delta(cylinder(), AngleAxisd(1.0, Vector3d::UnitZ()).matrix() * R0, Vector3d::Zero())[2],
+      0.0, 1e-12);
+  const Eigen::Matrix3d lying = R0 * AngleAxisd(M_PI / 2, Vector3d::UnitX()).matrix();
+  const Isometry3d L = pose(A.translation(), lying);
+  d = pivot::planar_delta_over_symmetries(
+      cylinder(), L, pose(A.translation(), AngleAxisd(M_PI - 0.2, Vector3d::UnitZ()) * lying));
+  EXPECT_NEAR(d[2], -0.2, 1e-9);
+}
+
 TEST(PoseComparison, CylinderTippedOverChangesItsStablePose) {
   const Isometry3d A = pose(Vector3d(0, 0.1, 0.05), Eigen::Matrix3d::Identity());
   const Isometry3d B =

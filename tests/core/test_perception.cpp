@@ -419,6 +419,36 @@ TEST(Perception, BadInputGivesClearErrors) {
   EXPECT_LT(compare_primitives(r.object, a).max_dimension_error, 0.001);
 }
 
+// One box whose cloud a shadow cuts in two (a 3 cm band across its length removed): by default
+// two objects, an error; kept largest, a box of about half the length; merged (a task's one
+// object), the whole box.
+TEST(Perception, AnObjectSplitInTwoIsMergedWhenTheSceneHoldsOne) {
+  SceneSpec s;
+  const ObjectPrimitive box = make_object(PrimitiveType::kCuboid, {0.14, 0.05, 0.06}, 0.0, 0.09,
+                                          Eigen::Matrix3d::Identity(), s);
+  std::vector<Eigen::Vector3f> cloud = scene_cloud(s, box);
+  const Eigen::Isometry3d X_OW = box.X_WO.inverse();
+  std::erase_if(cloud, [&](const Eigen::Vector3f& p) {
+    const Eigen::Vector3d q = X_OW * p.cast<double>();
+    return std::abs(q.x()) < 0.015 && (q.cwiseAbs() - 0.5 * box.dimensions).maxCoeff() < 0.004;
+  });
+  EXPECT_EQ(perceive_error(cloud).rfind("2 objects found", 0), 0u);
+  PerceptionOptions largest;
+  largest.allow_multiple_objects = true;
+  PerceptionResult r;
+  ASSERT_TRUE(perceive(cloud, largest, r).is_ok());
+  EXPECT_LT(r.object.dimensions.maxCoeff(), 0.08);  // one piece: 5.5 cm long
+  PerceptionOptions merged;
+  merged.merge_object_clusters = true;
+  ASSERT_TRUE(perceive(cloud, merged, r).is_ok());
+  const PrimitiveError e = compare_primitives(r.object, box);
+  EXPECT_TRUE(e.type_matches);
+  EXPECT_LT(e.max_dimension_error, 0.006) << e.dimension_error.transpose();
+  EXPECT_LT(e.position_error, 0.004);
+  ASSERT_FALSE(r.diagnostics.warnings.empty());
+  EXPECT_NE(r.diagnostics.warnings.back().find("merged into the one object"), std::string::npos);
+}
+
 TEST(Perception, SymmetryAwareErrors) {
   const Eigen::Matrix3d R = rot(0.7, Eigen::Vector3d(1, 2, 3));
   EXPECT_NEAR(cuboid_rotation_error(R, R * rot(M_PI / 2, Eigen::Vector3d::UnitZ())), 0.0, 1e-7);

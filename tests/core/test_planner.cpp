@@ -118,6 +118,7 @@ TEST(Planner, ExpandsTheLeastFFirstAsComputedByHand) {
   TableScorer scorer;
   PlannerOptions o;
   o.max_expansions = 3;
+  o.path_cost_weight = 1;  // A*'s f (the default orders by h alone)
   PlanResult r;
   ASSERT_TRUE(plan(problem_from(0, 1.0), gen, scorer, o, r).is_ok());
   ASSERT_EQ(r.expansion_order.size(), 3u);
@@ -175,6 +176,65 @@ TEST(Planner, AnUnlikelyGoalEdgeDoesNotEndTheSearch) {
   ASSERT_TRUE(plan(problem_from(0, 0.5), gen, scorer, appendix, r).is_ok());
   ASSERT_EQ(r.path.size(), 1u);
   EXPECT_NEAR(r.nodes[r.path[0]].probability, 0.05, 1e-12);
+}
+
+TEST(Planner, APathCostWeightOfZeroExpandsByTheHeuristicAlone) {
+  // From 0 towards 1.0: A to 0.1 with p 0.9 (g 0.1, h = 0.9·0.9 + 0.1 = 0.91, f 1.01), B to 0.6
+  // with p 0.8 (g 0.6, h = 0.8·0.4 + 0.2 = 0.52, f 1.12). A* expands A second; greedy (weight 0)
+  // expands B, and weight 0.5 orders by 0.5·g + h (A 0.96, B 0.82): B.
+  Graph g;
+  g[key(0.0)] = {{0.1, 0.9, 0}, {0.6, 0.8, 1}};
+  g[key(0.1)] = {};
+  g[key(0.6)] = {};
+  GraphGenerator gen(g);
+  TableScorer scorer;
+  for (const auto& [weight, second] : {std::pair{1.0, 0.1}, {0.0, 0.6}, {0.5, 0.6}}) {
+    PlannerOptions o;
+    o.max_expansions = 2;
+    o.path_cost_weight = weight;
+    PlanResult r;
+    ASSERT_TRUE(plan(problem_from(0, 1.0), gen, scorer, o, r).is_ok());
+    ASSERT_EQ(r.expansion_order.size(), 2u);
+    EXPECT_NEAR(r.nodes[r.expansion_order[1]].X_WO.translation().x(), second, 1e-12)
+        << "weight " << weight;
+    EXPECT_NEAR(r.nodes[1].h, 0.91, 1e-9);
+    EXPECT_NEAR(r.nodes[2].h, 0.52, 1e-9);
+  }
+  PlannerOptions bad;
+  bad.path_cost_weight = -1;
+  PlanResult r;
+  EXPECT_NE(plan(problem_from(0, 1.0), gen, scorer, bad, r).message().find("path_cost_weight"),
+            std::string::npos);
+}
+
+TEST(Planner, PathProbabilityJudgesAPlanByEveryEdgeOnIt) {
+  // Greedy, goal edges kept at p >= 0.6. From 0 towards 1.0: A to 0.5 (p 0.6, h = 0.6·0.5 + 0.4 =
+  // 0.70), B to 0.2 (p 0.9, h = 0.9·0.8 + 0.1 = 0.82); A is expanded first. A → the goal with p
+  // 0.95: by the edge alone (the appendix) a plan through A; by the path, 0.6·0.95 = 0.57 < 0.6, so
+  // the search goes on to B, whose goal edge (p 0.9) makes a path of 0.81, h = 0.19.
+  Graph g;
+  g[key(0.0)] = {{0.5, 0.6, 0}, {0.2, 0.9, 1}};
+  g[key(0.5)] = {{1.0, 0.95, 0}};
+  g[key(0.2)] = {{1.0, 0.9, 0}};
+  GraphGenerator gen(g);
+  TableScorer scorer;
+  PlannerOptions o;
+  o.path_cost_weight = 0;
+  o.min_goal_probability = 0.6;
+  PlanResult r;
+  ASSERT_TRUE(plan(problem_from(0, 1.0), gen, scorer, o, r).is_ok());
+  ASSERT_EQ(r.outcome, PlanOutcome::kFound);
+  ASSERT_EQ(r.path.size(), 2u);
+  EXPECT_NEAR(r.nodes[r.path[0]].X_WO.translation().x(), 0.5, 1e-12);
+  EXPECT_NEAR(r.nodes[r.path[1]].h, 0.05, 1e-9);  // 0.95·0 + 0.05·1
+  o.path_probability = true;
+  ASSERT_TRUE(plan(problem_from(0, 1.0), gen, scorer, o, r).is_ok());
+  ASSERT_EQ(r.outcome, PlanOutcome::kFound);
+  ASSERT_EQ(r.path.size(), 2u);
+  EXPECT_NEAR(r.nodes[r.path[0]].X_WO.translation().x(), 0.2, 1e-12);
+  EXPECT_NEAR(r.nodes[r.path[1]].path_probability, 0.81, 1e-12);
+  EXPECT_NEAR(r.nodes[r.path[1]].h, 0.19, 1e-9);
+  EXPECT_EQ(r.expansion_order.size(), 3u);  // the start, A, B
 }
 
 TEST(Planner, KeepsToTheDepthAndExpansionLimits) {

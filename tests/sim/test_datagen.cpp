@@ -168,6 +168,12 @@ TEST(Datagen, SamplesEncodeTheEstimateAsTheContractSays) {
     const Eigen::Vector3d d = results[k].X_WO_reached.translation() - p.subgoal.X_WO.translation();
     EXPECT_NEAR(s.reached_delta[0], d.x(), 1e-6);
     EXPECT_NEAR(s.reached_delta[1], d.y(), 1e-6);
+    // Its turn is read over the symmetries: resting as the subgoal does, a box (whose half turns
+    // about the vertical are symmetries) and a lying can turn at most a quarter turn.
+    if (compare_object_poses(run.object, p.subgoal.X_WO, results[k].X_WO_reached)
+            .same_stable_pose) {
+      EXPECT_LE(std::abs(s.reached_delta[2]), M_PI / 2 + 1e-6);
+    }
   }
 }
 

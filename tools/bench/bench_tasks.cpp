@@ -9,7 +9,9 @@
 //   bench_tasks [--tasks N] [--first-seed S] [--modes full,no-pc,...] [--model FILE.pvw]
 //               [--no-params-model FILE.pvw] [--dyn-model FILE.pvw] [--jobs J] [--truth]
 //               [--max-skills K]
-//               [--softmax-temperature T] [--no-goal-subgoal] [--retry-failed] [--detail]
+//               [--softmax-temperature T] [--path-cost-weight W] [--failure-penalty C]
+//               [--min-goal-probability P] [--path-probability] [--overhang-limit S]
+//               [--no-goal-subgoal] [--retry-failed] [--detail]
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -41,6 +43,11 @@ struct Options {
   bool truth = false, detail = false, goal_subgoal = true;
   bool avoid_failed = true;  // --retry-failed: offer a parameter that did not move the object again
   double temperature = 0.1;
+  double path_cost_weight = 0.0;
+  double min_goal_probability = 0.1;
+  double failure_penalty = 1.0;
+  bool path_probability = false;
+  double overhang_limit = 0.25;
 };
 
 // One task's figures, as a line of text between processes.
@@ -92,6 +99,11 @@ Row run_one(std::uint64_t seed, const std::string& mode, const Options& o) {
   ro.goal_subgoals = o.goal_subgoal;
   ro.avoid_failed = o.avoid_failed;
   ro.planner.softmax_temperature = o.temperature;
+  ro.planner.path_cost_weight = o.path_cost_weight;
+  ro.planner.min_goal_probability = o.min_goal_probability;
+  ro.planner.failure_penalty = o.failure_penalty;
+  ro.planner.path_probability = o.path_probability;
+  ro.overhang_limit = o.overhang_limit;
   ro.planner.seed = seed;
   std::unique_ptr<tools::EngineScorer> model;
   FeasibleScorer feasible;
@@ -300,6 +312,16 @@ int main(int argc, char** argv) {
       o.max_skills = std::atoi(next().c_str());
     else if (a == "--softmax-temperature")
       o.temperature = std::atof(next().c_str());
+    else if (a == "--path-cost-weight")
+      o.path_cost_weight = std::atof(next().c_str());
+    else if (a == "--overhang-limit")
+      o.overhang_limit = std::atof(next().c_str());
+    else if (a == "--path-probability")
+      o.path_probability = true;
+    else if (a == "--failure-penalty")
+      o.failure_penalty = std::atof(next().c_str());
+    else if (a == "--min-goal-probability")
+      o.min_goal_probability = std::atof(next().c_str());
     else if (a == "--truth")
       o.truth = true;
     else if (a == "--no-goal-subgoal")
@@ -329,9 +351,11 @@ int main(int argc, char** argv) {
     }
   }
   std::printf(
-      "bench_tasks: %d tasks from seed %llu, %d jobs, at most %d skills, %s, softmax T %.2f%s\n",
+      "bench_tasks: %d tasks from seed %llu, %d jobs, at most %d skills, %s, softmax T %.2f, path "
+      "cost weight %.2f, failure penalty %.2f, goal edges p >= %.2f, overhang <= %.2f%s%s\n",
       o.tasks, static_cast<unsigned long long>(o.first_seed), o.jobs, o.max_skills,
-      o.truth ? "truth" : "perceived", o.temperature,
+      o.truth ? "truth" : "perceived", o.temperature, o.path_cost_weight, o.failure_penalty,
+      o.min_goal_probability, o.overhang_limit, o.path_probability ? ", p along the path" : "",
       o.goal_subgoal ? "" : ", no goal-directed subgoal");
   std::fflush(stdout);
   for (const std::string& m : o.modes) summarise(m, run_mode(m, o));

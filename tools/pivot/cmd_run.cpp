@@ -35,6 +35,7 @@ void run_task_command(const TaskCommandArgs& a) {
   check(sim::parse_planner_mode(a.mode, o.mode), "run");
   o.planner.budget = a.budget;
   o.planner.softmax_temperature = a.softmax_temperature;
+  o.planner.path_cost_weight = a.path_cost_weight;
   o.planner.seed = task.scene.seed;
   o.max_skills = a.max_skills;
   o.truth = a.truth;
@@ -109,6 +110,10 @@ void add_run_command(CLI::App& app) {
   run->add_option("--max-skills", a->max_skills, "skills executed at most")->capture_default_str();
   run->add_option("--softmax-temperature", a->softmax_temperature,
                   "temperature of the same-subgoal pruning draw")
+      ->capture_default_str();
+  run->add_option("--path-cost-weight", a->path_cost_weight,
+                  "states ordered by weight·g + h (1: A*; 0: greedy on the heuristic)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   run->add_flag("--truth", a->truth, "plan on the true object and shelf instead of perceiving");
   run->add_flag("--server", a->server,

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <array>
 #include <functional>
 #include <limits>
 #include <span>
@@ -299,5 +300,15 @@ struct PoseComparison {
 [[nodiscard]] PoseComparison compare_object_poses(const ObjectPrimitive& object,
                                                   const Eigen::Isometry3d& X_WA,
                                                   const Eigen::Isometry3d& X_WB);
+
+// Where X_WB lies from X_WA as a planar delta {dx, dy, dyaw} (world x, y in metres; the turn about
+// world z in radians), taken to B's symmetric equivalent nearest A (cuboids: the four proper
+// symmetries), so that a box turned half a turn reads as the small turn it is; the yaw is that of
+// the relative rotation's x axis. Cylinders: lying in both poses, the turn between the axes'
+// horizontal directions within ±90°; standing in either, 0 (a turn about its own axis is no
+// motion). World z is up.
+[[nodiscard]] std::array<double, 3> planar_delta_over_symmetries(const ObjectPrimitive& object,
+                                                                 const Eigen::Isometry3d& X_WA,
+                                                                 const Eigen::Isometry3d& X_WB);
 
 }  // namespace pivot

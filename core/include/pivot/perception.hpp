@@ -86,6 +86,10 @@ struct PerceptionOptions {
   double cluster_distance = 0.012;      // voxel size of the object connectivity grid
   int min_object_points = 80;           // smaller clusters are noise (counted, ignored)
   bool allow_multiple_objects = false;  // true: keep the largest cluster and warn
+  // The scene is known to hold one object (a task's): every cluster of at least min_object_points
+  // points is a piece of it (a toppled object split in two by its own shadow) and all are fitted
+  // together, with a warning. Takes precedence over allow_multiple_objects.
+  bool merge_object_clusters = false;
   double normal_radius = 0.012;         // neighbourhood for PCA normals
   double normal_cluster_angle = 0.26;   // radians (15°), sign-insensitive normal clustering
   double contact_spacing = 0.01;        // grid on the primitive's surface

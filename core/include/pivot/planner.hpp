@@ -121,6 +121,12 @@ class HfvcActionGenerator final : public ActionGenerator {
   // expanded state, and deeper states are planned again from a new estimate before they are
   // executed). Until set, ExecutionOptions' defaults and a mass of 0.3 kg.
   void set_execution(const ExecutionOptions& options, double mass);
+  // A B.1 subgoal that leaves more than this share of the object's extent, along either axis of
+  // the floor's patch, beyond the patch's edge is not an action: an object resting that far over
+  // the open front falls off once the hand lets go (0.25: the centre at least a quarter of the
+  // extent inside the edge; 0.5 allows what the centre test of `penetration` allows). The
+  // goal-directed subgoal is exempt: it goes where the goal rests.
+  void set_overhang_limit(double share) { overhang_limit_ = share; }
   [[nodiscard]] logs::Status actions(const ObjectPrimitive& state,
                                      std::span<const EnvironmentPlane> planes, int depth,
                                      std::vector<PlannerAction>& out) override;
@@ -129,6 +135,7 @@ class HfvcActionGenerator final : public ActionGenerator {
   double hand_radius_, hand_patch_half_size_;
   ExecutionOptions execution_;
   double mass_ = 0.3;
+  double overhang_limit_ = 0.25;
   std::shared_ptr<HfvcSynthesizer> synthesizer_;  // for the start check, made on first use
   bool has_goal_ = false;
   Eigen::Isometry3d X_WO_goal_ = Eigen::Isometry3d::Identity();
@@ -143,6 +150,15 @@ struct PlannerOptions {
   double rotation_tolerance = 0.17453292519943295;  // rad (10°)
   double rotation_weight = 0.5;                     // m per rad in edge costs and D
   double failure_penalty = 1.0;                     // the heuristic's (1 − p)·1
+  // States are ordered by f = path_cost_weight·g + h (expansion, the goal state kept, the partial
+  // plan's end). 1 is A*'s f; 0, the default, is greedy best-first on h alone: under A*'s f a
+  // topple (g ≈ 0.8 for its quarter turn) is never expanded before the cheap pushes around the
+  // start, so goals in another stable pose were out of reach (docs/planner.md measures both).
+  double path_cost_weight = 0.0;
+  // The heuristic's p: the edge into the state (false, the appendix) or the product of the
+  // probabilities along the path from the start (true: a plan whose first skill is unlikely is
+  // unlikely however sure its last one is). min_goal_probability then applies to that product.
+  bool path_probability = false;
   // Same-subgoal pruning: weights exp(p / T) over the group's actions. The paper's softmax of the
   // probabilities is T = 1, under which p = 0.9 is drawn only e^0.89 ≈ 2.4 times as often as
   // p = 0.01; pivot draws at T = 0.1 (docs/planner.md measures both).
@@ -193,7 +209,8 @@ struct PlanNode {
   int depth = 0;
   PlannerAction action;
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();
-  double probability = 1.0;  // of the edge into this node
+  double probability = 1.0;       // of the edge into this node
+  double path_probability = 1.0;  // product of the edges' probabilities from the start
   double g = 0.0, h = 0.0;   // cost so far, heuristic
   bool expanded = false;
   bool goal = false;

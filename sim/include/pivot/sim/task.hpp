@@ -86,6 +86,9 @@ struct TaskRunOptions {
   double pick_place_probability = 0.94;
   double pick_place_grid = 0.06;  // m, the placement grid's spacing
   bool goal_subgoals = true;      // add the goal-directed HFVC subgoal (skill_parameters.hpp)
+  // HfvcActionGenerator::set_overhang_limit: a B.1 subgoal leaving more than this share of the
+  // object beyond the floor's edge is not offered (1 turns the check off).
+  double overhang_limit = 0.25;
   // An HFVC parameter that left the object where it was (no motion) is not offered again at the
   // root while the same contact point and subgoal come up (within 1 cm, and 1 cm and 10° over
   // the primitive's symmetries): the same perception would give it the same score, and the
