@@ -62,6 +62,8 @@ std::vector<int> prune_groups(const std::vector<PlannerAction>& actions,
 // of the patch's axes that lies beyond the patch's edge (0: all over it).
 double floor_overhang(const ObjectPrimitive& object, const Eigen::Isometry3d& X_WO,
                       std::span<const EnvironmentPlane> planes) {
+  ObjectPrimitive at = object;
+  at.X_WO = X_WO;
   double least = 0.0;  // over the floor patches: the one the object rests on best
   bool first = true;
   for (const EnvironmentPlane& p : planes) {
@@ -70,14 +72,7 @@ double floor_overhang(const ObjectPrimitive& object, const Eigen::Isometry3d& X_
     double worst = 0.0;
     for (int k = 0; k < 2; ++k) {
       const Eigen::Vector3d axis = k == 0 ? p.axis_u_W : p.axis_v_W;
-      const Eigen::Vector3d u = X_WO.linear().transpose() * axis;  // in O
-      const Eigen::Vector3d& d = object.dimensions;
-      double half = 0.5 * (d.x() * std::abs(u.x()) + d.y() * std::abs(u.y()) +
-                           d.z() * std::abs(u.z()));
-      if (object.type == PrimitiveType::kCylinder) {
-        const double a = std::min(1.0, std::abs(u.z()));
-        half = 0.5 * d.z() * a + 0.5 * d.x() * std::sqrt(1 - a * a);
-      }
+      const double half = primitive_half_extent(at, axis);
       if (!(half > 0)) continue;
       const double beyond = std::abs(r.dot(axis)) + half - p.half_size(k);
       worst = std::max(worst, beyond / (2 * half));

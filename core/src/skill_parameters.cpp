@@ -551,6 +551,16 @@ bool goal_subgoal(const ObjectPrimitive& primitive, const Eigen::Isometry3d& X_W
   return true;
 }
 
+double primitive_half_extent(const ObjectPrimitive& primitive, const Eigen::Vector3d& direction_W) {
+  const Eigen::Vector3d u = primitive.X_WO.linear().transpose() * direction_W.normalized();  // in O
+  const Eigen::Vector3d& d = primitive.dimensions;
+  if (primitive.type == PrimitiveType::kCylinder) {
+    const double a = std::min(1.0, std::abs(u.z()));
+    return 0.5 * d.z() * a + 0.5 * d.x() * std::sqrt(std::max(0.0, 1 - a * a));
+  }
+  return 0.5 * (d.x() * std::abs(u.x()) + d.y() * std::abs(u.y()) + d.z() * std::abs(u.z()));
+}
+
 std::string parameter_type_name(const HfvcParameter& parameter) {
   const char* side = parameter.side == ContactSide::kFront ? "front"
                      : parameter.side == ContactSide::kTop ? "top"

@@ -53,7 +53,7 @@ void lift_out_of_boards(Scene& scene) {
   for (int pass = 0; pass < 4 && !validate_scene(scene).is_ok(); ++pass)
     for (const EnvironmentPlane& p : shelf_planes(scene.shelf)) {
       const Vector3d c = scene.objects[0].X_WO.translation();
-      const double depth = p.offset + primitive_extent(o, p.normal_W) - p.normal_W.dot(c);
+      const double depth = p.offset + primitive_half_extent(o, p.normal_W) - p.normal_W.dot(c);
       if (depth > 0 && depth < 0.005 && plane_patch_contains(p, c, o)) {
         scene.objects[0].X_WO.translation() += (depth + 0.0002) * p.normal_W;
         o.X_WO = scene.objects[0].X_WO;

@@ -56,8 +56,8 @@ bool draw_goal(const Task& task, const TaskSamplerOptions& o, bool at_wall, bool
   goal.X_WO.linear() = R;
   const EnvironmentPlane& floor = planes.front();
   // A point of the floor's patch, then the centre at the resting height above it.
-  const double eu = primitive_extent(goal, floor.axis_u_W),
-               ev = primitive_extent(goal, floor.axis_v_W);
+  const double eu = primitive_half_extent(goal, floor.axis_u_W),
+               ev = primitive_half_extent(goal, floor.axis_v_W);
   const double ru = floor.half_size(0) - eu, rv = floor.half_size(1) - ev;
   if (ru <= 0 || rv <= 0) return false;
   Vector3d c = floor.centre_W + ru * unit(rng) * floor.axis_u_W + rv * unit(rng) * floor.axis_v_W;
@@ -69,10 +69,10 @@ bool draw_goal(const Task& task, const TaskSamplerOptions& o, bool at_wall, bool
     const EnvironmentPlane& w =
         *walls[std::uniform_int_distribution<std::size_t>(0, walls.size() - 1)(rng)];
     const double depth =
-        w.offset + primitive_extent(goal, w.normal_W) + o.wall_gap - w.normal_W.dot(c);
+        w.offset + primitive_half_extent(goal, w.normal_W) + o.wall_gap - w.normal_W.dot(c);
     c += depth * w.normal_W;
   }
-  c += (floor.offset + primitive_extent(goal, floor.normal_W) - floor.normal_W.dot(c)) *
+  c += (floor.offset + primitive_half_extent(goal, floor.normal_W) - floor.normal_W.dot(c)) *
        floor.normal_W;
   goal.X_WO.translation() = c;
   if (!at_wall)
@@ -80,8 +80,8 @@ bool draw_goal(const Task& task, const TaskSamplerOptions& o, bool at_wall, bool
       if (p.role != PlaneRole::kFloor) {
         // Distance of the object from the wall's face; far behind it (the other side of a
         // divider) the face is not this object's wall.
-        const double gap = p.normal_W.dot(c) - p.offset - primitive_extent(goal, p.normal_W);
-        if (gap < o.middle_clearance && gap > -primitive_extent(goal, p.normal_W) &&
+        const double gap = p.normal_W.dot(c) - p.offset - primitive_half_extent(goal, p.normal_W);
+        if (gap < o.middle_clearance && gap > -primitive_half_extent(goal, p.normal_W) &&
             plane_patch_contains(p, c, goal))
           return false;
       }
@@ -91,21 +91,10 @@ bool draw_goal(const Task& task, const TaskSamplerOptions& o, bool at_wall, bool
 
 }  // namespace
 
-double primitive_extent(const ObjectPrimitive& object, const Vector3d& direction_W) {
-  const Eigen::Matrix3d& R = object.X_WO.linear();
-  const Vector3d u = R.transpose() * direction_W.normalized();  // in O
-  const Vector3d& d = object.dimensions;
-  if (object.type == PrimitiveType::kCylinder) {
-    const double a = std::abs(u.z());
-    return 0.5 * d.z() * a + 0.5 * d.x() * std::sqrt(std::max(0.0, 1 - a * a));
-  }
-  return 0.5 * (d.x() * std::abs(u.x()) + d.y() * std::abs(u.y()) + d.z() * std::abs(u.z()));
-}
-
 bool plane_patch_contains(const EnvironmentPlane& p, const Vector3d& c, const ObjectPrimitive& o) {
   const Vector3d r = c - p.centre_W;
-  return std::abs(r.dot(p.axis_u_W)) <= p.half_size(0) + primitive_extent(o, p.axis_u_W) &&
-         std::abs(r.dot(p.axis_v_W)) <= p.half_size(1) + primitive_extent(o, p.axis_v_W);
+  return std::abs(r.dot(p.axis_u_W)) <= p.half_size(0) + primitive_half_extent(o, p.axis_u_W) &&
+         std::abs(r.dot(p.axis_v_W)) <= p.half_size(1) + primitive_half_extent(o, p.axis_v_W);
 }
 
 Status check_goal(const Task& task) {

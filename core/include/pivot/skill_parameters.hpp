@@ -127,6 +127,12 @@ struct ParameterOptions {
                                                    std::span<const Subgoal> subgoals,
                                                    std::vector<HfvcParameter>& out);
 
+// Half the primitive's extent along a world direction: its support distance from the centre
+// (cuboids: the box's half dimensions projected; cylinders: half the height along the axis and
+// the radius across it).
+[[nodiscard]] double primitive_half_extent(const ObjectPrimitive& primitive,
+                                           const Eigen::Vector3d& direction_W);
+
 // The goal-directed subgoal the planner adds to B.1's (docs/planner.md): not one of the paper's.
 // B.1's translations move an object by its whole extent and its rotations by 30°, so alone they
 // rarely end within a goal's 1.5 cm; this one slides the object straight along the floor to the
