@@ -27,6 +27,10 @@ find_package(PNG REQUIRED)
 find_package(fcl 0.7 REQUIRED)  # sim: pick-and-place collision checks
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET GLOBAL osmesa)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET GLOBAL ipopt)
+# core perception: PCL's filters (through pkg-config, which leaves out the VTK that PCL's CMake
+# package loads) and OpenCV's image processing, each inside one .cpp (docs/dependencies.md).
+pkg_check_modules(PCL REQUIRED IMPORTED_TARGET GLOBAL pcl_common pcl_filters pcl_search pcl_kdtree pcl_io)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
 
 # Our own targets build warning-free; third-party headers come in as SYSTEM includes.
 function(pivot_target_defaults target)

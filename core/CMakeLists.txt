@@ -1,8 +1,11 @@
-# pivot_core: perception (and, as they land, skills, the planner and the pipeline). Eigen only;
+# pivot_core: perception, skills, the planner. Eigen in its headers; PCL (perception_reduce.cpp) and
+# OpenCV (depth_filter.cpp) each inside one .cpp;
 # uses logs/ for Status.
 add_library(pivot_core
   src/perception.cpp
   src/perception_fit.cpp
+  src/perception_reduce.cpp
+  src/depth_filter.cpp
   src/perception_log.cpp
   src/foxglove_convert.cpp
   src/tsdf.cpp
@@ -20,7 +23,8 @@ add_library(pivot_core
   src/planner.cpp
 )
 target_include_directories(pivot_core PUBLIC include PRIVATE src)
-target_link_libraries(pivot_core PUBLIC pivot_logs Eigen3::Eigen PRIVATE pivot_schemas PkgConfig::IPOPT)
+target_link_libraries(pivot_core PUBLIC pivot_logs Eigen3::Eigen
+  PRIVATE pivot_schemas PkgConfig::IPOPT PkgConfig::PCL opencv_core opencv_imgproc)
 pivot_target_defaults(pivot_core)
 
 # Ipopt's CPU clock, made cheap (pivot/ipopt_clock.hpp): an object library that pivot's programs

@@ -35,7 +35,7 @@ add_dependencies(test_mcap_kill pivot)
 # Perception.
 pivot_test(test_perception SOURCES core/test_perception.cpp LIBS pivot_core LABELS core)
 pivot_test(test_tsdf SOURCES core/test_tsdf.cpp LIBS pivot_core LABELS core)
-pivot_test(test_point_cloud_io SOURCES core/test_point_cloud_io.cpp LIBS pivot_core pivot_sim LABELS core)
+pivot_test(test_point_cloud_io SOURCES core/test_point_cloud_io.cpp LIBS pivot_core pivot_sim PkgConfig::PCL LABELS core)
 pivot_test(test_perception_workspace SOURCES core/test_perception_workspace.cpp LIBS pivot_core pivot_sim LABELS core)
 
 # The HFVC skill.
@@ -61,6 +61,7 @@ pivot_test(test_depth_camera SOURCES sim/test_depth_camera.cpp LIBS pivot_sim em
 pivot_test(test_point_cloud SOURCES sim/test_point_cloud.cpp LIBS pivot_sim embree LABELS sim)
 pivot_test(test_render SOURCES sim/test_render.cpp LIBS pivot_sim PkgConfig::OSMESA PNG::PNG LABELS sim)
 pivot_test(test_capture SOURCES sim/test_capture.cpp LIBS pivot_sim pivot_schemas LABELS sim)
+pivot_test(test_perception_stress SOURCES sim/test_perception_stress.cpp LIBS pivot_sim LABELS sim core)
 pivot_test(test_physics SOURCES sim/test_physics.cpp LIBS pivot_sim LABELS sim)
 pivot_test(test_contact SOURCES sim/test_contact.cpp LIBS pivot_sim LABELS sim)
 pivot_test(test_physics_log SOURCES sim/test_physics_log.cpp LIBS pivot_sim pivot_proto LABELS sim)

@@ -15,6 +15,7 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen  # inference/dds: the precondition server
   coinor-libipopt-dev  # core: the HFVC synthesis QPs
   libfcl-dev  # sim: pick-and-place collision checks of the arm against the shelf and the object
+  libpcl-dev libopencv-dev  # core: perception's cloud conditioning and depth-image filtering
 )
 test_packages=(
   libgtest-dev libgmock-dev nodejs npm

@@ -9,6 +9,7 @@
 #include <numeric>
 
 #include "perception_internal.hpp"
+#include "pivot/depth_filter.hpp"
 
 namespace pivot {
 namespace {
@@ -170,6 +171,29 @@ double coverage(const std::vector<Eigen::Vector3d>& points, const std::vector<in
   return static_cast<double>(std::count(hit.begin(), hit.end(), 1)) / bins;
 }
 
+// Robust standard deviation of the points about a plane, from the side behind it: 1.4826 × the
+// median of |residual| over the points up to a window behind the plane (those with
+// mask[i], when a mask is given). Behind, because an object near the plane lies in front of it
+// (its face 3 mm from a wall would widen a two-sided estimate), and the least-squares rms of a
+// band's inliers understates the noise: the band cuts the tails off.
+double robust_sigma(const std::vector<Eigen::Vector3d>& points, const std::vector<char>* mask,
+                    const EnvironmentPlane& plane, const PerceptionOptions& options,
+                    PerceptionScratch& ws) {
+  std::vector<double>& r = ws.residuals;
+  r.clear();
+  // The window: 4 × the fit's rms (at least 4 mm), so that what else lies behind (a wall's top
+  // edge, the floor board's front face, up to its thickness away) weighs little.
+  const double window = std::clamp(4 * plane.rms_residual, 0.004, options.noise_window);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (mask && !(*mask)[i]) continue;
+    const double d = plane.offset - plane.normal_W.dot(points[i]);
+    if (d >= 0 && d < window) r.push_back(d);
+  }
+  if (r.size() < 10) return plane.rms_residual;
+  std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+  return 1.4826 * r[r.size() / 2];
+}
+
 // The wall face at `peak` (depth from the boundary): points within 4 mm, refitted once on the
 // plane; false unless it faces into the box and spans the side.
 bool fit_wall_at(double peak, const std::vector<Eigen::Vector3d>& points,
@@ -183,14 +207,15 @@ bool fit_wall_at(double peak, const std::vector<Eigen::Vector3d>& points,
       inliers.push_back(static_cast<int>(i));
   if (static_cast<int>(inliers.size()) < options.min_plane_points) return false;
   fit_plane(points, inliers, -out, wall);
-  const double band =
-      std::clamp(3 * wall.rms_residual, options.wall_threshold_min, options.wall_threshold_max);
+  const double band = std::clamp(3 * robust_sigma(points, &above_floor, wall, options, ws),
+                                 options.wall_threshold_min, options.wall_threshold_max);
   inliers.clear();
   for (std::size_t i = 0; i < points.size(); ++i)
     if (above_floor[i] && std::abs(wall.normal_W.dot(points[i]) - wall.offset) < band)
       inliers.push_back(static_cast<int>(i));
   if (static_cast<int>(inliers.size()) < options.min_plane_points) return false;
   fit_plane(points, inliers, -out, wall);
+  wall.noise = robust_sigma(points, &above_floor, wall, options, ws);
   // A strip of a neighbouring wall (a missing side wall) tilts away; the end faces of side walls
   // (a missing back wall) or a tall object's face leave much of the side empty.
   if (wall.normal_W.dot(-out) < std::cos(options.max_wall_tilt)) return false;
@@ -249,8 +274,8 @@ bool fit_divider_face(const std::vector<Eigen::Vector3d>& points, const std::vec
       inliers.push_back(static_cast<int>(i));
   if (static_cast<int>(inliers.size()) < options.min_plane_points) return false;
   fit_plane(points, inliers, toward, plane);
-  const double band =
-      std::clamp(3 * plane.rms_residual, options.wall_threshold_min, options.wall_threshold_max);
+  const double band = std::clamp(3 * robust_sigma(points, nullptr, plane, options, ws),
+                                 options.wall_threshold_min, options.wall_threshold_max);
   inliers.clear();
   for (std::size_t i = 0; i < points.size(); ++i)
     if (!environment[i] && h[i] > options.floor_threshold &&
@@ -258,6 +283,7 @@ bool fit_divider_face(const std::vector<Eigen::Vector3d>& points, const std::vec
       inliers.push_back(static_cast<int>(i));
   if (static_cast<int>(inliers.size()) < options.min_plane_points) return false;
   fit_plane(points, inliers, toward, plane);
+  plane.noise = robust_sigma(points, nullptr, plane, options, ws);
   plane.role = PlaneRole::kMiddleWall;
   return plane.normal_W.dot(toward) >= std::cos(options.max_wall_tilt) &&
          coverage(points, inliers, along, y_front, y_back, ws.hit) >= options.min_wall_coverage;
@@ -310,6 +336,7 @@ void find_divider(const std::vector<Eigen::Vector3d>& points, const EnvironmentP
   std::erase_if(strip_x, [&](double v) { return std::abs(v - mid) > options.max_wall_thickness; });
   if (static_cast<int>(strip_x.size()) < options.min_object_points) return;
   std::array<EnvironmentPlane, 2> faces;
+  std::array<double, 2> face;
   for (int side = 0; side < 2; ++side) {
     const double sign = side == 0 ? -1.0 : 1.0;
     // The face: the median of the strip's outermost points on this side.
@@ -319,16 +346,22 @@ void find_divider(const std::vector<Eigen::Vector3d>& points, const EnvironmentP
     outer.clear();
     for (double v : strip_x)
       if (sign * (v - mid) > edge - kFaceBand) outer.push_back(v);
-    const double face = median(outer);
-    if (!fit_divider_face(points, x, h, environment, face, sign * box.x_axis, box.y_axis, y_front,
-                          y_back, options, ws, faces[side]))
-      return;
+    face[side] = median(outer);
   }
+  // A face's noise is measured from behind it, short of the other face.
+  PerceptionOptions face_options = options;
+  face_options.noise_window =
+      std::clamp(0.4 * std::abs(face[1] - face[0]), kFaceBand, options.noise_window);
+  for (int side = 0; side < 2; ++side)
+    if (!fit_divider_face(points, x, h, environment, face[side],
+                          (side == 0 ? -1.0 : 1.0) * box.x_axis, box.y_axis, y_front, y_back,
+                          face_options, ws, faces[side]))
+      return;
   // The slab: behind both faces.
   std::array<double, 2> band;
   for (int side = 0; side < 2; ++side)
-    band[side] = std::clamp(3 * faces[side].rms_residual, options.wall_threshold_min,
-                            options.wall_threshold_max);
+    band[side] =
+        std::clamp(3 * faces[side].noise, options.wall_threshold_min, options.wall_threshold_max);
   for (std::size_t i = 0; i < n; ++i)
     if (faces[0].normal_W.dot(points[i]) - faces[0].offset < band[0] &&
         faces[1].normal_W.dot(points[i]) - faces[1].offset < band[1])
@@ -355,10 +388,12 @@ Status check_input(std::span<const Eigen::Vector3f> points_W, const PerceptionOp
   if (diag.dropped_non_finite > 0)
     diag.warnings.push_back(std::to_string(diag.dropped_non_finite) + " non-finite points dropped");
   if (static_cast<int>(points.size()) < options.min_points)
-    return Status::error("cloud has " + std::to_string(points.size()) + " finite points (" +
-                         std::to_string(diag.dropped_non_finite) +
-                         " non-finite dropped): need at least " +
-                         std::to_string(options.min_points));
+    return Status::error(
+        "cloud has " + std::to_string(points.size()) + " finite points" +
+        (diag.dropped_non_finite > 0
+             ? " (" + std::to_string(diag.dropped_non_finite) + " non-finite dropped)"
+             : std::string()) +
+        ": need at least " + std::to_string(options.min_points));
   Eigen::Vector3d lo = points[0], hi = points[0];
   for (const Eigen::Vector3d& p : points) {
     lo = lo.cwiseMin(p);
@@ -487,7 +522,9 @@ void clear_result(PerceptionResult& r) {
   d.cluster_sizes.clear();
   d.warnings.clear();
   d.input_points = d.dropped_non_finite = d.object_clusters = d.points_with_normals = 0;
-  d.shelf_yaw = d.cuboid_residual = d.cylinder_residual = 0.0;
+  d.reduced_points = d.sparse_points = d.plane_noise_clusters = d.floating_clusters = 0;
+  d.shelf_yaw = d.cuboid_residual = d.cylinder_residual = d.shape_margin = d.inlier_share = 0.0;
+  d.floor_tilt = d.floor_noise = 0.0;
 }
 
 }  // namespace
@@ -504,28 +541,87 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
   return perceive(points_W, options, workspace, result);
 }
 
-logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const PerceptionOptions& options,
-                      PerceptionWorkspace& workspace, PerceptionResult& result) {
+namespace {
+
+// The input points that point i (of ws.points) stands for, appended to `out`.
+void emit(const PerceptionScratch& ws, int i, std::vector<int>& out) {
+  if (ws.group_offset.empty()) {
+    out.push_back(ws.index[static_cast<std::size_t>(i)]);
+    return;
+  }
+  for (int k = ws.group_offset[static_cast<std::size_t>(i)];
+       k < ws.group_offset[static_cast<std::size_t>(i) + 1]; ++k)
+    out.push_back(ws.group_members[static_cast<std::size_t>(k)]);
+}
+
+// The result, computed in a frame rotated by R_LW, brought back to W.
+void rotate_result(const Eigen::Matrix3d& R_WL, PerceptionResult& r) {
+  const Eigen::Isometry3d X_WL(R_WL);
+  for (ObjectPrimitive* o : {&r.object, &r.cuboid_fit, &r.cylinder_fit}) o->X_WO = X_WL * o->X_WO;
+  for (EnvironmentPlane& p : r.planes) {
+    p.normal_W = R_WL * p.normal_W;
+    p.centre_W = R_WL * p.centre_W;
+    p.axis_u_W = R_WL * p.axis_u_W;
+    p.axis_v_W = R_WL * p.axis_v_W;
+  }
+  for (ContactCandidate& c : r.contacts) c.p_WC = R_WL * c.p_WC;
+  r.diagnostics.shelf_yaw = std::atan2(R_WL(1, 0) * std::cos(r.diagnostics.shelf_yaw) +
+                                           R_WL(1, 1) * std::sin(r.diagnostics.shelf_yaw),
+                                       R_WL(0, 0) * std::cos(r.diagnostics.shelf_yaw) +
+                                           R_WL(0, 1) * std::sin(r.diagnostics.shelf_yaw));
+}
+
+// Lowest point of the primitive along the unit `up`, from its centre.
+double extent_along(const ObjectPrimitive& o, const Eigen::Vector3d& up) {
+  const Eigen::Matrix3d R = o.X_WO.linear();
+  const Eigen::Vector3d h = 0.5 * o.dimensions;
+  if (o.type == PrimitiveType::kCylinder) {
+    const double c = std::abs(R.col(2).dot(up));
+    return h.z() * c + h.x() * std::sqrt(std::max(0.0, 1 - c * c));
+  }
+  return h.x() * std::abs(R.col(0).dot(up)) + h.y() * std::abs(R.col(1).dot(up)) +
+         h.z() * std::abs(R.col(2).dot(up));
+}
+
+// A floor fitted on a level shelf reads up to about 0.2° off (its band holds the object's lowest
+// points); beyond this the cloud is levelled (0.5°: 0.9 mm over a 10 cm object).
+constexpr double kLevelAbove = 0.5 * M_PI / 180;
+
+Status perceive_once(std::span<const Eigen::Vector3f> points_W, const PerceptionOptions& options,
+                     PerceptionWorkspace& workspace, PerceptionResult& result, int levels) {
   clear_result(result);
   PerceptionScratch& ws = workspace.scratch();
   PerceptionDiagnostics& diag = result.diagnostics;
   std::vector<Eigen::Vector3d>& points = ws.points;
   std::vector<int>& index = ws.index;
   PIVOT_RETURN_IF_ERROR(check_input(points_W, options, points, index, diag));
+  ws.group_offset.clear();
+  if (options.reduce_above > 0 && options.reduce_voxel > 0 &&
+      static_cast<int>(points.size()) > options.reduce_above) {
+    if (internal::reduce_cloud(options.reduce_voxel, points, index, ws.group_offset,
+                               ws.group_members))
+      diag.reduced_points = static_cast<int>(points.size());
+    else
+      diag.warnings.push_back("the cloud is too large to reduce at reduce_voxel; not reduced");
+  }
   const std::size_t n = points.size();
 
   // Scene box: yaw from the footprint, x along the long side.
   diag.shelf_yaw = footprint_yaw(points, ws);
   SceneBox box = scene_box(points, diag.shelf_yaw);
-  double z_lo = INFINITY;
-  for (const Eigen::Vector3d& p : points) z_lo = std::min(z_lo, p.z());
-
-  // Floor: the densest horizontal layer near the bottom, refined by least squares.
+  // The bottom: the 0.2 % lowest point less a margin, so that stray points below the floor
+  // (a flying pixel, a reflection) do not push the floor out of the search window.
   std::vector<double>& heights = ws.heights;
   heights.resize(n);
+  for (std::size_t i = 0; i < n; ++i) heights[i] = points[i].z();
+  const std::size_t low_rank = n / 500;
+  std::nth_element(heights.begin(), heights.begin() + low_rank, heights.end());
+  const double z_lo = heights[low_rank] - 0.01;
+
+  // Floor: the densest horizontal layer near the bottom, refined by least squares.
   for (std::size_t i = 0; i < n; ++i) heights[i] = points[i].z() - z_lo;
   double floor_peak = 0;
-  if (!histogram_peak(heights, 0.06, 0.002, false, ws.histogram, floor_peak))
+  if (!histogram_peak(heights, 0.07, 0.002, false, ws.histogram, floor_peak))
     return Status::error("no floor found: no points near the bottom of the cloud");
   std::vector<int>& floor_inliers = ws.inliers;
   floor_inliers.clear();
@@ -537,16 +633,108 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
   EnvironmentPlane floor;
   floor.role = PlaneRole::kFloor;
   fit_plane(points, floor_inliers, Eigen::Vector3d::UnitZ(), floor);
-  // The floor band: 3 × the fit's rms, so that low objects stay above it; at most floor_threshold.
+  // Refitted once on the points within 3 robust standard deviations (at least 4 mm): a tilted
+  // floor's layer is only a strip of it.
+  {
+    const double sigma = robust_sigma(points, nullptr, floor, options, ws);
+    const double band = std::max(3 * sigma, 0.004);
+    floor_inliers.clear();
+    for (std::size_t i = 0; i < n; ++i)
+      if (std::abs(floor.normal_W.dot(points[i]) - floor.offset) < band)
+        floor_inliers.push_back(static_cast<int>(i));
+    if (static_cast<int>(floor_inliers.size()) >= options.min_plane_points)
+      fit_plane(points, floor_inliers, Eigen::Vector3d::UnitZ(), floor);
+  }
+  diag.floor_tilt = std::acos(std::clamp(floor.normal_W.z(), -1.0, 1.0));
+  if (diag.floor_tilt > options.max_floor_tilt)
+    return Status::error(
+        format("the floor is %.1f degrees from level", diag.floor_tilt * 180 / M_PI) +
+        format(" (at most %.1f): is the cloud in a world frame with z up?",
+               options.max_floor_tilt * 180 / M_PI));
+  if (levels > 0 && diag.floor_tilt > kLevelAbove) {
+    // Level the cloud from the floor plane and perceive it again (levelling once more if the first
+    // floor, found in a tilted cloud, was itself off); the result comes back in W.
+    const Eigen::Matrix3d R_LW =
+        Eigen::Quaterniond::FromTwoVectors(floor.normal_W, Eigen::Vector3d::UnitZ())
+            .toRotationMatrix();
+    const Eigen::Matrix3f R = R_LW.cast<float>();
+    ws.levelled.resize(points_W.size());
+    for (std::size_t i = 0; i < points_W.size(); ++i) ws.levelled[i] = R * points_W[i];
+    // (A second levelling rotates ws.levelled in place: nothing reads this pass's input after.)
+    const Status st = perceive_once(ws.levelled, options, workspace, result, levels - 1);
+    rotate_result(R_LW.transpose(), result);
+    if (!result.planes.empty())
+      result.diagnostics.floor_tilt =
+          std::acos(std::clamp(result.planes[0].normal_W.z(), -1.0, 1.0));
+    if (levels == 2)
+      result.diagnostics.warnings.push_back(
+          format("the floor was %.2f degrees from level: the cloud was levelled from it",
+                 result.diagnostics.floor_tilt * 180 / M_PI));
+    return st;
+  }
+  floor.noise = robust_sigma(points, nullptr, floor, options, ws);
+  diag.floor_noise = floor.noise;
+  // The floor band: 3 robust standard deviations, so that low objects stay above it; at most
+  // floor_threshold.
   const double floor_band =
-      std::clamp(3 * floor.rms_residual, options.wall_threshold_min, options.floor_threshold);
+      std::clamp(3 * floor.noise, options.wall_threshold_min, options.floor_threshold);
   std::vector<char>&environment = ws.environment, &above_floor = ws.above_floor;
   environment.assign(n, 0);
   above_floor.assign(n, 0);
+  std::vector<double>& h = ws.h;
+  h.resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const double h = floor.normal_W.dot(points[i]) - floor.offset;
-    environment[i] = h < floor_band;
+    h[i] = floor.normal_W.dot(points[i]) - floor.offset;
+    environment[i] = h[i] < floor_band;
     above_floor[i] = !environment[i];
+  }
+  // The top of the scene: the 0.1 % highest point above the floor.
+  double h_top = 0;
+  {
+    std::vector<double>& sorted_h = ws.residuals;
+    sorted_h.assign(h.begin(), h.end());
+    const std::size_t rank = n - 1 - n / 1000;
+    std::nth_element(sorted_h.begin(), sorted_h.begin() + rank, sorted_h.end());
+    h_top = sorted_h[rank];
+  }
+
+  // Sparse points off the floor are flying pixels (a depth between a silhouette and what lies
+  // behind it) or specks: fewer than sparse_neighbours others within sparse_radius, where a
+  // surface sampled at the standard density has a dozen. They are dropped before the walls, the
+  // divider and the object are looked for (and are in neither index list of the result).
+  std::vector<char>& dropped = ws.dropped;
+  dropped.assign(n, 0);
+  if (options.sparse_neighbours > 0) {
+    std::vector<Eigen::Vector3d>& off_floor = ws.candidates;
+    std::vector<int>& off_index = ws.candidate_index;
+    off_floor.clear();
+    off_index.clear();
+    for (std::size_t i = 0; i < n; ++i)
+      if (above_floor[i]) off_floor.push_back(points[i]), off_index.push_back(static_cast<int>(i));
+    internal::VoxelGrid& grid = ws.fit.grid;
+    grid.build(off_floor, options.sparse_radius);
+    const double r2 = options.sparse_radius * options.sparse_radius;
+    for (std::size_t k = 0; k < off_floor.size(); ++k) {
+      const Eigen::Vector3i c = grid.cell_of(off_floor[k]);
+      // Counted until there are enough (the point itself is counted, hence -1); the point's own
+      // cube first, where most neighbours are.
+      int neighbours = -1;
+      for (int cube = 0; cube < 27 && neighbours < options.sparse_neighbours; ++cube) {
+        const int step = (cube + 13) % 27;  // 13: the centre cube (0, 0, 0)
+        int begin = 0, end = 0;
+        grid.range(c.x() + step / 9 - 1, c.y() + (step / 3) % 3 - 1, c.z() + step % 3 - 1, begin,
+                   end);
+        for (int q = begin; q < end && neighbours < options.sparse_neighbours; ++q)
+          neighbours += (off_floor[grid.order()[q]] - off_floor[k]).squaredNorm() <= r2;
+      }
+      if (neighbours < options.sparse_neighbours) {
+        const std::size_t i = static_cast<std::size_t>(off_index[k]);
+        dropped[i] = 1;
+        above_floor[i] = 0;
+        environment[i] = 1;  // out of every search below; not reported
+        ++diag.sparse_points;
+      }
+    }
   }
 
   // Walls on the four sides of the box; the back wall decides which way y_S points.
@@ -574,16 +762,22 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
   walls[right].role = PlaneRole::kRightWall;
   walls[back].role = PlaneRole::kBackWall;
   result.planes.push_back(floor);
+  ws.plane_band.assign(1, floor_band);
   for (int s : {left, right, back}) {
     if (!found[s]) continue;
     result.planes.push_back(walls[s]);
-    const double band = std::clamp(3 * walls[s].rms_residual, options.wall_threshold_min,
-                                   options.wall_threshold_max);
+    const double band =
+        std::clamp(3 * walls[s].noise, options.wall_threshold_min, options.wall_threshold_max);
+    ws.plane_band.push_back(band);
     for (std::size_t i = 0; i < n; ++i)
       if (walls[s].normal_W.dot(points[i]) - walls[s].offset < band) environment[i] = 1;
   }
 
   find_divider(points, floor, box, options, ws, environment, result.planes);
+  while (ws.plane_band.size() < result.planes.size())
+    ws.plane_band.push_back(std::clamp(3 * result.planes[ws.plane_band.size()].noise,
+                                       options.wall_threshold_min, options.wall_threshold_max));
+  // (find_divider fills ws.h with the same heights above the floor.)
 
   // Object: what is left, clustered by connectivity.
   std::vector<Eigen::Vector3d>& candidates = ws.candidates;
@@ -591,8 +785,9 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
   candidates.clear();
   candidate_index.clear();
   for (std::size_t i = 0; i < n; ++i) {
+    if (dropped[i]) continue;
     if (environment[i]) {
-      result.environment_indices.push_back(index[i]);
+      emit(ws, static_cast<int>(i), result.environment_indices);
     } else {
       candidates.push_back(points[i]);
       candidate_index.push_back(static_cast<int>(i));
@@ -600,7 +795,46 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
   }
   if (candidates.empty()) return Status::error("no object found: all points are on the shelf");
   cluster_points(candidates, options.cluster_distance, ws);
+  // A cluster that hugs a plane is that plane's noise (the tail of a noisy floor or wall beyond
+  // its band): 95 % of its points within plane_noise_bands × the plane's band of it. It goes back
+  // to the environment (its size is set to 0 below, so it is neither counted nor kept).
   for (int c : ws.cluster_order) {
+    if (ws.cluster_size[c] < options.min_object_points) continue;
+    int members = 0;
+    std::vector<int>& near = ws.counts;
+    near.assign(result.planes.size(), 0);
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+      if (ws.point_cluster[k] != c) continue;
+      ++members;
+      for (std::size_t q = 0; q < result.planes.size(); ++q) {
+        const EnvironmentPlane& pl = result.planes[q];
+        if (std::abs(pl.normal_W.dot(candidates[k]) - pl.offset) <
+            options.plane_noise_bands * ws.plane_band[q])
+          ++near[q];
+      }
+    }
+    bool noise = false;
+    for (std::size_t q = 0; q < result.planes.size() && !noise; ++q)
+      noise = near[q] >= 0.95 * members;
+    // A cluster that floats (its lowest point above half the scene's height) cannot be an object
+    // resting on the floor: it is a piece of the shelf, a top board's front edge, a wall's top.
+    double lowest = INFINITY;
+    for (std::size_t k = 0; k < candidates.size(); ++k)
+      if (ws.point_cluster[k] == c)
+        lowest = std::min(lowest, floor.normal_W.dot(candidates[k]) - floor.offset);
+    const bool floating = lowest > std::max(0.06, 0.5 * h_top);
+    if (noise || floating) {
+      ws.cluster_size[c] = -ws.cluster_size[c];  // marked: returned to the environment
+      ++(noise ? diag.plane_noise_clusters : diag.floating_clusters);
+    }
+  }
+  // Largest first again, ties by id (std::sort: stable_sort would allocate).
+  std::sort(ws.cluster_order.begin(), ws.cluster_order.end(), [&](int a, int b) {
+    return ws.cluster_size[a] != ws.cluster_size[b] ? ws.cluster_size[a] > ws.cluster_size[b]
+                                                    : a < b;
+  });
+  for (int c : ws.cluster_order) {
+    if (ws.cluster_size[c] < 0) continue;
     diag.cluster_sizes.push_back(ws.cluster_size[c]);
     if (ws.cluster_size[c] >= options.min_object_points) ++diag.object_clusters;
   }
@@ -627,16 +861,19 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
   for (std::size_t c = 0; c < candidates.size(); ++c) {
     if (is_object(ws.point_cluster[c])) {
       object_points.push_back(candidates[c]);
-      result.object_indices.push_back(index[candidate_index[c]]);
+      emit(ws, candidate_index[c], result.object_indices);
     } else {
-      result.environment_indices.push_back(index[candidate_index[c]]);
+      emit(ws, candidate_index[c], result.environment_indices);
     }
   }
 
   // Both fits; the smaller mean surface distance wins.
   std::vector<Eigen::Vector3d>& normals = ws.normals;
   std::vector<char>& valid = ws.valid;
-  internal::estimate_normals(object_points, options.normal_radius, ws.fit, normals, valid);
+  // The normals' neighbourhood grows with the noise: a flat patch passes the planarity test
+  // while the noise is under about a tenth of its radius.
+  const double normal_radius = std::max(options.normal_radius, 8 * floor.noise);
+  internal::estimate_normals(object_points, normal_radius, ws.fit, normals, valid);
   diag.points_with_normals = static_cast<int>(std::count(valid.begin(), valid.end(), 1));
   const internal::FloorConstraint floor_constraint{floor.normal_W, floor.offset};
   if (!internal::fit_cuboid(object_points, normals, valid, floor_constraint,
@@ -645,24 +882,81 @@ logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const Perceptio
                          std::to_string(object_points.size()) + " points)");
   internal::fit_cylinder(object_points, normals, valid, floor_constraint, result.cuboid_fit, ws.fit,
                          result.cylinder_fit);
-  diag.cuboid_residual = internal::surface_residual(object_points, result.cuboid_fit);
-  diag.cylinder_residual = internal::surface_residual(object_points, result.cylinder_fit);
+  // Inliers: within 2.5 noise standard deviations of the surface (at least 3 mm).
+  const double inlier_distance = std::max(0.003, 2.5 * floor.noise);
+  double cuboid_share = 0, cylinder_share = 0;
+  diag.cuboid_residual =
+      internal::surface_residual(object_points, result.cuboid_fit, inlier_distance, &cuboid_share);
+  diag.cylinder_residual = internal::surface_residual(object_points, result.cylinder_fit,
+                                                      inlier_distance, &cylinder_share);
   const bool cuboid = diag.cuboid_residual <= diag.cylinder_residual;
   result.object = cuboid ? result.cuboid_fit : result.cylinder_fit;
   const double best = std::min(diag.cuboid_residual, diag.cylinder_residual);
   const double other = std::max(diag.cuboid_residual, diag.cylinder_residual);
-  result.object.confidence = other > 0 ? 1.0 - best / other : 0.0;
+  diag.shape_margin = other > 0 ? 1.0 - best / other : 0.0;
+  diag.inlier_share = cuboid ? cuboid_share : cylinder_share;
+  result.object.confidence = diag.shape_margin;
+
+  // Estimates that cannot be right are errors, not results: a side longer than the scene's box
+  // (shelf walls included), or a bottom below the floor.
+  {
+    std::array<double, 3> sides = {result.object.dimensions.x(), result.object.dimensions.y(),
+                                   result.object.dimensions.z()};
+    std::array<double, 3> room = {box.hi_x - box.lo_x, box.hi_y - box.lo_y, h_top};
+    std::sort(sides.begin(), sides.end());
+    std::sort(room.begin(), room.end());
+    for (int k = 0; k < 3; ++k)
+      if (sides[k] > room[k] + 0.01)
+        return Status::error(
+            format("the estimate (%.0f", result.object.dimensions.x() * 1e3) +
+            format(" x %.0f", result.object.dimensions.y() * 1e3) +
+            format(" x %.0f mm) cannot be in this shelf", result.object.dimensions.z() * 1e3) +
+            format(" (its box is %.0f", room[2] * 1e3) + format(" x %.0f", room[1] * 1e3) +
+            format(" x %.0f mm): the object is merged with something else", room[0] * 1e3));
+    const double bottom = floor.normal_W.dot(result.object.X_WO.translation()) - floor.offset -
+                          extent_along(result.object, floor.normal_W);
+    if (bottom < -0.01)
+      return Status::error(
+          format("the estimate's bottom is %.0f mm below the floor", -bottom * 1e3));
+  }
 
   contact_candidates(options, ws, result);
   return Status::ok();
+}
+
+}  // namespace
+
+logs::Status perceive(std::span<const Eigen::Vector3f> points_W, const PerceptionOptions& options,
+                      PerceptionWorkspace& workspace, PerceptionResult& result) {
+  return perceive_once(points_W, options, workspace, result, 2);
 }
 
 Status perceive_depth(std::span<const DepthFrame> frames, const TsdfOptions& fusion,
                       const PerceptionOptions& options, PerceptionWorkspace& workspace,
                       PerceptionResult& result) {
   clear_result(result);
-  const Status fused = fuse_depth_frames(frames, fusion, workspace.volume, workspace.fused_points_W,
-                                         workspace.fused_normals_W);
+  std::span<const DepthFrame> fused_frames = frames;
+  if (fusion.remove_depth_edges) {
+    // Flying pixels off a copy of each frame (the caller's images stay as they are).
+    PerceptionScratch& ws = workspace.scratch();
+    ws.edge_depth.resize(frames.size());
+    ws.edge_frames.assign(frames.begin(), frames.end());
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+      const PinholeIntrinsics& k = frames[f].intrinsics;
+      // A malformed frame is left as it is, for fuse_depth_frames to name.
+      if (k.width <= 0 || k.height <= 0 ||
+          frames[f].depth.size() != static_cast<std::size_t>(k.width) * k.height)
+        continue;
+      ws.edge_depth[f].assign(frames[f].depth.begin(), frames[f].depth.end());
+      const Status st = remove_depth_edges(k.width, k.height, ws.edge_depth[f], fusion.depth_edges);
+      if (!st.is_ok())
+        return st.with_context("fusing depth images: depth frame " + std::to_string(f));
+      ws.edge_frames[f].depth = ws.edge_depth[f];
+    }
+    fused_frames = ws.edge_frames;
+  }
+  const Status fused = fuse_depth_frames(fused_frames, fusion, workspace.volume,
+                                         workspace.fused_points_W, workspace.fused_normals_W);
   if (!fused.is_ok()) return fused.with_context("fusing depth images");
   return perceive(workspace.fused_points_W, options, workspace, result);
 }

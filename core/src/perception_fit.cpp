@@ -267,6 +267,58 @@ void estimate_normals(const std::vector<Eigen::Vector3d>& points, double radius,
   }
 }
 
+namespace {
+
+// The in-plane direction (perpendicular to the unit `axis`) of one side of the minimum-area
+// rectangle around the points' projections: a convex hull (monotone chain), then rotating
+// calipers over its edges.
+Eigen::Vector3d min_area_side(const std::vector<Eigen::Vector3d>& points,
+                              const Eigen::Vector3d& axis, FitScratch& fs) {
+  const Eigen::Vector3d e1 = axis.unitOrthogonal(), e2 = axis.cross(e1);
+  std::vector<Eigen::Vector2d>& p = fs.xy;
+  p.resize(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) p[i] = {e1.dot(points[i]), e2.dot(points[i])};
+  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  if (p.size() < 3) return e1;
+  const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a,
+                        const Eigen::Vector2d& b) {
+    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+  };
+  std::vector<Eigen::Vector2d>& hull = fs.hull;
+  hull.resize(2 * p.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
+    hull[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(hull[k - 2], hull[k - 1], p[i - 1]) <= 0) --k;
+    hull[k++] = p[i - 1];
+  }
+  hull.resize(k - 1);
+  double best_area = INFINITY;
+  Eigen::Vector2d best(1, 0);
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    const Eigen::Vector2d edge = hull[(i + 1) % hull.size()] - hull[i];
+    if (edge.norm() < 1e-9) continue;
+    const Eigen::Vector2d u = edge.normalized(), v(-u.y(), u.x());
+    double lo_u = INFINITY, hi_u = -INFINITY, lo_v = INFINITY, hi_v = -INFINITY;
+    for (const Eigen::Vector2d& q : hull) {
+      lo_u = std::min(lo_u, u.dot(q));
+      hi_u = std::max(hi_u, u.dot(q));
+      lo_v = std::min(lo_v, v.dot(q));
+      hi_v = std::max(hi_v, v.dot(q));
+    }
+    const double area = (hi_u - lo_u) * (hi_v - lo_v);
+    if (area < best_area) best_area = area, best = u;
+  }
+  return (best.x() * e1 + best.y() * e2).normalized();
+}
+
+}  // namespace
+
 bool fit_cuboid(const std::vector<Eigen::Vector3d>& points,
                 const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,
                 const FloorConstraint& floor, double cluster_angle, FitScratch& fs,
@@ -280,7 +332,15 @@ bool fit_cuboid(const std::vector<Eigen::Vector3d>& points,
   rest.assign(valid.begin(), valid.end());
   for (std::size_t i = 0; i < normals.size(); ++i)
     if (rest[i] && std::abs(normals[i].dot(d1)) >= cos_angle) rest[i] = 0;
-  if (!densest_direction(normals, rest, cos_angle, &d1, fs, d2, count2)) {
+  const bool second = densest_direction(normals, rest, cos_angle, &d1, fs, d2, count2);
+  // A flat object lying on the floor shows its top face and barely any side (a 9 mm box's sides
+  // are half inside the floor band): the sides' normals are too few to give the turn, so the
+  // footprint's minimum-area rectangle gives it.
+  constexpr double kFewSideNormals = 0.15;
+  if (std::abs(d1.dot(floor.normal)) > std::cos(cluster_angle) &&
+      (!second || count2 < kFewSideNormals * count1)) {
+    d2 = min_area_side(points, floor.normal, fs);
+  } else if (!second) {
     // One visible face direction only: take any perpendicular.
     d2 = d1.unitOrthogonal();
   }
@@ -450,26 +510,34 @@ void fit_cylinder(const std::vector<Eigen::Vector3d>& points,
 }
 
 double surface_residual(const std::vector<Eigen::Vector3d>& points,
-                        const ObjectPrimitive& primitive) {
+                        const ObjectPrimitive& primitive, double inlier_distance,
+                        double* inlier_share) {
+  if (inlier_share) *inlier_share = 0.0;
   if (points.empty()) return 0.0;
   const Eigen::Isometry3d X_OW = primitive.X_WO.inverse();
   const Eigen::Vector3d half = 0.5 * primitive.dimensions;
   double total = 0;
+  std::size_t inliers = 0;
   for (const Eigen::Vector3d& p_W : points) {
     const Eigen::Vector3d p = X_OW * p_W;
+    double d = 0;
     if (primitive.type == PrimitiveType::kCuboid) {
       const Eigen::Vector3d q = p.cwiseAbs() - half;
       const double outside = q.cwiseMax(0.0).norm();
-      total += outside > 0 ? outside : -q.maxCoeff();
+      d = outside > 0 ? outside : -q.maxCoeff();
     } else {
       const double radial = p.head<2>().norm() - half.x();
       const double axial = std::abs(p.z()) - half.z();
       if (radial > 0 || axial > 0)
-        total += std::hypot(std::max(radial, 0.0), std::max(axial, 0.0));
+        d = std::hypot(std::max(radial, 0.0), std::max(axial, 0.0));
       else
-        total += std::min(-radial, -axial);
+        d = std::min(-radial, -axial);
     }
+    total += d;
+    inliers += d <= inlier_distance;
   }
+  if (inlier_share)
+    *inlier_share = static_cast<double>(inliers) / static_cast<double>(points.size());
   return total / static_cast<double>(points.size());
 }
 

@@ -69,7 +69,7 @@ struct FitScratch {
   std::vector<double> s, sorted, near_lo, near_hi, values;
   std::vector<int> candidates;
   std::vector<char> rest;
-  std::vector<Eigen::Vector2d> xy;
+  std::vector<Eigen::Vector2d> xy, hull;
 };
 
 // Per-point PCA normals over neighbours within `radius`; valid[i] is 0 where the neighbourhood is
@@ -98,18 +98,33 @@ void fit_cylinder(const std::vector<Eigen::Vector3d>& points,
                   const FloorConstraint& floor, const ObjectPrimitive& cuboid, FitScratch& scratch,
                   ObjectPrimitive& cylinder);
 
-// Mean distance of the points to the primitive's surface, metres.
+// Mean distance of the points to the primitive's surface, metres; `inlier_share` (optional)
+// receives the share of the points within inlier_distance of it.
 [[nodiscard]] double surface_residual(const std::vector<Eigen::Vector3d>& points,
-                                      const ObjectPrimitive& primitive);
+                                      const ObjectPrimitive& primitive,
+                                      double inlier_distance = 0.0, double* inlier_share = nullptr);
+
+// Reduces `points` (whose input indices are `index`) to one point per cube of side `voxel`, the
+// centroid of the cube's points (PCL's VoxelGrid). Afterwards point i stands for the input points
+// members[offset[i]] .. members[offset[i + 1] - 1]. False (nothing changed) when PCL cannot grid
+// the cloud at that size (its voxel count would overflow).
+bool reduce_cloud(double voxel, std::vector<Eigen::Vector3d>& points, const std::vector<int>& index,
+                  std::vector<int>& offset, std::vector<int>& members);
 
 // Everything perceive() needs between input and result, kept by PerceptionWorkspace.
 struct PerceptionScratch {
-  std::vector<Eigen::Vector3d> points;  // finite input points
-  std::vector<int> index;               // their indices in the input
+  std::vector<Eigen::Vector3d> points;  // finite input points (reduced: the cubes' centroids)
+  std::vector<int> index;               // their indices in the input (unreduced)
+  std::vector<int> group_offset, group_members;  // reduced: the input points of each point
+  std::vector<Eigen::Vector3f> levelled;         // the input rotated level, when it was tilted
+  std::vector<double> residuals;
+  std::vector<double> plane_band;              // per result plane, its band (metres)
+  std::vector<std::vector<float>> edge_depth;  // perceive_depth: the frames' filtered copies
+  std::vector<DepthFrame> edge_frames;
   std::vector<Eigen::Vector2d> xy, hull;
   std::vector<double> heights, floor_y, strip_x, outer, x, y, h;
   std::vector<int> inliers, histogram, counts;
-  std::vector<char> environment, above_floor, hit;
+  std::vector<char> environment, above_floor, hit, dropped;
   std::vector<Eigen::Vector3d> candidates;  // points left for the object
   std::vector<int> candidate_index;         // into `points`
   VoxelGrid cluster_grid;

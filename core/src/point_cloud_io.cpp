@@ -1,4 +1,5 @@
-// PCD and PLY readers: header parsing, ascii and little-endian binary bodies, x/y/z extraction.
+// PCD and PLY readers: header parsing, ascii, little-endian binary and LZF-compressed bodies, x/y/z
+// extraction.
 #include "pivot/point_cloud_io.hpp"
 
 #include <algorithm>
@@ -6,9 +7,11 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace pivot {
@@ -41,6 +44,11 @@ class LineReader {
   int line_ = 0;
 };
 
+bool is_blank(std::string_view line) {
+  return std::all_of(line.begin(), line.end(),
+                     [](unsigned char c) { return std::isspace(c) != 0; });
+}
+
 std::vector<std::string_view> tokens(std::string_view line) {
   std::vector<std::string_view> out;
   std::size_t i = 0;
@@ -54,12 +62,6 @@ std::vector<std::string_view> tokens(std::string_view line) {
 }
 
 bool to_int(std::string_view s, std::int64_t& v) {
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  return r.ec == std::errc() && r.ptr == s.data() + s.size();
-}
-
-// Decimal floats including nan/inf spellings (from_chars accepts "nan", "inf", "-inf").
-bool to_double(std::string_view s, double& v) {
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   return r.ec == std::errc() && r.ptr == s.data() + s.size();
 }
@@ -95,6 +97,30 @@ std::string q(std::string_view token) {
   return out;
 }
 
+std::string n(std::uint64_t v) { return std::to_string(v); }
+std::string bytes_n(std::uint64_t v) { return n(v) + (v == 1 ? " byte" : " bytes"); }
+
+// A finite value that a float (pivot's point type) cannot hold: it would round to infinity (the
+// bound is half a float ulp past FLT_MAX, so FLT_MAX written with 9 digits still reads).
+bool beyond_float(double v) { return std::isfinite(v) && std::abs(v) >= 0x1.ffffffp127; }
+
+std::string beyond_float_message(const std::string& axis, double v) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.6g", v);
+  return axis + " = " + text + " is out of range for a float, pivot's point type";
+}
+
+// A coordinate of an ascii file: "" when read (the nan and inf spellings included), else why not.
+std::string read_coordinate(std::string_view s, double& v) {
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ptr != s.data() + s.size() ||
+      (r.ec != std::errc() && r.ec != std::errc::result_out_of_range))
+    return q(s) + " is not a number";
+  if (r.ec == std::errc::result_out_of_range) return q(s) + " is out of range for a double";
+  if (beyond_float(v)) return q(s) + " is out of range for a float, pivot's point type";
+  return "";
+}
+
 Status at_line(const std::string& name, int line, const std::string& what) {
   return Status::error(name + ": line " + std::to_string(line) + ": " + printable(what));
 }
@@ -123,9 +149,12 @@ double read_float(const char* p, int size) {
   return d;
 }
 
-void keep(double x, double y, double z, std::vector<Eigen::Vector3f>& points, CloudFileInfo& info) {
-  if (std::isfinite(x) && std::isfinite(y) && std::isfinite(z))
-    points.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
+// Keeps a point whose coordinates are finite and within float range (callers check the range);
+// counts one with a NaN or infinite coordinate.
+void keep(const double (&v)[3], std::vector<Eigen::Vector3f>& points, CloudFileInfo& info) {
+  if (std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]))
+    points.emplace_back(static_cast<float>(v[0]), static_cast<float>(v[1]),
+                        static_cast<float>(v[2]));
   else
     ++info.dropped_non_finite;
 }
@@ -141,6 +170,205 @@ struct PcdField {
   int column = 0;  // first token of an ascii point
 };
 
+// What the header says about the body: the fields, where x, y and z are, how many points.
+struct PcdLayout {
+  std::vector<PcdField> fields;
+  int xyz[3] = {-1, -1, -1};  // indices into fields
+  std::int64_t declared = 0;
+  std::size_t point_bytes = 0;  // a binary point, every field
+  int columns = 0;              // tokens of an ascii point
+};
+
+// The largest uncompressed body of a binary_compressed PCD (also held to declared points times
+// the point's bytes, and to what LZF can expand the compressed bytes to).
+constexpr std::uint64_t kMaxDecompressedBytes = std::uint64_t{1} << 30;
+// LZF's largest expansion: a 3-byte back-reference writes at most 7 + 255 + 2 = 264 bytes.
+constexpr std::uint64_t kMaxLzfRatio = 88;
+
+Status read_pcd_ascii(LineReader& lines, const PcdLayout& layout, const std::string& name,
+                      std::vector<Eigen::Vector3f>& points, CloudFileInfo& info) {
+  std::string_view line;
+  const std::vector<PcdField>& fields = layout.fields;
+  for (std::int64_t p = 0; p < layout.declared; ++p) {
+    if (!lines.next(line))
+      return at_line(name, lines.line() + 1,
+                     "file ends after " + std::to_string(p) + " of " +
+                         std::to_string(layout.declared) + " points");
+    const std::vector<std::string_view> t = tokens(line);
+    if (static_cast<int>(t.size()) != layout.columns)
+      return at_line(name, lines.line(),
+                     "point has " + std::to_string(t.size()) + " values, the FIELDS need " +
+                         std::to_string(layout.columns));
+    double v[3];
+    for (int k = 0; k < 3; ++k) {
+      const PcdField& f = fields[layout.xyz[k]];
+      const std::string why = read_coordinate(t[f.column], v[k]);
+      if (!why.empty()) return at_line(name, lines.line(), why + " (field " + f.name + ")");
+    }
+    keep(v, points, info);
+  }
+  // Points past the declared count: the header undercounts, or files were joined.
+  int first_extra = 0;
+  std::int64_t extra = 0;
+  while (lines.next(line)) {
+    if (is_blank(line)) continue;
+    if (extra++ == 0) first_extra = lines.line();
+  }
+  if (extra > 0)
+    return at_line(name, first_extra,
+                   "the header declares " + std::to_string(layout.declared) +
+                       " points but the data has " + std::to_string(layout.declared + extra) +
+                       " (" + std::to_string(extra) + " more from this line on)");
+  return Status::ok();
+}
+
+Status read_pcd_binary(std::string_view bytes, std::size_t start, const PcdLayout& layout,
+                       const std::string& name, std::vector<Eigen::Vector3f>& points,
+                       CloudFileInfo& info) {
+  const std::size_t left = bytes.size() - start;
+  const std::size_t point_bytes = layout.point_bytes;
+  const std::uint64_t declared = static_cast<std::uint64_t>(layout.declared);
+  if (point_bytes == 0 || declared > left / point_bytes)
+    return at_offset(name, bytes.size(),
+                     "binary data ends after " + n(point_bytes ? left / point_bytes : 0) + " of " +
+                         n(declared) + " points (" + n(point_bytes) + " bytes each)");
+  // Bytes past the declared points: the header undercounts, or files were joined.
+  if (left > declared * point_bytes) {
+    const std::size_t more = left % point_bytes;
+    return at_offset(name, start + declared * point_bytes,
+                     "the header declares " + n(declared) + " points (" + n(point_bytes) +
+                         " bytes each) but the binary data holds " + n(left / point_bytes) +
+                         (more ? " and " + bytes_n(more) + " more" : ""));
+  }
+  points.reserve(static_cast<std::size_t>(declared));
+  for (std::uint64_t p = 0; p < declared; ++p) {
+    const std::size_t base = start + p * point_bytes;
+    double v[3];
+    for (int k = 0; k < 3; ++k) {
+      const PcdField& f = layout.fields[layout.xyz[k]];
+      v[k] = read_float(bytes.data() + base + f.offset, f.size);
+      if (beyond_float(v[k]))
+        return at_offset(name, base + f.offset,
+                         "point " + n(p) + ": " + beyond_float_message(f.name, v[k]));
+    }
+    keep(v, points, info);
+  }
+  return Status::ok();
+}
+
+// Decompresses LZF (liblzf's format, as PCL writes it) from `in` into exactly `out_size` bytes.
+// A control byte c < 32 starts a literal run of c + 1 bytes; any other is a back-reference of
+// (c >> 5) + 2 bytes (a length field of 7 adds the next byte) starting ((c & 31) << 8) + the next
+// byte + 1 bytes back in the output, copied byte by byte (it may overlap what it writes).
+// `offset` places in[0] in the file for errors.
+Status lzf_decompress(std::string_view in, std::size_t offset, std::size_t out_size,
+                      const std::string& name, std::vector<unsigned char>& out) {
+  out.assign(out_size, 0);
+  const auto* src = reinterpret_cast<const unsigned char*>(in.data());
+  const auto too_long = [&](std::size_t at) {
+    return at_offset(name, at,
+                     "LZF data decompresses to more than the " + n(out_size) + " bytes declared");
+  };
+  std::size_t ip = 0, op = 0;
+  while (ip < in.size()) {
+    const std::size_t at = offset + ip;
+    const unsigned ctrl = src[ip++];
+    if (ctrl < 32) {
+      const std::size_t run = ctrl + 1;
+      if (run > in.size() - ip)
+        return at_offset(name, at,
+                         "LZF literal run of " + n(run) + " bytes is cut off by the end of the " +
+                             "compressed data (" + n(in.size() - ip) + " bytes left)");
+      if (run > out_size - op) return too_long(at);
+      std::memcpy(out.data() + op, src + ip, run);
+      ip += run;
+      op += run;
+      continue;
+    }
+    std::size_t length = ctrl >> 5;
+    if ((length == 7 ? 2u : 1u) > in.size() - ip)
+      return at_offset(name, at, "LZF back-reference is cut off by the end of the compressed data");
+    if (length == 7) length += src[ip++];
+    length += 2;
+    const std::size_t back = ((ctrl & 31u) << 8) + src[ip++] + 1;
+    if (back > op)
+      return at_offset(name, at,
+                       "LZF back-reference reaches " + n(back) + " bytes back, past the start of " +
+                           "the output (" + n(op) + " bytes so far)");
+    if (length > out_size - op) return too_long(at);
+    for (std::size_t i = 0; i < length; ++i, ++op) out[op] = out[op - back];
+  }
+  if (op != out_size)
+    return at_offset(
+        name, offset + in.size(),
+        "LZF data decompresses to " + n(op) + " bytes, not the " + n(out_size) + " declared");
+  return Status::ok();
+}
+
+// binary_compressed: a uint32 compressed size, a uint32 uncompressed size, then LZF data whose
+// uncompressed form is field-major (every point's field 0, then every point's field 1, ...).
+Status read_pcd_compressed(std::string_view bytes, std::size_t start, const PcdLayout& layout,
+                           const std::string& name, std::vector<Eigen::Vector3f>& points,
+                           CloudFileInfo& info) {
+  const std::size_t left = bytes.size() - start;
+  if (left < 8)
+    return at_offset(name, bytes.size(),
+                     "binary_compressed data ends after " + n(left) +
+                         " of the 8 bytes of its compressed and uncompressed sizes");
+  std::uint32_t packed = 0, unpacked = 0;
+  std::memcpy(&packed, bytes.data() + start, 4);
+  std::memcpy(&unpacked, bytes.data() + start + 4, 4);
+  const std::uint64_t point_bytes = layout.point_bytes;
+  const std::uint64_t declared = static_cast<std::uint64_t>(layout.declared);
+  std::uint64_t want = 0;
+  const bool overflows = __builtin_mul_overflow(declared, point_bytes, &want);
+  if (overflows || want != unpacked)
+    return at_offset(name, start + 4,
+                     "uncompressed size " + n(unpacked) + " is not the header's " + n(declared) +
+                         " points of " + n(point_bytes) + " bytes" +
+                         (overflows ? "" : " (" + n(want) + " bytes)"));
+  if (unpacked > kMaxDecompressedBytes)
+    return at_offset(name, start + 4,
+                     "uncompressed size " + n(unpacked) + " is more than the reader's limit of " +
+                         n(kMaxDecompressedBytes) + " bytes");
+  if (packed > left - 8)
+    return at_offset(
+        name, bytes.size(),
+        "compressed data ends after " + n(left - 8) + " of its " + n(packed) + " bytes");
+  if (left - 8 > packed)
+    return at_offset(name, start + 8 + packed,
+                     "the " + bytes_n(packed) + " of compressed data are followed by " +
+                         bytes_n(left - 8 - packed) + " more");
+  if (unpacked > kMaxLzfRatio * packed)
+    return at_offset(name, start + 4,
+                     "uncompressed size " + n(unpacked) + " is more than LZF can expand " +
+                         n(packed) + " compressed bytes to (" + n(kMaxLzfRatio) + " times)");
+  std::vector<unsigned char> raw;
+  PIVOT_RETURN_IF_ERROR(
+      lzf_decompress(bytes.substr(start + 8, packed), start + 8, unpacked, name, raw));
+  // Where each of x, y and z's blocks starts.
+  std::size_t block[3] = {0, 0, 0}, at = 0;
+  for (std::size_t i = 0; i < layout.fields.size(); ++i) {
+    const PcdField& f = layout.fields[i];
+    for (int k = 0; k < 3; ++k)
+      if (layout.xyz[k] == static_cast<int>(i)) block[k] = at;
+    at += static_cast<std::size_t>(f.size) * f.count * declared;
+  }
+  points.reserve(static_cast<std::size_t>(declared));
+  for (std::uint64_t p = 0; p < declared; ++p) {
+    double v[3];
+    for (int k = 0; k < 3; ++k) {
+      const PcdField& f = layout.fields[layout.xyz[k]];
+      v[k] = read_float(reinterpret_cast<const char*>(raw.data()) + block[k] + p * f.size, f.size);
+      if (beyond_float(v[k]))
+        return Status::error(name + ": decompressed point " + n(p) + ": " +
+                             beyond_float_message(f.name, v[k]));
+    }
+    keep(v, points, info);
+  }
+  return Status::ok();
+}
+
 }  // namespace
 
 Status parse_pcd(std::string_view bytes, const std::string& name,
@@ -148,7 +376,8 @@ Status parse_pcd(std::string_view bytes, const std::string& name,
   points.clear();
   info = CloudFileInfo{};
   LineReader lines(bytes);
-  std::vector<PcdField> fields;
+  PcdLayout layout;
+  std::vector<PcdField>& fields = layout.fields;
   std::int64_t width = -1, height = 1, declared = -1;
   std::string data;
   std::string_view line;
@@ -205,17 +434,15 @@ Status parse_pcd(std::string_view bytes, const std::string& name,
     } else if (key == "DATA") {
       if (t.size() != 2) return at_line(name, lines.line(), "DATA needs one word");
       data = std::string(t[1]);
-      if (data == "binary_compressed")
-        return at_line(name, lines.line(), "DATA binary_compressed is not supported");
-      if (data != "ascii" && data != "binary")
-        return at_line(name, lines.line(), "DATA " + q(data) + " is not ascii or binary");
+      if (data != "ascii" && data != "binary" && data != "binary_compressed")
+        return at_line(name, lines.line(),
+                       "DATA " + q(data) + " is not ascii, binary or binary_compressed");
     } else {
       return at_line(name, lines.line(), "unknown header keyword " + q(key));
     }
   }
   // Layout and the x, y, z fields.
   std::int64_t offset = 0, column = 0;
-  int xyz[3] = {-1, -1, -1};
   for (std::size_t i = 0; i < fields.size(); ++i) {
     PcdField& f = fields[i];
     f.offset = static_cast<int>(offset);
@@ -233,9 +460,9 @@ Status parse_pcd(std::string_view bytes, const std::string& name,
                      "field " + f.name + " must be TYPE F, SIZE 4 or 8, COUNT 1 (is " +
                          std::string(1, f.type) + std::to_string(f.size) + " x" +
                          std::to_string(f.count) + ")");
-    xyz[k] = static_cast<int>(i);
+    layout.xyz[k] = static_cast<int>(i);
   }
-  if (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0)
+  if (layout.xyz[0] < 0 || layout.xyz[1] < 0 || layout.xyz[2] < 0)
     return at_line(name, lines.line(), "FIELDS lack x, y or z");
   if (width < 0 && declared < 0)
     return at_line(name, lines.line(), "the header has neither WIDTH nor POINTS before DATA");
@@ -261,46 +488,15 @@ Status parse_pcd(std::string_view bytes, const std::string& name,
   info.declared = declared;
   info.width = static_cast<int>(width);
   info.height = static_cast<int>(height);
+  layout.declared = declared;
+  layout.point_bytes = static_cast<std::size_t>(offset);
+  layout.columns = static_cast<int>(column);
   const std::size_t start = lines.offset();
-  const std::size_t left = bytes.size() - start;
-  const std::size_t point_bytes = static_cast<std::size_t>(offset);
-  points.reserve(reservable(declared, left, data == "binary" ? point_bytes : 2 * column));
-  if (data == "binary") {
-    if (point_bytes == 0 || static_cast<std::uint64_t>(declared) > left / point_bytes)
-      return at_offset(name, bytes.size(),
-                       "binary data ends after " +
-                           std::to_string(point_bytes ? left / point_bytes : 0) + " of " +
-                           std::to_string(declared) + " points (" + std::to_string(offset) +
-                           " bytes each)");
-    for (std::int64_t p = 0; p < declared; ++p) {
-      const char* base = bytes.data() + start + static_cast<std::size_t>(p) * point_bytes;
-      double v[3];
-      for (int k = 0; k < 3; ++k)
-        v[k] = read_float(base + fields[xyz[k]].offset, fields[xyz[k]].size);
-      keep(v[0], v[1], v[2], points, info);
-    }
-    return Status::ok();
-  }
-  for (std::int64_t p = 0; p < declared; ++p) {
-    if (!lines.next(line))
-      return at_line(
-          name, lines.line() + 1,
-          "file ends after " + std::to_string(p) + " of " + std::to_string(declared) + " points");
-    const std::vector<std::string_view> t = tokens(line);
-    if (static_cast<int>(t.size()) != column)
-      return at_line(name, lines.line(),
-                     "point has " + std::to_string(t.size()) + " values, the FIELDS need " +
-                         std::to_string(column));
-    double v[3];
-    for (int k = 0; k < 3; ++k) {
-      const std::string_view s = t[fields[xyz[k]].column];
-      if (!to_double(s, v[k]))
-        return at_line(name, lines.line(),
-                       q(s) + " is not a number (field " + fields[xyz[k]].name + ")");
-    }
-    keep(v[0], v[1], v[2], points, info);
-  }
-  return Status::ok();
+  if (data == "binary") return read_pcd_binary(bytes, start, layout, name, points, info);
+  if (data == "binary_compressed")
+    return read_pcd_compressed(bytes, start, layout, name, points, info);
+  points.reserve(reservable(declared, bytes.size() - start, 2 * layout.columns));
+  return read_pcd_ascii(lines, layout, name, points, info);
 }
 
 // ---- PLY ----
@@ -464,17 +660,19 @@ Status parse_ply(std::string_view bytes, const std::string& name,
             col += 1 + static_cast<std::size_t>(n);
             continue;
           }
-          for (int k = 0; k < 3; ++k)
-            if (xyz[k] == static_cast<int>(i) && !to_double(t[col], v[k]))
-              return at_line(name, lines.line(),
-                             q(t[col]) + " is not a number (vertex " + e.properties[i].name + ")");
+          for (int k = 0; k < 3; ++k) {
+            if (xyz[k] != static_cast<int>(i)) continue;
+            const std::string why = read_coordinate(t[col], v[k]);
+            if (!why.empty())
+              return at_line(name, lines.line(), why + " (vertex " + e.properties[i].name + ")");
+          }
           ++col;
         }
         if (col != t.size())
           return at_line(name, lines.line(),
                          "vertex has " + std::to_string(t.size()) + " values, expected " +
                              std::to_string(col));
-        keep(v[0], v[1], v[2], points, info);
+        keep(v, points, info);
       }
       if (&e == &*vertex) return Status::ok();
     }
@@ -505,12 +703,17 @@ Status parse_ply(std::string_view bytes, const std::string& name,
           continue;
         }
         if (bytes.size() - pos < size) return ends(e, r);
-        for (int k = 0; k < 3; ++k)
-          if (is_vertex && xyz[k] == static_cast<int>(i))
-            v[k] = read_float(bytes.data() + pos, static_cast<int>(size));
+        for (int k = 0; k < 3; ++k) {
+          if (!is_vertex || xyz[k] != static_cast<int>(i)) continue;
+          v[k] = read_float(bytes.data() + pos, static_cast<int>(size));
+          if (beyond_float(v[k]))
+            return at_offset(name, pos,
+                             "vertex " + n(static_cast<std::uint64_t>(r)) + ": " +
+                                 beyond_float_message(p.name, v[k]));
+        }
         pos += size;
       }
-      if (is_vertex) keep(v[0], v[1], v[2], points, info);
+      if (is_vertex) keep(v, points, info);
     }
     if (is_vertex) return Status::ok();
   }

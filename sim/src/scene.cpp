@@ -86,6 +86,11 @@ std::vector<Board> boards(const Shelf& s) {
   if (s.variant == ShelfVariant::kMiddleWall) {
     out.push_back({"middle_wall", Label::kShelfWall, {0, D / 2, H / 2}, {w, D, H}});
   }
+  if (s.top_board)
+    out.push_back({"top_board",
+                   Label::kShelfWall,
+                   {0, outer_depth / 2, H + w / 2},
+                   {L + 2 * w, outer_depth, w}});
   return out;
 }
 

@@ -75,6 +75,12 @@ struct Reader {
     if (!std::isfinite(d)) fail(path + "." + key + " is not a finite number");
     return d;
   }
+  bool boolean(const json& j, const std::string& key, const std::string& path, bool fallback) {
+    const json* v = field(j, key, path, false);
+    if (!v) return fallback;
+    if (!v->is_boolean()) return fail(path + "." + key + " must be true or false"), fallback;
+    return v->get<bool>();
+  }
   std::string text(const json& j, const std::string& key, const std::string& path,
                    const std::string& fallback = "", bool required = true) {
     const json* v = field(j, key, path, required);
@@ -135,6 +141,7 @@ void read_shelf(Reader& r, const json& j, Shelf& s) {
     const Eigen::VectorXd o = r.numbers(j, "position", p, 3);
     if (r.ok()) s.nominal_position = o;
   }
+  s.top_board = r.boolean(j, "top_board", p, false);
   const std::string v = r.text(j, "variant", p, "back_wall", false);
   bool known = false;
   for (ShelfVariant c : {ShelfVariant::kBackWall, ShelfVariant::kNoBackWall,
@@ -219,6 +226,7 @@ std::string scene_to_json(const Scene& s) {
                 {"yaw_deg", sh.yaw / kDeg},
                 {"offset", vec(sh.offset)},
                 {"position", vec(sh.nominal_position)}};
+  if (sh.top_board) j["shelf"]["top_board"] = true;  // absent (false) in files that predate it
   j["objects"] = json::array();
   for (const SceneObject& o : s.objects) {
     json e{{"name", o.name},

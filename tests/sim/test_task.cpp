@@ -327,11 +327,12 @@ TEST(TaskLoop, PushesABoxToAGoalBehindItAndLogsEveryRound) {
 }
 
 TEST(TaskLoop, SlidesABoxOffTheWallThenPicksAndPlacesIt) {
-  // Sampled task 137: a foam brick in a corner, where the hand's palm does not fit, to a goal in
+  // Sampled task 105: an object against a wall, where the hand's palm does not fit, to a goal in
   // the middle. A regression of the whole loop (perception, the shipped model, both skills): HFVC
-  // slides first, the pick-and-place last.
+  // skills move it off the wall first, the pick-and-place last. (Task 137 until perception's noise
+  // bands changed its estimate: it now reaches the goal with one top pivot.)
   Task task;
-  ASSERT_TRUE(sample_task(137, {}, task).is_ok());
+  ASSERT_TRUE(sample_task(105, {}, task).is_ok());
   ASSERT_TRUE(task.start_near_wall);
   TaskRunOptions o;
   o.report = [](const std::string& line) { std::printf("%s\n", line.c_str()); };
@@ -346,13 +347,13 @@ TEST(TaskLoop, SlidesABoxOffTheWallThenPicksAndPlacesIt) {
   EXPECT_EQ(r.skills.back().type, "pick-place");
 }
 
-// Task 3 planned without a model (No-PC: every parameter p = 1, so the test does not hang on the
+// Tasks planned without a model (No-PC: every parameter p = 1, so the test does not hang on the
 // shipped weights): a parameter that does not move the object is planned again from the same
-// perception, and without the memory of failures the planner chose it again; with it, no HFVC
-// skill repeats the contact point and subgoal of one that left the object where it was.
+// perception, and without the memory of failures the planner chooses it again; with it, no HFVC
+// skill repeats the contact point and subgoal of one that left the object where it was. Planned on
+// the true object; the first of tasks 12–27 where the premise holds is the case (it moves with any
+// change to planning: perceived, task 3, then task 2, then none of 1–16 were it; now task 14).
 TEST(TaskLoop, ASkillThatDidNotMoveTheObjectIsNotChosenAgainFromThere) {
-  Task task;
-  ASSERT_TRUE(sample_task(3, {}, task).is_ok());
   FeasibleScorer feasible;
   const auto repeats = [](const TaskResult& r) {
     int n = 0;
@@ -368,20 +369,31 @@ TEST(TaskLoop, ASkillThatDidNotMoveTheObjectIsNotChosenAgainFromThere) {
       }
     return n;
   };
-  TaskRunOptions o;
-  o.planner.seed = task.scene.seed;  // as `pivot run` seeds it
-  o.max_skills = 6;
-  // What is tested is the memory of failed skills: without the start-balance check, which skips
-  // most parameters that would not move the object before any is tried, this task's plan
-  // starts with one that does not.
-  o.execution.max_start_residual = std::numeric_limits<double>::infinity();
-  o.avoid_failed = false;
-  TaskResult retried, remembered;
-  ASSERT_TRUE(run_task(task, o, feasible, nullptr, retried).is_ok());
-  EXPECT_GT(repeats(retried), 0) << "the premise: without the memory a failed skill is repeated";
-  o.avoid_failed = true;
-  ASSERT_TRUE(run_task(task, o, feasible, nullptr, remembered).is_ok());
-  EXPECT_EQ(repeats(remembered), 0);
+  bool found = false;
+  for (std::uint64_t seed = 12; seed <= 27 && !found; ++seed) {
+    Task task;
+    ASSERT_TRUE(sample_task(seed, {}, task).is_ok());
+    TaskRunOptions o;
+    o.planner.seed = task.scene.seed;  // as `pivot run` seeds it
+    o.max_skills = 6;
+    // What is tested is the memory of failed skills: without the start-balance check, which skips
+    // most parameters that would not move the object before any is tried, plans start with ones
+    // that do not.
+    o.execution.max_start_residual = std::numeric_limits<double>::infinity();
+    o.avoid_failed = false;
+    o.truth =
+        true;  // planned on the true object, so that perception's changes do not move the case
+    TaskResult retried, remembered;
+    ASSERT_TRUE(run_task(task, o, feasible, nullptr, retried).is_ok());
+    if (repeats(retried) == 0) continue;
+    found = true;
+    std::printf("task %d repeats a failed skill without the memory\n", static_cast<int>(seed));
+    o.avoid_failed = true;
+    ASSERT_TRUE(run_task(task, o, feasible, nullptr, remembered).is_ok());
+    EXPECT_EQ(repeats(remembered), 0) << "task " << seed << " repeats a failed skill "
+                                      << repeats(retried) << " times without the memory";
+  }
+  EXPECT_TRUE(found) << "the premise: without the memory some task repeats a failed skill";
 }
 
 TEST(TaskLoop, TheSameTaskWritesTheSameLog) {

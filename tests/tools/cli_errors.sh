@@ -59,6 +59,13 @@ else
   fails=$((fails + 1))
 fi
 expect_error "has no readable point cloud on /nope" perceive "$dir/s3.mcap" --topic /nope --out "$dir/none.mcap"
+# Perception on cloud files: an input that is not .pcd, .ply or .mcap is named by its extension;
+# a failure after the reader dropped non-finite points says so (perception counts only its own).
+expect_error "$dir/cloud.xyz: unknown extension '.xyz' (perceive reads .pcd, .ply and .mcap files)" perceive "$dir/cloud.xyz" --out "$dir/none.mcap"
+expect_error "$dir/cloud.TXT: unknown extension '.TXT' (perceive reads" perceive "$dir/cloud.TXT" --out "$dir/none.mcap"
+expect_error "$dir/cloud: no extension (perceive reads" perceive "$dir/cloud" --out "$dir/none.mcap"
+printf 'FIELDS x y z\nPOINTS 4\nDATA ascii\nnan 0 0\n0 inf 0\n1 2 3\n4 5 6\n' >"$dir/nan.PCD"
+expect_error "perception: the file's 2 non-finite points were dropped by the reader: cloud has 2 finite points" perceive "$dir/nan.PCD" --out "$dir/none.mcap"
 
 # The skill: bad requests are refused with the reason; a run writes a log whose result decodes.
 expect_error "--param 99999 is not in 0.." skill --seed 3 --truth --param 99999 --out "$dir/skill.mcap"

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 
 #include "commands.hpp"
 #include "foxglove/PointCloud.pb.h"
@@ -51,10 +52,15 @@ std::vector<Eigen::Vector3f> decode_cloud(const foxglove::PointCloud& c) {
   return out;
 }
 
-bool is_cloud_file(const std::string& path) {
-  std::string ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".pcd" || ext == ".ply";
+// The input's extension, lower-case: ".pcd", ".ply" or ".mcap"; any other is refused by name.
+std::string input_extension(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  std::string lower = ext;
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (lower == ".pcd" || lower == ".ply" || lower == ".mcap") return lower;
+  throw CommandError(path + ": " +
+                     (ext.empty() ? "no extension" : "unknown extension '" + ext + "'") +
+                     " (perceive reads .pcd, .ply and .mcap files)");
 }
 
 // A PCD or PLY file: read, perceive, log the estimate and the segmented cloud.
@@ -66,7 +72,12 @@ void run_file(const std::string& in, const std::string& out) {
               info.format.c_str(), static_cast<long long>(info.declared),
               static_cast<long long>(info.dropped_non_finite));
   PerceptionResult r;
-  check(perceive(points, {}, r), "perception");
+  logs::Status s = perceive(points, {}, r);
+  // Perception counts only the non-finite points it drops itself; the reader dropped the file's.
+  if (info.dropped_non_finite > 0)
+    s = s.with_context("the file's " + std::to_string(info.dropped_non_finite) +
+                       " non-finite points were dropped by the reader");
+  check(s, "perception");
   std::printf(
       "perceived %zu points: %zu object, %zu environment, %zu planes, %zu contact candidates\n",
       points.size(), r.object_indices.size(), r.environment_indices.size(), r.planes.size(),
@@ -80,7 +91,7 @@ void run_file(const std::string& in, const std::string& out) {
 }
 
 void run(const std::string& in, const std::string& out, const std::string& topic) {
-  if (is_cloud_file(in)) return run_file(in, out);
+  if (input_extension(in) != ".mcap") return run_file(in, out);
   logs::McapReader reader;
   check(reader.open(in), in);
   foxglove::PointCloud cloud;

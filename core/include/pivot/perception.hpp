@@ -49,6 +49,9 @@ struct EnvironmentPlane {
   Eigen::Vector2d half_size = Eigen::Vector2d::Zero();
   int inlier_count = 0;
   double rms_residual = 0.0;  // metres, of the least-squares fit on the inliers
+  // Metres: the robust standard deviation of the points about the plane (1.4826 × the median
+  // absolute residual within PerceptionOptions::noise_window); its band is 3 × this, clamped.
+  double noise = 0.0;
 };
 
 // A point on the fitted primitive's surface near an environment plane.
@@ -67,7 +70,15 @@ struct PerceptionDiagnostics {
   double shelf_yaw = 0.0;          // yaw of the fitted scene box (shelf x along its opening)
   double cuboid_residual = 0.0;    // mean distance of object points to the fitted surface, metres
   double cylinder_residual = 0.0;
+  double shape_margin = 0.0;    // 1 - (chosen fit's residual / the other's)
+  double inlier_share = 0.0;    // object points within max(3 mm, 2.5 × floor_noise) of the surface
   int points_with_normals = 0;  // object points with a planar neighbourhood
+  int reduced_points = 0;       // points after reduction to reduce_voxel (0: not reduced)
+  double floor_tilt = 0.0;      // radians between the floor's normal and W z (levelled if > 0.5°)
+  double floor_noise = 0.0;     // metres: the floor points' robust standard deviation (MAD)
+  int sparse_points = 0;        // flying pixels and specks dropped (sparse_neighbours)
+  int plane_noise_clusters = 0;  // clusters hugging a shelf plane, returned to the environment
+  int floating_clusters = 0;     // clusters above half the scene's height (a top board's edge)
   std::vector<std::string> warnings;
 };
 
@@ -75,16 +86,36 @@ struct PerceptionDiagnostics {
 struct PerceptionOptions {
   int min_points = 200;                 // finite points needed at all
   double max_extent = 20.0;             // larger clouds are taken for a unit mistake
-  double floor_threshold = 0.010;       // floor band: 3 × the floor fit's rms, clamped to
-                                        //   [wall_threshold_min, floor_threshold]
-  double wall_threshold_max = 0.010;    // walls: 3 × the fitted plane's rms, clamped to
-  double wall_threshold_min = 0.0025;   //   [min, max]
+  // A cloud of more than reduce_above points (a raw cloud: pivot's own capture gives ~65k) is
+  // first reduced to one point per reduce_voxel cube (PCL's VoxelGrid, the centroid of each), so
+  // that every point-count threshold below means the same density; indices in the result still
+  // refer to the input points (every point of a cube gets the cube's class). 0 turns it off.
+  int reduce_above = 100000;
+  double reduce_voxel = 0.003;
+  // The floor's normal may be this far (radians, 5°) from W z: the cloud is levelled from the
+  // floor plane first (a rig's world calibration off by a few degrees); beyond it, an error.
+  double max_floor_tilt = 0.087;
+  // floor band: 3 × the floor points' robust standard deviation (1.4826 × the median absolute
+  // residual within noise_window of the plane), clamped to [wall_threshold_min, floor_threshold];
+  // walls and a divider's faces the same, clamped to [wall_threshold_min, wall_threshold_max].
+  double floor_threshold = 0.012;
+  double noise_window = 0.015;
+  double wall_threshold_max = 0.012;
+  double wall_threshold_min = 0.0025;
   double max_wall_thickness = 0.035;    // inner wall faces are searched this far into the box
   int min_plane_points = 150;           // a wall needs this many inliers to be reported
   double max_wall_tilt = 0.35;          // radians (20°): a wall's normal against the box side's
   double min_wall_coverage = 0.5;       // share of the box side's length (2 cm bins) with inliers
   double cluster_distance = 0.012;      // voxel size of the object connectivity grid
   int min_object_points = 80;           // smaller clusters are noise (counted, ignored)
+  // A cluster whose points (95 %) lie within plane_noise_bands × a plane's band of that plane is
+  // the plane's noise, not an object (Gaussian noise beyond a 3σ band stays within 4.8σ; a 9 mm box
+  // rises above 1.6 × a 4.5 mm band).
+  double plane_noise_bands = 1.6;
+  // A point off the shelf with fewer than sparse_neighbours others within sparse_radius is a flying
+  // pixel or a speck and is dropped (0 turns it off).
+  int sparse_neighbours = 3;
+  double sparse_radius = 0.006;
   bool allow_multiple_objects = false;  // true: keep the largest cluster and warn
   // The scene is known to hold one object (a task's): every cluster of at least min_object_points
   // points is a piece of it (a toppled object split in two by its own shadow) and all are fitted
@@ -139,8 +170,11 @@ class PerceptionWorkspace {
 
 // Segments and fits one scene, a fused world-frame cloud (metres, z up). Returns an error naming
 // the problem for: an empty cloud, too few finite points, a cloud spanning more than max_extent
-// (units), no floor, no object, or more than one object (unless allow_multiple_objects). On error
-// `result` holds what was found so far. Indices in `result` refer to points_W.
+// (units), no floor, a floor tilted more than max_floor_tilt, no object, more than one object
+// (unless allow_multiple_objects), or an estimate that cannot be right (a side longer than the
+// shelf's box, an object whose bottom is below the floor). On error `result` holds what was found
+// so far. Indices in `result` refer to points_W. A tilted floor is levelled first; the result is
+// in points_W's frame all the same.
 [[nodiscard]] logs::Status perceive(std::span<const Eigen::Vector3f> points_W,
                                     const PerceptionOptions& options,
                                     PerceptionWorkspace& workspace, PerceptionResult& result);

@@ -16,6 +16,7 @@
 #include <span>
 #include <vector>
 
+#include "pivot/depth_filter.hpp"
 #include "pivot/logs/status.hpp"
 
 namespace pivot {
@@ -48,6 +49,10 @@ struct TsdfOptions {
   float min_extract_weight = 0.5f;       // both voxels of a crossing need this much (one view: 1 in
                                          // front of the surface, 1 − depth/truncation behind it)
   std::int64_t max_voxels = 64'000'000;  // larger volumes are refused (a units mistake)
+  // perceive_depth only: the frames' flying pixels are removed first (depth_filter.hpp, on a
+  // copy; OpenCV allocates per call). fuse_depth_frames itself never filters.
+  bool remove_depth_edges = true;
+  DepthEdgeOptions depth_edges;
 };
 
 struct TsdfDiagnostics {

@@ -13,6 +13,30 @@
 
 namespace pivot::sim {
 
+// What a real rig does to the data, beyond the camera's own noise model (DepthNoise): the stress
+// variants of bench_perception (docs/perception.md). All zero: the simulator as it always was.
+struct SensorStress {
+  // Axial depth noise facing the camera at 0.5 m (metres): DepthNoise's axial_a and axial_b are
+  // scaled together to give it (its default is 0.875 mm). 0 keeps the default.
+  double axial_sigma_at_half_metre = 0.0;
+  // Share, in [0, 1], of the returned pixels at a depth edge (a 4-neighbour's noise-free depth
+  // more than DepthNoise::edge_threshold away) whose depth becomes a mixture of the two sides:
+  // z + t (z_neighbour - z), t uniform in (0, 1), as a stereo matcher's window straddling a
+  // silhouette gives.
+  double flying_pixels = 0.0;
+  // Calibration error: each camera's cloud is deprojected with its pose moved by this much
+  // (metres, radians) about a direction drawn per camera from the scene's seed; rendering uses
+  // the true pose.
+  double extrinsic_position = 0.0;
+  double extrinsic_rotation = 0.0;
+  // The world frame the cloud is reported in, tilted by this angle (radians) about a horizontal
+  // axis through W's origin drawn from the scene's seed (a rig's world calibration off level).
+  // SceneCapture::X_WtiltW says how; the truth in that frame is X_WtiltW * X_WO.
+  double tilt = 0.0;
+  // Ok, or an error naming the first field that is negative, non-finite or out of range.
+  [[nodiscard]] Status check() const;
+};
+
 struct CaptureOptions {
   int threads = 2;            // ray-casting threads
   double crop_margin = 0.03;  // metres around the shelf's outer box kept in the fused cloud
@@ -24,6 +48,7 @@ struct CaptureOptions {
   // which rest in contact within its compliance and whose bounding boxes (all the scene check
   // knows of a cylinder or a mesh) may overlap a board the shape itself does not touch.
   bool validate = true;
+  SensorStress stress;
 };
 
 struct SceneCapture {
@@ -31,6 +56,11 @@ struct SceneCapture {
   std::vector<DepthImage> depth;  // one per scene camera, in scene order
   PointCloud fused;               // all cameras, world frame, cropped and downsampled
   CloudStats deprojection, cropping, downsampling;
+  // The frame `fused` is in, relative to W: identity unless SensorStress::tilt is set.
+  Eigen::Isometry3d X_WtiltW = Eigen::Isometry3d::Identity();
+  // Each camera's pose as the rig believes it, in the frame of `fused` (the scene's poses but for
+  // SensorStress's extrinsic error and tilt): what depth images are fused with.
+  std::vector<Eigen::Isometry3d> believed_X_WCam;
 };
 
 // The robot's links as world-placed bodies at the scene's configuration (none without a robot).

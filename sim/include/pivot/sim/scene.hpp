@@ -25,6 +25,9 @@ struct Shelf {
   double wall_thickness = 0.015;
   double bottom_thickness = 0.02;
   ShelfVariant variant = ShelfVariant::kBackWall;
+  // A board on top of the walls (wall_thickness thick, over the whole footprint), as most shelves
+  // are built; the cameras look in under its front edge.
+  bool top_board = false;
   double yaw = 0.0;                                   // about W z, radians
   Eigen::Vector2d offset = Eigen::Vector2d::Zero();   // in W x, y, metres
   Eigen::Vector3d nominal_position{0.0, 0.30, 0.10};  // S origin in W before the offset
