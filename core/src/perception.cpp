@@ -24,58 +24,10 @@ std::string format(const char* fmt, double a) {
 
 using internal::PerceptionScratch;
 
-// Convex hull of 2D points (Andrew's monotone chain), counter-clockwise; sorts p.
-void convex_hull(std::vector<Eigen::Vector2d>& p, std::vector<Eigen::Vector2d>& hull) {
-  std::sort(p.begin(), p.end(), [](const auto& a, const auto& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  if (p.size() < 3) {
-    hull.assign(p.begin(), p.end());
-    return;
-  }
-  hull.resize(2 * p.size());
-  const auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a,
-                        const Eigen::Vector2d& b) {
-    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
-  };
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    while (k >= 2 && cross(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
-    hull[k++] = p[i];
-  }
-  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
-    while (k >= t && cross(hull[k - 2], hull[k - 1], p[i - 1]) <= 0) --k;
-    hull[k++] = p[i - 1];
-  }
-  hull.resize(k - 1);
-}
-
 // Yaw of the minimum-area rectangle around the footprint (rotating calipers over hull edges).
 double footprint_yaw(const std::vector<Eigen::Vector3d>& points, PerceptionScratch& ws) {
-  std::vector<Eigen::Vector2d>& xy = ws.xy;
-  xy.resize(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) xy[i] = points[i].head<2>();
-  const std::vector<Eigen::Vector2d>& hull = ws.hull;
-  convex_hull(xy, ws.hull);
-  double best_area = INFINITY, best_yaw = 0;
-  for (std::size_t i = 0; i < hull.size(); ++i) {
-    const Eigen::Vector2d edge = hull[(i + 1) % hull.size()] - hull[i];
-    if (edge.norm() < 1e-9) continue;
-    const Eigen::Vector2d u = edge.normalized(), v(-u.y(), u.x());
-    double lo_u = INFINITY, hi_u = -INFINITY, lo_v = INFINITY, hi_v = -INFINITY;
-    for (const Eigen::Vector2d& q : hull) {
-      lo_u = std::min(lo_u, u.dot(q));
-      hi_u = std::max(hi_u, u.dot(q));
-      lo_v = std::min(lo_v, v.dot(q));
-      hi_v = std::max(hi_v, v.dot(q));
-    }
-    const double area = (hi_u - lo_u) * (hi_v - lo_v);
-    if (area < best_area) {
-      best_area = area;
-      best_yaw = std::atan2(u.y(), u.x());
-    }
-  }
-  return best_yaw;
+  const Eigen::Vector3d u = internal::min_area_side(points, Eigen::Vector3d::UnitZ(), ws.fit);
+  return std::atan2(u.y(), u.x());
 }
 
 // Least-squares plane through the points (PCA), normal oriented along `toward`.

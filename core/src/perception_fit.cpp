@@ -267,11 +267,6 @@ void estimate_normals(const std::vector<Eigen::Vector3d>& points, double radius,
   }
 }
 
-namespace {
-
-// The in-plane direction (perpendicular to the unit `axis`) of one side of the minimum-area
-// rectangle around the points' projections: a convex hull (monotone chain), then rotating
-// calipers over its edges.
 Eigen::Vector3d min_area_side(const std::vector<Eigen::Vector3d>& points,
                               const Eigen::Vector3d& axis, FitScratch& fs) {
   const Eigen::Vector3d e1 = axis.unitOrthogonal(), e2 = axis.cross(e1);
@@ -316,8 +311,6 @@ Eigen::Vector3d min_area_side(const std::vector<Eigen::Vector3d>& points,
   }
   return (best.x() * e1 + best.y() * e2).normalized();
 }
-
-}  // namespace
 
 bool fit_cuboid(const std::vector<Eigen::Vector3d>& points,
                 const std::vector<Eigen::Vector3d>& normals, const std::vector<char>& valid,

@@ -72,6 +72,12 @@ struct FitScratch {
   std::vector<Eigen::Vector2d> xy, hull;
 };
 
+// The in-plane direction (perpendicular to the unit `axis`) of one side of the minimum-area
+// rectangle around the points' projections: a convex hull (monotone chain), then rotating
+// calipers over its edges.
+[[nodiscard]] Eigen::Vector3d min_area_side(const std::vector<Eigen::Vector3d>& points,
+                                            const Eigen::Vector3d& axis, FitScratch& scratch);
+
 // Per-point PCA normals over neighbours within `radius`; valid[i] is 0 where the neighbourhood is
 // too small or not planar. Normals have unit length and arbitrary sign.
 void estimate_normals(const std::vector<Eigen::Vector3d>& points, double radius,
@@ -121,7 +127,6 @@ struct PerceptionScratch {
   std::vector<double> plane_band;              // per result plane, its band (metres)
   std::vector<std::vector<float>> edge_depth;  // perceive_depth: the frames' filtered copies
   std::vector<DepthFrame> edge_frames;
-  std::vector<Eigen::Vector2d> xy, hull;
   std::vector<double> heights, floor_y, strip_x, outer, x, y, h;
   std::vector<int> inliers, histogram, counts;
   std::vector<char> environment, above_floor, hit, dropped;

@@ -114,6 +114,24 @@ void make_thin_box(std::uint64_t seed, pivot::sim::Scene& scene) {
       X_WS * Eigen::Translation3d(p_S) * Eigen::AngleAxisd(M_PI * u(g), Eigen::Vector3d::UnitZ());
 }
 
+// The scene's depth images as TSDF frames, with the poses the rig believes, and the fusion box:
+// the shelf's boards (in the capture's frame) and a margin, as the simulator crops its cloud.
+void tsdf_input(const pivot::sim::Scene& scene, const pivot::sim::SceneCapture& cap,
+                std::vector<pivot::DepthFrame>& frames, pivot::TsdfOptions& fusion) {
+  using namespace pivot;
+  frames.clear();
+  for (std::size_t c = 0; c < scene.cameras.size(); ++c) {
+    const sim::CameraIntrinsics& in = scene.cameras[c].intrinsics;
+    frames.push_back(DepthFrame{PinholeIntrinsics{in.width, in.height, in.fx, in.fy, in.cx, in.cy},
+                                cap.depth[c].depth, cap.believed_X_WCam[c]});
+  }
+  for (const sim::Body& b : sim::shelf_bodies(scene.shelf))
+    for (const Eigen::Vector3f& q : b.mesh.vertices)
+      fusion.bounds_W.extend(cap.X_WtiltW * (b.X_WB * q.cast<double>()));
+  fusion.bounds_W.min().array() -= 0.03;
+  fusion.bounds_W.max().array() += 0.03;
+}
+
 // Area under the ROC curve of `score` separating positives from negatives (ties count half).
 double roc_area(const std::vector<double>& score, const std::vector<char>& positive) {
   double pairs = 0, wins = 0;
@@ -168,19 +186,7 @@ void run_variant(const Variant& v, int scenes, std::uint64_t first, bool noise, 
     }
     std::vector<DepthFrame> frames;
     TsdfOptions fusion;
-    if (tsdf) {
-      for (std::size_t c = 0; c < scene.cameras.size(); ++c) {
-        const sim::CameraIntrinsics& in = scene.cameras[c].intrinsics;
-        frames.push_back(
-            DepthFrame{PinholeIntrinsics{in.width, in.height, in.fx, in.fy, in.cx, in.cy},
-                       cap.depth[c].depth, cap.believed_X_WCam[c]});
-      }
-      for (const sim::Body& b : sim::shelf_bodies(scene.shelf))
-        for (const Eigen::Vector3f& q : b.mesh.vertices)
-          fusion.bounds_W.extend(cap.X_WtiltW * (b.X_WB * q.cast<double>()));
-      fusion.bounds_W.min().array() -= 0.03;
-      fusion.bounds_W.max().array() += 0.03;
-    }
+    if (tsdf) tsdf_input(scene, cap, frames, fusion);
     const auto t0 = Clock::now();
     const logs::Status st = tsdf ? perceive_depth(frames, fusion, {}, workspace, r)
                                  : perceive(cap.fused.positions, {}, workspace, r);
@@ -306,21 +312,7 @@ int main(int argc, char** argv) {
     sim::SceneCapture cap;
     if (!sim::capture_scene(scene, {}, cap).is_ok()) continue;
     TsdfOptions fusion;
-    if (tsdf) {
-      frames.clear();
-      for (std::size_t c = 0; c < scene.cameras.size(); ++c) {
-        const sim::CameraIntrinsics& in = scene.cameras[c].intrinsics;
-        frames.push_back(
-            DepthFrame{PinholeIntrinsics{in.width, in.height, in.fx, in.fy, in.cx, in.cy},
-                       cap.depth[c].depth, scene.cameras[c].X_WCam});
-      }
-      // The shelf's boards' box and a margin, as the simulator crops its fused cloud.
-      for (const sim::Body& b : sim::shelf_bodies(scene.shelf))
-        for (const Eigen::Vector3f& v : b.mesh.vertices)
-          fusion.bounds_W.extend(b.X_WB * v.cast<double>());
-      fusion.bounds_W.min().array() -= 0.03;
-      fusion.bounds_W.max().array() += 0.03;
-    }
+    if (tsdf) tsdf_input(scene, cap, frames, fusion);
     const auto t0 = Clock::now();
     const logs::Status st = tsdf ? perceive_depth(frames, fusion, {}, workspace, r)
                                  : perceive(cap.fused.positions, {}, workspace, r);
