@@ -434,6 +434,7 @@ logs::Status generate_pick_place_parameters(
       placed.X_WO = placements[j];
       if (!hand_clear(X_WG, g.X_OG, g.width, placed, planes, options)) continue;
       const Isometry3d X_WG_pick = object.X_WO * g.X_OG;
+      if (options.exclude && options.exclude(X_WG_pick, placements[j])) continue;
       const double lift = carry_lift(object, g.X_OG, X_WG_pick, X_WG, axes, floor, top, options);
       if (lift < 0) continue;
       if (reachable && !reachable(X_WG)) continue;

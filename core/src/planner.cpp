@@ -121,7 +121,7 @@ Status HfvcActionGenerator::actions(const ObjectPrimitive& state,
     if (!approach_obstruction(state, planes, parameter, hand_radius_, hand_patch_half_size_,
                               execution_)
              .empty() ||
-        (depth == 0 && !start_balance_obstruction(state, mass_, planes, parameter,
+        ((depth == 0 || parameter.subgoal.slot == kGoalSubgoalSlot) && !start_balance_obstruction(state, mass_, planes, parameter,
                                                   hand_patch_half_size_, execution_, *synthesizer_)
                             .empty()))
       continue;

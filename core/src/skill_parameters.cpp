@@ -495,9 +495,11 @@ bool goal_subgoal(const ObjectPrimitive& primitive, const Eigen::Isometry3d& X_W
   if (!check_primitive(primitive).is_ok() || !environment_axes(planes, axes).is_ok()) return false;
   if (!X_WO_goal.matrix().allFinite()) return false;
   const Eigen::Matrix3d& R_start = primitive.X_WO.linear();
-  if (stable_pose(primitive, primitive.X_WO, axes.z_W) !=
-      stable_pose(primitive, X_WO_goal, axes.z_W))
-    return false;
+  // The same stable pose over the primitive's symmetries: a cuboid's up axis either way round (a
+  // goal frame turned by π about a horizontal axis is the same box), a cylinder standing or lying.
+  const int a = stable_pose(primitive, primitive.X_WO, axes.z_W),
+            b = stable_pose(primitive, X_WO_goal, axes.z_W);
+  if (primitive.type == PrimitiveType::kCuboid ? a / 2 != b / 2 : a != b) return false;
   // The planar rotation to the goal's symmetric equivalent nearest the start.
   double best = 4.0;
   const Eigen::Vector3d z = axes.z_W;

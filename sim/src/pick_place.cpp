@@ -288,6 +288,7 @@ Status execute_pick_place(const Scene& scene, const ObjectPrimitive& perceived,
   Eigen::VectorXd q0;
   std::string reason;
   std::string end = choose_arm_start(arm, X_WG_pre, path, options, q0, reason);
+  out.before_motion = !end.empty();
   ArmFollower follower(arm, options.collision_check_every);
   follower.start(q0);
   int lost_steps = 0;

@@ -114,6 +114,65 @@ void perceive_round(const Scene& scene, bool truth, std::uint64_t seed, Perceive
 // approach start the arm reaches from its home configuration) and pick-and-place parameters (one
 // per placement: the first grasp, in generation order, that the arm reaches at the pick, the
 // place and on the carry), each group of them reaching one successor.
+// The task's scorer with the loop's memory of HFVC skills that missed their subgoal: an action like
+// a failed one (its start within 3 cm and 15°, its contact point within 2 cm, its motion from the
+// start within 2 cm and 15°) has its probability halved, once per such failure. The model scores a
+// state from one perception; a skill that failed from there will likely fail again, and the
+// planner should look elsewhere before it tries again.
+class RememberingScorer final : public PreconditionScorer {
+ public:
+  explicit RememberingScorer(PreconditionScorer& inner) : inner_(inner) {}
+  void remember(const Eigen::Isometry3d& X_WO_start, const Vector3d& contact_W,
+                const Eigen::Isometry3d& X_WO_subgoal) {
+    failed_.push_back({X_WO_start, contact_W, X_WO_subgoal * X_WO_start.inverse()});
+  }
+  Status score(const PlanningScene& scene, std::span<const PlannerAction> actions,
+               std::span<double> probabilities) override {
+    PIVOT_RETURN_IF_ERROR(inner_.score(scene, actions, probabilities));
+    discount(scene, actions, probabilities);
+    return Status::ok();
+  }
+  Status score_dynamics(const PlanningScene& scene, std::span<const PlannerAction> actions,
+                        std::span<double> probabilities,
+                        std::span<std::array<double, 3>> deltas) override {
+    PIVOT_RETURN_IF_ERROR(inner_.score_dynamics(scene, actions, probabilities, deltas));
+    discount(scene, actions, probabilities);
+    return Status::ok();
+  }
+  [[nodiscard]] std::string name() const override { return inner_.name(); }
+  [[nodiscard]] bool has_dynamics() const override { return inner_.has_dynamics(); }
+
+ private:
+  struct Failure {
+    Eigen::Isometry3d X_WO_start;
+    Vector3d contact_W;
+    Eigen::Isometry3d motion_W;  // subgoal · start⁻¹
+  };
+  void discount(const PlanningScene& scene, std::span<const PlannerAction> actions,
+                std::span<double> probabilities) const {
+    if (failed_.empty()) return;
+    constexpr double kTurn = 15 * M_PI / 180;
+    const Eigen::Isometry3d& X_WO = scene.object.X_WO;
+    for (std::size_t i = 0; i < actions.size(); ++i) {
+      const PlannerAction& a = actions[i];
+      if (a.kind != ActionKind::kHfvc) continue;
+      const Vector3d contact_W = X_WO * a.hfvc.contact.p_OC;
+      const Eigen::Isometry3d motion = a.hfvc.subgoal.X_WO * X_WO.inverse();
+      for (const Failure& f : failed_) {
+        const PoseComparison start = compare_object_poses(scene.object, X_WO, f.X_WO_start);
+        if (start.position_error > 0.03 || start.rotation_error > kTurn) continue;
+        if ((contact_W - f.contact_W).norm() > 0.02) continue;
+        if ((motion.translation() - f.motion_W.translation()).norm() > 0.02) continue;
+        if (Eigen::AngleAxisd(motion.linear().transpose() * f.motion_W.linear()).angle() > kTurn)
+          continue;
+        probabilities[i] *= 0.5;
+      }
+    }
+  }
+  PreconditionScorer& inner_;
+  std::vector<Failure> failed_;
+};
+
 class TaskActions final : public ActionGenerator {
  public:
   TaskActions(const Scene& scene, const TaskRunOptions& o, const Eigen::Isometry3d* X_WO_goal)
@@ -141,6 +200,12 @@ class TaskActions final : public ActionGenerator {
   void remember_failure(const Vector3d& p_W, const Eigen::Isometry3d& X_WG) {
     failed_.push_back({p_W, X_WG});
   }
+  // A pick-and-place that failed: its grasp pose at the pick and its placement, in W; blocked when
+  // the arm's dry runs found its path blocked before anything moved.
+  void remember_pick_place_failure(const Eigen::Isometry3d& X_WG_pick,
+                                   const Eigen::Isometry3d& X_WO_place, bool blocked) {
+    failed_pick_places_.push_back({X_WG_pick, X_WO_place, blocked});
+  }
 
   Status actions(const ObjectPrimitive& state, std::span<const EnvironmentPlane> planes, int depth,
                  std::vector<PlannerAction>& out) override {
@@ -155,14 +220,15 @@ class TaskActions final : public ActionGenerator {
                       int depth, std::vector<PlannerAction>& out) {
     std::vector<PlannerAction> hfvc;
     PIVOT_RETURN_IF_ERROR(base_.actions(state, planes, depth, hfvc));
-    if (depth > 0 || hfvc.empty()) {
-      out.insert(out.end(), hfvc.begin(), hfvc.end());
-      return Status::ok();
-    }
+    if (hfvc.empty()) return Status::ok();
     std::unique_ptr<SimSkillRobot> robot;
     PIVOT_RETURN_IF_ERROR(SimSkillRobot::create(scene_, {}, robot));
     for (const PlannerAction& a : hfvc) {
-      if (failed_before(state, a)) continue;
+      if (depth > 0 && a.hfvc.subgoal.slot != kGoalSubgoalSlot) {
+        out.push_back(a);
+        continue;
+      }
+      if (depth == 0 && failed_before(state, a)) continue;
       const Vector3d n_W = state.X_WO.linear() * a.hfvc.contact.n_O;
       const Vector3d p_start = state.X_WO * a.hfvc.contact.p_OC +
                                n_W * (robot->hand_radius() + ExecutionOptions{}.standoff);
@@ -179,6 +245,14 @@ class TaskActions final : public ActionGenerator {
     PickPlaceOptions o = pick_options_;
     o.extra_placements = {X_Wg_};  // the goal itself, where the object fits there
     o.one_grasp_per_placement = true;
+    if (!failed_pick_places_.empty())
+      o.exclude = [&](const Eigen::Isometry3d& X_WG, const Eigen::Isometry3d& X_WO_place) {
+        for (const FailedPickPlace& f : failed_pick_places_)
+          if (f.blocked && near_pose(X_WG, f.X_WG_pick) &&
+              same_placement(state, X_WO_place, f.X_WO_place))
+            return true;
+        return false;
+      };
     std::vector<PickPlaceParameter> parameters;
     PIVOT_RETURN_IF_ERROR(generate_pick_place_parameters(
         state, planes, o, pick_place_reachability(scene_, state), parameters));
@@ -190,6 +264,8 @@ class TaskActions final : public ActionGenerator {
       a.group = 1000 + p.placement_index;
       a.scored = false;
       a.fixed_probability = pick_place_probability_;
+      for (const FailedPickPlace& f : failed_pick_places_)
+        if (same_placement(state, p.X_WO_place, f.X_WO_place)) a.fixed_probability *= 0.5;
       pick_places_.push_back(p);
       out.push_back(a);
     }
@@ -206,8 +282,23 @@ class TaskActions final : public ActionGenerator {
     return false;
   }
 
+  static bool near_pose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+    return (a.translation() - b.translation()).norm() <= 0.01 &&
+           Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() <= 10 * M_PI / 180;
+  }
+  static bool same_placement(const ObjectPrimitive& object, const Eigen::Isometry3d& a,
+                             const Eigen::Isometry3d& b) {
+    const PoseComparison c = compare_object_poses(object, a, b);
+    return c.position_error <= 0.01 && c.rotation_error <= 10 * M_PI / 180;
+  }
+
+  struct FailedPickPlace {
+    Eigen::Isometry3d X_WG_pick, X_WO_place;
+    bool blocked;
+  };
   const Scene& scene_;
   std::vector<std::pair<Vector3d, Eigen::Isometry3d>> failed_;
+  std::vector<FailedPickPlace> failed_pick_places_;
   bool hfvc_, pick_place_;
   double pick_place_probability_;
   bool aim_ = false;
@@ -325,10 +416,13 @@ Status execute_pick_place_action(Scene& scene, const ObjectPrimitive& believed,
   PIVOT_RETURN_IF_ERROR(execute_pick_place(scene, believed, parameter, {}, r));
   skill.outcome = r.end;
   skill.subgoal_reached = r.success;
+  skill.before_motion = r.before_motion;
   duration = r.duration;
-  scene.objects[0].X_WO = r.X_WO_end;
-  PIVOT_RETURN_IF_ERROR(settle_object(scene, 1.0));
-  lift_out_of_boards(scene);
+  if (!r.before_motion) {
+    scene.objects[0].X_WO = r.X_WO_end;
+    PIVOT_RETURN_IF_ERROR(settle_object(scene, 1.0));
+    lift_out_of_boards(scene);
+  }
   if (rec) {
     pivot::PickPlaceExecution m;
     set_timestamp(m.mutable_timestamp(),
@@ -377,7 +471,11 @@ Status execute_action(Scene& scene, const ObjectPrimitive& believed,
       execute_and_log(task, action.hfvc.subgoal.slot, *robot, execution, synthesizer, rec, t0, r));
   skill.outcome = std::string(execution_end_name(r.end)) + ", " + execution_outcome_name(r.outcome);
   skill.subgoal_reached = r.within_tolerance;
-  skill.no_motion = r.outcome == ExecutionOutcome::kNoMotion;
+  // Left where it was, whatever the label: a topple that did not tip the object over and did not
+  // move it either is as much a skill not to repeat from here as a push that did not move it.
+  const PoseComparison moved = compare_object_poses(believed, r.X_WO_start, r.X_WO_reached);
+  skill.no_motion = !r.within_tolerance && moved.position_error < 0.005 &&
+                    moved.rotation_error < 3 * M_PI / 180 && moved.same_stable_pose;
   duration = r.duration;
   scene.objects[0].X_WO = robot->data().X_WB[body] * X_BO;
   PIVOT_RETURN_IF_ERROR(settle_object(scene, 1.0));
@@ -399,7 +497,8 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
     return Status::error("task: mode dyn needs a model with the dynamics head (" + scorer.name() +
                          " has none)");
   FeasibleScorer feasible;
-  PreconditionScorer& score = o.mode == PlannerMode::kNoPc ? feasible : scorer;
+  RememberingScorer score(o.mode == PlannerMode::kNoPc ? static_cast<PreconditionScorer&>(feasible)
+                                                       : scorer);
   Scene scene = task.scene;
   std::uint64_t t = 1'000'000;  // ns of log time: each round and skill after the previous
   Eigen::Isometry3d X_Wg_round = task.X_WO_goal;  // the goal the generator aims at this round
@@ -455,15 +554,23 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
       out.reason = plan.reason;
       break;
     }
-    if (static_cast<int>(out.skills.size()) >= o.max_skills) {
+    if (out.skills_executed >= o.max_skills) {
       out.end = "step limit";
       out.reason = std::to_string(o.max_skills) + " skills executed without reaching the goal";
+      break;
+    }
+    // Each blocked pick-and-place is remembered and not offered again, so this ends; the bound
+    // is for a generator that keeps offering blocked paths.
+    if (static_cast<int>(out.skills.size()) - out.skills_executed >= 4 * o.max_skills) {
+      out.end = "step limit";
+      out.reason = std::to_string(4 * o.max_skills) +
+                   " pick-and-place paths found blocked before moving";
       break;
     }
     // The first action, or (no-replan) the whole plan open loop, each on the state the plan
     // expected it to start from.
     const std::size_t n_exec = o.mode == PlannerMode::kNoReplan ? plan.path.size() : 1;
-    for (std::size_t k = 0; k < n_exec && static_cast<int>(out.skills.size()) < o.max_skills; ++k) {
+    for (std::size_t k = 0; k < n_exec && out.skills_executed < o.max_skills; ++k) {
       const PlanNode& node = plan.nodes[plan.path[k]];
       ObjectPrimitive believed = seen.object;
       believed.X_WO = plan.nodes[node.parent].X_WO;
@@ -477,11 +584,29 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
         skill.subgoal_W = node.action.hfvc.subgoal.X_WO;
         if (o.avoid_failed && skill.no_motion)
           generator.remember_failure(skill.contact_W, skill.subgoal_W);
+        if (o.avoid_failed && !skill.subgoal_reached)
+          score.remember(believed.X_WO, skill.contact_W, skill.subgoal_W);
+      } else {
+        const PickPlaceParameter& pp = generator.pick_places().at(node.action.pick_place);
+        skill.grasp_W = believed.X_WO * pp.X_OG;
+        skill.placement_W = pp.X_WO_place;
+        if (o.avoid_failed && !skill.subgoal_reached)
+          generator.remember_pick_place_failure(skill.grasp_W, skill.placement_W,
+                                                skill.before_motion);
       }
+      if (!skill.before_motion) ++out.skills_executed;
       out.skills.push_back(skill);
-      if (o.report)
+      if (o.report) {
+        // In simulation the truth is known: how far the object now is from the goal.
+        const ObjectPrimitive now = true_primitive(scene.objects[0]);
+        const PoseComparison c = compare_object_poses(now, now.X_WO, task.X_WO_goal);
+        char tail[96];
+        std::snprintf(tail, sizeof tail, "; now %.1f mm, %.1f deg from the goal",
+                      c.position_error * 1e3, c.rotation_error * 180 / M_PI);
         o.report("  skill " + std::to_string(out.skills.size()) + ": " + skill.type + ": " +
-                 skill.outcome + (skill.subgoal_reached ? " (subgoal reached)" : ""));
+                 skill.outcome + (skill.subgoal_reached ? " (subgoal reached)" : "") +
+                 (skill.before_motion ? " (found before moving, not counted)" : "") + tail);
+      }
     }
     if (o.mode == PlannerMode::kNoReplan) {
       out.end = "plan executed";
@@ -504,13 +629,14 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
     m.set_success(out.success);
     m.set_end(out.end);
     m.set_reason(out.reason);
-    m.set_skills_executed(static_cast<int>(out.skills.size()));
+    m.set_skills_executed(out.skills_executed);
     m.set_rounds(out.rounds);
     m.set_position_error(out.position_error);
     m.set_rotation_error(out.rotation_error);
     set_pose(m.mutable_final_pose(), out.X_WO_final);
     set_pose(m.mutable_goal_pose(), task.X_WO_goal);
-    for (const TaskSkill& s : out.skills) m.add_skills(s.type + ": " + s.outcome);
+    for (const TaskSkill& s : out.skills)
+      m.add_skills(s.type + ": " + s.outcome + (s.before_motion ? " (found before moving)" : ""));
     PIVOT_RETURN_IF_ERROR(rec->write("/task/result", m, t));
   }
   return Status::ok();

@@ -275,6 +275,50 @@ TEST(PickPlaceParameters, ProductFilteredByThePredicate) {
     EXPECT_LE((p.X_WO_place * p.X_OG).translation().x(), 1e-9);
 }
 
+// A pair the caller rules out (a path it found blocked) gives way to the next grasp that passes
+// for that placement, and to nothing else: the full product, filtered by hand, is the reference.
+TEST(PickPlaceParameters, AnExcludedPairGivesWayToTheNextGrasp) {
+  const ObjectPrimitive box = make_object(PrimitiveType::kCuboid, {0.05, 0.04, 0.10});
+  const auto planes = make_shelf();
+  std::vector<PickPlaceParameter> all, first, ruled;
+  ASSERT_TRUE(generate_pick_place_parameters(box, planes, {}, {}, all).is_ok());
+  PickPlaceOptions one;
+  one.one_grasp_per_placement = true;
+  ASSERT_TRUE(generate_pick_place_parameters(box, planes, one, {}, first).is_ok());
+  ASSERT_GT(first.size(), 2u);
+  const PickPlaceParameter banned = first[1];
+  const Eigen::Isometry3d X_WG_banned = box.X_WO * banned.X_OG;
+  int excluded = 0;
+  one.exclude = [&](const Eigen::Isometry3d& X_WG, const Eigen::Isometry3d& X_WO_place) {
+    const bool hit = same_pose(X_WG, X_WG_banned) && same_pose(X_WO_place, banned.X_WO_place);
+    excluded += hit;
+    return hit;
+  };
+  ASSERT_TRUE(generate_pick_place_parameters(box, planes, one, {}, ruled).is_ok());
+  EXPECT_EQ(excluded, 1);
+  ASSERT_EQ(ruled.size(), first.size());  // the placement keeps a grasp: the next one
+  // The expected grasp for the banned placement: the first of the full product's, after the
+  // banned one, for that placement.
+  int next = -1;
+  for (const PickPlaceParameter& p : all)
+    if (p.placement_index == banned.placement_index && p.grasp_index > banned.grasp_index) {
+      next = p.grasp_index;
+      break;
+    }
+  ASSERT_GE(next, 0);
+  for (const PickPlaceParameter& p : ruled) {
+    if (p.placement_index == banned.placement_index) {
+      EXPECT_EQ(p.grasp_index, next);
+      continue;
+    }
+    const auto same = std::find_if(first.begin(), first.end(), [&](const PickPlaceParameter& q) {
+      return q.placement_index == p.placement_index;
+    });
+    ASSERT_NE(same, first.end());
+    EXPECT_EQ(p.grasp_index, same->grasp_index);
+  }
+}
+
 TEST(PickPlaceParameters, CarryLiftsATurnedObjectClearOfTheFloor) {
   // A 5 × 4 × 10 cm box standing, laid down on the way: held near one end and turned, its other end
   // would sweep through the floor at a 2 cm lift. Checked on 50 carry poses (the library uses 20)

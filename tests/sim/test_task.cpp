@@ -225,6 +225,20 @@ TEST(GoalSubgoal, GoesStraightToTheNearestSymmetricGoal) {
   EXPECT_NEAR(g.planar_rotation, 20 * deg, 1e-9);
   // 90°: not a symmetry of this box and more than 45° of turn.
   EXPECT_FALSE(goal_subgoal(s.box, s.moved(0.05, 0.03, 90 * deg), s.planes, {}, {}, g));
+  // The goal frame upside down (π about a horizontal axis, which flips the up axis's sign): the
+  // same box in the same stable pose, so a subgoal that reaches the goal over the symmetries (the
+  // labels 0..5 of stable_pose differ; before 2026-12-24 this gave no subgoal).
+  for (int axis = 0; axis < 2; ++axis) {
+    Eigen::Isometry3d flipped = s.moved(0.05, 0.03, 20 * deg);
+    flipped.linear() =
+        flipped.linear() * Eigen::AngleAxisd(M_PI, Vector3d::Unit(axis)).toRotationMatrix();
+    ASSERT_NE(stable_pose(s.box, flipped), stable_pose(s.box, s.box.X_WO));
+    ASSERT_TRUE(goal_subgoal(s.box, flipped, s.planes, {}, {}, g));
+    const PoseComparison c = compare_object_poses(s.box, g.X_WO, flipped);
+    EXPECT_LT(c.position_error, 1e-9);
+    EXPECT_LT(c.rotation_error, 1e-6);
+    EXPECT_NEAR(std::abs(g.planar_rotation), 20 * deg, 1e-9);
+  }
   // Another stable pose: none.
   Eigen::Isometry3d tipped = s.box.X_WO;
   tipped.linear() = Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitX()).toRotationMatrix();
@@ -394,6 +408,59 @@ TEST(TaskLoop, ASkillThatDidNotMoveTheObjectIsNotChosenAgainFromThere) {
                                       << repeats(retried) << " times without the memory";
   }
   EXPECT_TRUE(found) << "the premise: without the memory some task repeats a failed skill";
+}
+
+// A pick-and-place whose arm path the dry runs find blocked moves nothing: without the memory the
+// next round offers the same grasp and placement again (the same perception, the same checks) and
+// the loop spends its skills on it; with it that pair is not tried again, the next grasp is, and
+// the blocked tries do not count as executed skills.
+TEST(TaskLoop, ABlockedPickAndPlaceIsNotTriedAgainAndNotCounted) {
+  const auto near = [](const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+    return (a.translation() - b.translation()).norm() < 0.01 &&
+           Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle() < 0.17;
+  };
+  const auto repeats = [&](const TaskResult& r) {
+    int n = 0;
+    for (std::size_t i = 0; i < r.skills.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j) {
+        const TaskSkill &a = r.skills[j], &b = r.skills[i];
+        if (a.type == "pick-place" && b.type == "pick-place" && a.before_motion &&
+            near(a.grasp_W, b.grasp_W) && near(a.placement_W, b.placement_W))
+          ++n;
+      }
+    return n;
+  };
+  const auto executed = [](const TaskResult& r) {
+    int n = 0;
+    for (const TaskSkill& s : r.skills) n += !s.before_motion;
+    return n;
+  };
+  bool found = false;
+  for (std::uint64_t seed : {37, 10, 13, 21, 29, 45}) {
+    Task task;
+    ASSERT_TRUE(sample_task(seed, {}, task).is_ok());
+    TaskRunOptions o;
+    o.planner.seed = task.scene.seed;  // as `pivot run` seeds it
+    o.max_skills = 4;
+    o.avoid_failed = false;
+    std::unique_ptr<tools::EngineScorer> model;
+    ASSERT_TRUE(
+        tools::EngineScorer::create(tools::default_model_path(), 1, task.scene.seed, model).is_ok());
+    TaskResult retried, remembered;
+    ASSERT_TRUE(run_task(task, o, *model, nullptr, retried).is_ok());
+    EXPECT_EQ(retried.skills_executed, executed(retried));
+    if (repeats(retried) == 0) continue;
+    found = true;
+    std::printf("task %d repeats a blocked pick-and-place without the memory\n",
+                static_cast<int>(seed));
+    o.avoid_failed = true;
+    ASSERT_TRUE(run_task(task, o, *model, nullptr, remembered).is_ok());
+    EXPECT_EQ(repeats(remembered), 0) << "task " << seed;
+    EXPECT_EQ(remembered.skills_executed, executed(remembered));
+    EXPECT_LE(remembered.skills_executed, o.max_skills);
+    break;
+  }
+  EXPECT_TRUE(found) << "the premise: without the memory some task repeats a blocked one";
 }
 
 TEST(TaskLoop, TheSameTaskWritesTheSameLog) {

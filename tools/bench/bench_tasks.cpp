@@ -123,7 +123,7 @@ Row run_one(std::uint64_t seed, const std::string& mode, const Options& o) {
     row.error = 1, row.end = "error: " + s.message();
     return row;
   }
-  row.success = r.success, row.skills = static_cast<int>(r.skills.size()), row.rounds = r.rounds,
+  row.success = r.success, row.skills = r.skills_executed, row.rounds = r.rounds,
   row.replans = r.replans, row.end = r.end;
   row.plan_seconds = r.planning_seconds;
   if (!r.plan_lengths.empty())

@@ -85,9 +85,13 @@ void run_task_command(const TaskCommandArgs& a) {
   const logs::Status closed = rec.close();
   check(s, "run");
   check(closed, "log");
-  std::printf("task %s: %s (%s); %zu skills, %d planning rounds; final error %.1f mm, %.1f deg\n",
-              r.success ? "succeeded" : "failed", r.end.c_str(), r.reason.c_str(), r.skills.size(),
-              r.rounds, r.position_error * 1e3, r.rotation_error * 180 / M_PI);
+  std::printf("task %s: %s (%s); %d skills executed", r.success ? "succeeded" : "failed",
+              r.end.c_str(), r.reason.c_str(), r.skills_executed);
+  if (r.skills.size() > static_cast<std::size_t>(r.skills_executed))
+    std::printf(" (%zu more found blocked before moving)",
+                r.skills.size() - static_cast<std::size_t>(r.skills_executed));
+  std::printf(", %d planning rounds; final error %.1f mm, %.1f deg\n", r.rounds,
+              r.position_error * 1e3, r.rotation_error * 180 / M_PI);
   for (const std::string& image : r.images) std::printf("debug image: %s\n", image.c_str());
   std::printf("wrote %s\n", a.out.c_str());
 }

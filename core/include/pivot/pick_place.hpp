@@ -86,6 +86,11 @@ struct PickPlaceOptions {
   // successor needs and saves the predicate's calls for the other grasps.
   std::vector<Eigen::Isometry3d> extra_placements;
   bool one_grasp_per_placement = false;
+  // Optional: a (grasp pose at the pick X_WG, placement X_WO) pair the caller rules out, such as
+  // one whose arm path it already found blocked; skipped before the predicate is asked, so that
+  // one_grasp_per_placement takes the next grasp that passes for that placement.
+  std::function<bool(const Eigen::Isometry3d& X_WG_pick, const Eigen::Isometry3d& X_WO_place)>
+      exclude;
 };
 
 // The antipodal grasps of the primitive at its pose primitive.X_WO (filtered by the approach

@@ -63,6 +63,9 @@ struct PickPlaceResult {
                                                   // true object, against X_WO_place
   Eigen::Isometry3d X_WO_end = Eigen::Isometry3d::Identity();  // the true object's pose at the end
   double duration = 0;                                         // simulated seconds
+  // The end was found by the arm's dry runs before anything moved ("unreachable" or "collision"
+  // for every start tried): nothing was executed and the scene is as it was.
+  bool before_motion = false;
   double max_slip = 0;        // m, the object's largest displacement in the hand while carried
   double min_grip_force = 0;  // N, the smaller finger's normal force at the end of the close
 };

@@ -92,7 +92,10 @@ struct TaskRunOptions {
   // An HFVC parameter that left the object where it was (no motion) is not offered again at the
   // root while the same contact point and subgoal come up (within 1 cm, and 1 cm and 10° over
   // the primitive's symmetries): the same perception would give it the same score, and the
-  // planner would choose it again (docs/planner.md).
+  // planner would choose it again (docs/planner.md). Likewise a pick-and-place: one whose arm path
+  // was found blocked is not offered again with the same grasp and placement (the next grasp is
+  // taken), and any failed one halves the probability of placements within 1 cm and 10° of its
+  // placement, once per failure.
   bool avoid_failed = true;
   std::string png_dir;            // a debug image of each round, when set
   ExecutionOptions execution;
@@ -105,9 +108,15 @@ struct TaskSkill {
   std::string outcome;           // the execution's end
   bool subgoal_reached = false;  // the skill's own strict label
   bool no_motion = false;        // an HFVC skill that left the object where it was
+  // A pick-and-place whose arm path the dry runs found blocked before anything moved: nothing was
+  // executed, and it does not count against max_skills (TaskResult::skills_executed).
+  bool before_motion = false;
   // An HFVC skill's contact point and subgoal, in W, as planned.
   Eigen::Vector3d contact_W = Eigen::Vector3d::Zero();
   Eigen::Isometry3d subgoal_W = Eigen::Isometry3d::Identity();
+  // A pick-and-place's grasp pose at the pick and its placement, in W, as planned.
+  Eigen::Isometry3d grasp_W = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d placement_W = Eigen::Isometry3d::Identity();
 };
 
 struct TaskResult {
@@ -115,7 +124,8 @@ struct TaskResult {
   std::string end;       // "goal reached", "no plan", "step limit", "perception failed", ...
   std::string reason;
   int rounds = 0;
-  std::vector<TaskSkill> skills;
+  std::vector<TaskSkill> skills;  // every skill tried, in order
+  int skills_executed = 0;        // of them, those that moved the robot (max_skills counts these)
   std::vector<int> plan_lengths;                  // of each round's plan
   std::vector<double> planning_seconds;           // wall clock per round (for benchmarks only)
   int replans = 0;                                // rounds after the first
