@@ -121,9 +121,10 @@ Status HfvcActionGenerator::actions(const ObjectPrimitive& state,
     if (!approach_obstruction(state, planes, parameter, hand_radius_, hand_patch_half_size_,
                               execution_)
              .empty() ||
-        ((depth == 0 || parameter.subgoal.slot == kGoalSubgoalSlot) && !start_balance_obstruction(state, mass_, planes, parameter,
-                                                  hand_patch_half_size_, execution_, *synthesizer_)
-                            .empty()))
+        ((depth == 0 || parameter.subgoal.slot == kGoalSubgoalSlot) &&
+         !start_balance_obstruction(state, mass_, planes, parameter, hand_patch_half_size_,
+                                    execution_, *synthesizer_)
+              .empty()))
       continue;
     PlannerAction a;
     a.kind = ActionKind::kHfvc;
@@ -188,6 +189,42 @@ Eigen::Isometry3d goal_in_primitive_frame(const ObjectPrimitive& perceived,
   Eigen::Isometry3d X = X_WO_goal;
   X.linear() = X_WO_goal.linear() * P;
   return X;
+}
+
+bool goal_in_tracked_frame(const ObjectPrimitive& perceived,
+                           const Eigen::Vector3d& tracked_dimensions,
+                           const Eigen::Matrix3d& R_W_tracked,
+                           const Eigen::Isometry3d& X_WO_goal_tracked, Eigen::Isometry3d& out) {
+  if (perceived.type != PrimitiveType::kCuboid) return false;
+  if (!R_W_tracked.allFinite() || !X_WO_goal_tracked.matrix().allFinite() ||
+      !tracked_dimensions.allFinite())
+    return false;
+  // Column i: perceived axis i in the tracked frame, rounded to the tracked axis it lies along.
+  const Eigen::Matrix3d M = R_W_tracked.transpose() * perceived.X_WO.linear();
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  std::array<bool, 3> used{false, false, false};
+  Eigen::Vector3d paired;  // the tracked dimension of each perceived axis
+  for (int i = 0; i < 3; ++i) {
+    int k = 0;
+    const double c = M.col(i).cwiseAbs().maxCoeff(&k);
+    if (c < std::cos(M_PI / 6) || used[k]) return false;
+    used[k] = true;
+    S(k, i) = M(k, i) > 0 ? 1 : -1;
+    paired[i] = tracked_dimensions[k];
+  }
+  if (S.determinant() < 0) return false;
+  double best = 1e300;
+  std::array<int, 3> perm{0, 1, 2};
+  do {
+    double cost = 0;
+    for (int i = 0; i < 3; ++i)
+      cost += std::abs(perceived.dimensions[i] - tracked_dimensions[perm[i]]);
+    best = std::min(best, cost);
+  } while (std::next_permutation(perm.begin(), perm.end()));
+  if ((perceived.dimensions - paired).cwiseAbs().sum() > best + 0.015) return false;
+  out = X_WO_goal_tracked;
+  out.linear() = X_WO_goal_tracked.linear() * S;
+  return true;
 }
 
 const char* plan_outcome_name(PlanOutcome outcome) {

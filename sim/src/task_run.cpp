@@ -503,6 +503,15 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
   std::uint64_t t = 1'000'000;  // ns of log time: each round and skill after the previous
   Eigen::Isometry3d X_Wg_round = task.X_WO_goal;  // the goal the generator aims at this round
   TaskActions generator(scene, o, o.goal_subgoals ? &X_Wg_round : nullptr);
+  // The last perceived frame carried with the object through the skills that followed it: the
+  // robot's tracking of the object while it acts (the skill's observed frame, and the hand's during
+  // a pick-and-place), which keeps the goal's axis labelling from one perception to the next.
+  struct {
+    bool valid = false;
+    Eigen::Matrix3d R_W = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d dimensions = Eigen::Vector3d::Zero();
+    Eigen::Isometry3d X_Wg = Eigen::Isometry3d::Identity();
+  } tracking;
   for (int round = 0;; ++round) {
     Perceived seen;
     std::string failure;
@@ -522,9 +531,13 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
     problem.planes = seen.planes;
     problem.object_xyz = seen.object_xyz;
     problem.env_xyz = seen.env_xyz;
-    // The goal in the perceived frame's axis labelling (the task's object gives its dimensions).
-    const Eigen::Isometry3d X_Wg = goal_in_primitive_frame(
-        seen.object, true_primitive(scene.objects[0]).dimensions, task.X_WO_goal);
+    // The goal in the perceived frame's axis labelling: carried from the last round's by tracking
+    // where it can be, else paired by the dimensions (the task's object gives its own).
+    Eigen::Isometry3d X_Wg;
+    if (!(tracking.valid && goal_in_tracked_frame(seen.object, tracking.dimensions, tracking.R_W,
+                                                  tracking.X_Wg, X_Wg)))
+      X_Wg = goal_in_primitive_frame(seen.object, true_primitive(scene.objects[0]).dimensions,
+                                     task.X_WO_goal);
     problem.X_WO_goal = X_Wg;
     generator.set_goal(X_Wg);
     PlannerOptions po = o.planner;
@@ -563,8 +576,8 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
     // is for a generator that keeps offering blocked paths.
     if (static_cast<int>(out.skills.size()) - out.skills_executed >= 4 * o.max_skills) {
       out.end = "step limit";
-      out.reason = std::to_string(4 * o.max_skills) +
-                   " pick-and-place paths found blocked before moving";
+      out.reason =
+          std::to_string(4 * o.max_skills) + " pick-and-place paths found blocked before moving";
       break;
     }
     // The first action, or (no-replan) the whole plan open loop, each on the state the plan
@@ -576,8 +589,13 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
       believed.X_WO = plan.nodes[node.parent].X_WO;
       TaskSkill skill;
       double duration = 0;
+      const Eigen::Isometry3d X_WO_true_before = scene.objects[0].X_WO;
       PIVOT_RETURN_IF_ERROR(execute_action(scene, believed, seen.planes, node.action, o, generator,
                                            rec, t, skill, duration));
+      tracking.valid = true;
+      tracking.R_W = (scene.objects[0].X_WO * X_WO_true_before.inverse() * believed.X_WO).linear();
+      tracking.dimensions = seen.object.dimensions;
+      tracking.X_Wg = X_Wg;
       t += static_cast<std::uint64_t>(std::llround(duration * 1e9)) + 1'000'000;
       if (node.action.kind == ActionKind::kHfvc) {
         skill.contact_W = believed.X_WO * node.action.hfvc.contact.p_OC;

@@ -284,6 +284,48 @@ TEST(GoalInPrimitiveFrame, PairsThePerceivedAxesWithTheGoalsByTheirDimensions) {
   EXPECT_TRUE(goal_in_primitive_frame(perceived, truth.dimensions, X_Wg).isApprox(X_Wg));
 }
 
+// Two sides 2 mm apart, perceived 1 mm the other way round: pairing by the dimensions turns the
+// goal by 90°, tracking the frame through the skill keeps it. The truth is built here: the new
+// perception's frame is the tracked one relabelled by a known quarter turn S.
+TEST(GoalInTrackedFrame, KeepsTheLabellingThatDimensionsCannotTellApart) {
+  ObjectPrimitive truth;
+  truth.dimensions = Vector3d(0.070, 0.072, 0.12);
+  Eigen::Isometry3d X_Wg = Eigen::Isometry3d::Identity();
+  X_Wg.linear() = Eigen::AngleAxisd(0.4, Vector3d::UnitZ()).toRotationMatrix();
+  X_Wg.translation() = Vector3d(0.05, 0.4, 0.06);
+  // Last round's perception labelled the axes as the truth does; the skill turned the box 30°.
+  const Eigen::Matrix3d R_tracked = Eigen::AngleAxisd(0.52, Vector3d::UnitZ()).toRotationMatrix();
+  Eigen::Matrix3d S;  // the new labelling: x along the tracked y, y along the tracked −x
+  S << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  ObjectPrimitive perceived = truth;
+  perceived.X_WO.linear() = R_tracked * S;
+  perceived.dimensions = Vector3d(0.0705, 0.0715, 0.12);  // true 0.072, 0.070: swapped by noise
+  // The perceived frame at the true goal, and which expression of the goal accepts it.
+  Eigen::Isometry3d X_perceived_at_goal = X_Wg;
+  X_perceived_at_goal.linear() = X_Wg.linear() * S;
+  const Eigen::Isometry3d by_dimensions =
+      goal_in_primitive_frame(perceived, truth.dimensions, X_Wg);
+  EXPECT_FALSE(at_goal(perceived, X_perceived_at_goal, by_dimensions, {}));
+  Eigen::Isometry3d tracked;
+  ASSERT_TRUE(goal_in_tracked_frame(perceived, truth.dimensions, R_tracked, X_Wg, tracked));
+  EXPECT_TRUE(at_goal(perceived, X_perceived_at_goal, tracked, {}));
+  EXPECT_LT((tracked.linear() - X_Wg.linear() * S).cwiseAbs().maxCoeff(), 1e-12);
+  // A perceived frame 45° from every tracked axis: the tracking lost it.
+  ObjectPrimitive turned = perceived;
+  turned.X_WO.linear() =
+      Eigen::AngleAxisd(M_PI / 4, Vector3d::UnitZ()).toRotationMatrix() * R_tracked;
+  EXPECT_FALSE(goal_in_tracked_frame(turned, truth.dimensions, R_tracked, X_Wg, tracked));
+  // Dimensions that tracking pairs 9.6 cm worse in sum than the best pairing: not trusted.
+  ObjectPrimitive relabelled = perceived;
+  relabelled.X_WO.linear() =
+      R_tracked * Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitX()).toRotationMatrix();
+  relabelled.dimensions = Vector3d(0.070, 0.072, 0.12);  // y along the tracked z (0.12)
+  EXPECT_FALSE(goal_in_tracked_frame(relabelled, truth.dimensions, R_tracked, X_Wg, tracked));
+  // Cylinders keep their frame: nothing to carry.
+  perceived.type = PrimitiveType::kCylinder;
+  EXPECT_FALSE(goal_in_tracked_frame(perceived, truth.dimensions, R_tracked, X_Wg, tracked));
+}
+
 // A scene's object in the middle and a goal 4 cm further into the shelf: one push from behind.
 Task push_task() {
   SamplerOptions so;
@@ -340,11 +382,12 @@ TEST(TaskLoop, PushesABoxToAGoalBehindItAndLogsEveryRound) {
   EXPECT_EQ(r.rounds, static_cast<int>(r.skills.size()) + 1);  // the last round sees the goal
 }
 
-TEST(TaskLoop, SlidesABoxOffTheWallThenPicksAndPlacesIt) {
+TEST(TaskLoop, MovesABoxOffTheWallWithHfvcSkillsThenReachesTheGoal) {
   // Sampled task 105: an object against a wall, where the hand's palm does not fit, to a goal in
-  // the middle. A regression of the whole loop (perception, the shipped model, both skills): HFVC
-  // skills move it off the wall first, the pick-and-place last. (Task 137 until perception's noise
-  // bands changed its estimate: it now reaches the goal with one top pivot.)
+  // the middle. A regression of the whole loop (perception, the shipped model, both skills): an
+  // HFVC skill moves it off the wall first. (Until the goal's labelling was tracked from round to
+  // round, 2026-12-24, a pick-and-place ended it; now a side pivot does. Task 137 until
+  // perception's noise bands changed its estimate: it now reaches the goal with one top pivot.)
   Task task;
   ASSERT_TRUE(sample_task(105, {}, task).is_ok());
   ASSERT_TRUE(task.start_near_wall);
@@ -358,7 +401,6 @@ TEST(TaskLoop, SlidesABoxOffTheWallThenPicksAndPlacesIt) {
   EXPECT_TRUE(r.success) << r.end << ": " << r.reason;
   ASSERT_GE(r.skills.size(), 2u);
   EXPECT_NE(r.skills.front().type, "pick-place");
-  EXPECT_EQ(r.skills.back().type, "pick-place");
 }
 
 // Tasks planned without a model (No-PC: every parameter p = 1, so the test does not hang on the
@@ -436,7 +478,7 @@ TEST(TaskLoop, ABlockedPickAndPlaceIsNotTriedAgainAndNotCounted) {
     return n;
   };
   bool found = false;
-  for (std::uint64_t seed : {37, 10, 13, 21, 29, 45}) {
+  for (std::uint64_t seed : {132, 108, 94, 37}) {  // tasks with a blocked path (2026-12-24)
     Task task;
     ASSERT_TRUE(sample_task(seed, {}, task).is_ok());
     TaskRunOptions o;
@@ -444,8 +486,8 @@ TEST(TaskLoop, ABlockedPickAndPlaceIsNotTriedAgainAndNotCounted) {
     o.max_skills = 4;
     o.avoid_failed = false;
     std::unique_ptr<tools::EngineScorer> model;
-    ASSERT_TRUE(
-        tools::EngineScorer::create(tools::default_model_path(), 1, task.scene.seed, model).is_ok());
+    ASSERT_TRUE(tools::EngineScorer::create(tools::default_model_path(), 1, task.scene.seed, model)
+                    .is_ok());
     TaskResult retried, remembered;
     ASSERT_TRUE(run_task(task, o, *model, nullptr, retried).is_ok());
     EXPECT_EQ(retried.skills_executed, executed(retried));

@@ -196,6 +196,20 @@ struct PlannerOptions {
                                                         const Eigen::Vector3d& goal_dimensions,
                                                         const Eigen::Isometry3d& X_WO_goal);
 
+// The goal carried from one perception's axis labelling to the next by tracking instead of by the
+// dimensions (which cannot tell two nearly equal sides apart): `R_W_tracked` is the previous
+// perceived frame carried with the object through the skill, `tracked_dimensions` that frame's
+// dimensions, `X_WO_goal_tracked` the goal expressed for it. The perceived frame's axes are paired
+// with the tracked axes they lie along (a signed permutation S, det +1), and the goal becomes
+// X_WO_goal_tracked · S. False (out untouched) for a cylinder, when some perceived axis is more
+// than 30° from every tracked one (a turn the tracking did not see), or when S pairs the perceived
+// dimensions with the tracked ones more than 1.5 cm worse in sum than the best pairing does.
+[[nodiscard]] bool goal_in_tracked_frame(const ObjectPrimitive& perceived,
+                                         const Eigen::Vector3d& tracked_dimensions,
+                                         const Eigen::Matrix3d& R_W_tracked,
+                                         const Eigen::Isometry3d& X_WO_goal_tracked,
+                                         Eigen::Isometry3d& out);
+
 struct PlanningProblem {
   ObjectPrimitive object;  // the perceived object, at its perceived pose
   std::vector<EnvironmentPlane> planes;
