@@ -110,10 +110,6 @@ void perceive_round(const Scene& scene, bool truth, std::uint64_t seed, Perceive
   }
 }
 
-// The actions of a state: HFVC parameters (at the perceived state, depth 0, only those whose
-// approach start the arm reaches from its home configuration) and pick-and-place parameters (one
-// per placement: the first grasp, in generation order, that the arm reaches at the pick, the
-// place and on the carry), each group of them reaching one successor.
 // The task's scorer with the loop's memory of HFVC skills that missed their subgoal: an action like
 // a failed one (its start within 3 cm and 15°, its contact point within 2 cm, its motion from the
 // start within 2 cm and 15°) has its probability halved, once per such failure. The model scores a
@@ -173,6 +169,12 @@ class RememberingScorer final : public PreconditionScorer {
   std::vector<Failure> failed_;
 };
 
+// The actions of a state: HFVC parameters (at the perceived state, depth 0, and for the
+// goal-directed subgoal at every depth, only those whose approach start the arm reaches from its
+// home configuration; at depth 0 not one that failed to move the object from here) and
+// pick-and-place parameters (one per placement: the first grasp, in generation order, that the arm
+// reaches at the pick, the place and on the carry, and whose path was not found blocked before),
+// each group of them reaching one successor.
 class TaskActions final : public ActionGenerator {
  public:
   TaskActions(const Scene& scene, const TaskRunOptions& o, const Eigen::Isometry3d* X_WO_goal)

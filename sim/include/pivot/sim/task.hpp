@@ -95,7 +95,8 @@ struct TaskRunOptions {
   // planner would choose it again (docs/planner.md). Likewise a pick-and-place: one whose arm path
   // was found blocked is not offered again with the same grasp and placement (the next grasp is
   // taken), and any failed one halves the probability of placements within 1 cm and 10° of its
-  // placement, once per failure.
+  // placement, once per failure. And an HFVC skill that missed its subgoal halves the probability
+  // of like actions (start within 3 cm and 15°, contact within 2 cm, motion within 2 cm and 15°).
   bool avoid_failed = true;
   std::string png_dir;            // a debug image of each round, when set
   ExecutionOptions execution;
