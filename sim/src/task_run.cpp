@@ -149,14 +149,22 @@ class RememberingScorer final : public PreconditionScorer {
     if (failed_.empty()) return;
     constexpr double kTurn = 15 * M_PI / 180;
     const Eigen::Isometry3d& X_WO = scene.object.X_WO;
+    // The failures that started near this state (the state is the same for every action here;
+    // the comparison's ADD over a cylinder's turns is not cheap).
+    std::vector<const Failure*> near;
+    for (const Failure& f : failed_) {
+      if ((X_WO.translation() - f.X_WO_start.translation()).norm() > 0.03) continue;
+      const PoseComparison start = compare_object_poses(scene.object, X_WO, f.X_WO_start);
+      if (start.rotation_error <= kTurn) near.push_back(&f);
+    }
+    if (near.empty()) return;
     for (std::size_t i = 0; i < actions.size(); ++i) {
       const PlannerAction& a = actions[i];
       if (a.kind != ActionKind::kHfvc) continue;
       const Vector3d contact_W = X_WO * a.hfvc.contact.p_OC;
       const Eigen::Isometry3d motion = a.hfvc.subgoal.X_WO * X_WO.inverse();
-      for (const Failure& f : failed_) {
-        const PoseComparison start = compare_object_poses(scene.object, X_WO, f.X_WO_start);
-        if (start.position_error > 0.03 || start.rotation_error > kTurn) continue;
+      for (const Failure* pf : near) {
+        const Failure& f = *pf;
         if ((contact_W - f.contact_W).norm() > 0.02) continue;
         if ((motion.translation() - f.motion_W.translation()).norm() > 0.02) continue;
         if (Eigen::AngleAxisd(motion.linear().transpose() * f.motion_W.linear()).angle() > kTurn)
@@ -290,8 +298,9 @@ class TaskActions final : public ActionGenerator {
   }
   static bool same_placement(const ObjectPrimitive& object, const Eigen::Isometry3d& a,
                              const Eigen::Isometry3d& b) {
+    if ((a.translation() - b.translation()).norm() > 0.01) return false;  // before the ADD's cost
     const PoseComparison c = compare_object_poses(object, a, b);
-    return c.position_error <= 0.01 && c.rotation_error <= 10 * M_PI / 180;
+    return c.rotation_error <= 10 * M_PI / 180;
   }
 
   struct FailedPickPlace {
