@@ -36,8 +36,23 @@ bool draw_goal(const Task& task, const TaskSamplerOptions& o, bool at_wall, bool
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   Eigen::Matrix3d R = start.X_WO.linear();
   if (other_pose) {
-    const Vector3d axis = (rng() & 1) ? axes.x_W : axes.y_W;
+    // Tipped over a bottom edge: a quarter turn about one of the object's own horizontal axes
+    // (a yawed box turned about a shelf axis would stand tilted on an edge, a pose it cannot
+    // rest in), or for a lying cylinder the horizontal axis across its own.
+    const bool first = rng() & 1;
     const double sign = (rng() & 1) ? 1.0 : -1.0;
+    Vector3d axis = first ? axes.x_W : axes.y_W;
+    const auto level = [&](const Vector3d& v) {
+      return Vector3d((v - v.dot(axes.z_W) * axes.z_W).normalized());
+    };
+    if (start.type == PrimitiveType::kCuboid) {
+      int up = 0;
+      for (int i = 1; i < 3; ++i)
+        if (std::abs(R.col(i).dot(axes.z_W)) > std::abs(R.col(up).dot(axes.z_W))) up = i;
+      axis = level(R.col((up + (first ? 1 : 2)) % 3));
+    } else if (std::abs(R.col(2).dot(axes.z_W)) < std::sqrt(0.5)) {
+      axis = level(axes.z_W.cross(R.col(2)));
+    }
     R = Eigen::AngleAxisd(sign * 0.5 * M_PI, axis).toRotationMatrix() * R;
     ObjectPrimitive turned = start;
     turned.X_WO.linear() = R;

@@ -70,8 +70,18 @@ TEST(TaskSampling, SegmentsFollowTheSeedAndGoalsRestClearOfTheShelf) {
     EXPECT_EQ(stable_pose(o, o.X_WO) == stable_pose(o, task.X_WO_goal), task.same_stable_pose)
         << "seed " << seed;
     const std::vector<EnvironmentPlane> planes = shelf_planes(task.scene.shelf);
-    // Resting on the floor (to 1e-9 m), inside its patch.
+    // Resting on the floor (to 1e-9 m), inside its patch, on a face: a box's principal axis or a
+    // cylinder's axis vertical (standing) or level (lying), as the start does; a box tilted on an
+    // edge in the middle of the shelf falls over.
     EXPECT_NEAR(clearance(o, task.X_WO_goal, planes.front()), 0.0, 1e-9) << seed;
+    const Vector3d up = planes.front().normal_W;
+    for (const Eigen::Isometry3d& X : {o.X_WO, task.X_WO_goal}) {
+      const Vector3d c = (X.linear().transpose() * up).cwiseAbs();
+      if (o.type == PrimitiveType::kCuboid)
+        EXPECT_NEAR(c.maxCoeff(), 1.0, 1e-6) << "seed " << seed << ": not resting on a face";
+      else
+        EXPECT_NEAR(c.z() * (1 - c.z()), 0.0, 1e-6) << "seed " << seed << ": tilted cylinder";
+    }
     EXPECT_TRUE(over_patch(planes.front(), task.X_WO_goal.translation()));
     // At a wall: one wall 5 mm away; in the middle: every wall in front of it at least 2 cm away.
     // (Only the walls the centre is in front of and over: not a divider's far face.)
