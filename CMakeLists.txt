@@ -8,6 +8,7 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
+include(GNUInstallDirs)  # the install layout: bin, lib, include, share/pivot (docs/install.md)
 
 option(PIVOT_BUILD_TESTS "Build pivot's tests" ON)
 option(PIVOT_BUILD_BENCHMARKS "Build pivot's benchmarks (tools/bench)" ON)
@@ -38,7 +39,8 @@ function(pivot_target_defaults target)
 endfunction()
 
 # The shipped precondition model: the default of the main job, `pivot run` and `pivot serve`
-# (inference/models/README.md).
+# (inference/models/README.md), here in the source tree; installed programs find it under
+# share/pivot/models (inference/src/default_model.cpp).
 set(PIVOT_DEFAULT_MODEL "${PROJECT_SOURCE_DIR}/inference/models/precondition_skill_medium.pvw")
 
 add_subdirectory(logs)
@@ -46,6 +48,9 @@ add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(inference)
 add_subdirectory(tools)
+
+include(cmake/install.cmake)  # `cmake --install` and the CMake package (docs/install.md)
+include(cmake/package.cmake)  # `cpack -G DEB`
 
 if(PIVOT_BUILD_TESTS)
   enable_testing()

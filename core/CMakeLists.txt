@@ -22,7 +22,10 @@ add_library(pivot_core
   src/pick_place.cpp
   src/planner.cpp
 )
-target_include_directories(pivot_core PUBLIC include PRIVATE src)
+add_library(pivot::core ALIAS pivot_core)
+set_target_properties(pivot_core PROPERTIES EXPORT_NAME core)
+target_include_directories(pivot_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PRIVATE src)
 target_link_libraries(pivot_core PUBLIC pivot_logs Eigen3::Eigen
   PRIVATE pivot_schemas PkgConfig::IPOPT PkgConfig::PCL opencv_core opencv_imgproc)
 pivot_target_defaults(pivot_core)
@@ -31,7 +34,10 @@ pivot_target_defaults(pivot_core)
 # link, so that its definitions of Ipopt::CpuTime and Ipopt::SysTime are in the executable and
 # exported for libipopt to bind to. Opt-in for programs that embed pivot.
 add_library(pivot_ipopt_clock OBJECT src/ipopt_clock.cpp)
-target_include_directories(pivot_ipopt_clock PUBLIC include)
+add_library(pivot::ipopt_clock ALIAS pivot_ipopt_clock)
+set_target_properties(pivot_ipopt_clock PROPERTIES EXPORT_NAME ipopt_clock)
+target_include_directories(pivot_ipopt_clock
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(pivot_ipopt_clock PRIVATE PkgConfig::IPOPT INTERFACE ${CMAKE_DL_LIBS})
 target_link_options(pivot_ipopt_clock INTERFACE
   "LINKER:--export-dynamic-symbol=_ZN5Ipopt7CpuTimeEv"

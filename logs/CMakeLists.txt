@@ -10,9 +10,12 @@ set(PIVOT_LOGS_SOURCES
   src/mcap_reader.cpp
   src/mcap_tools.cpp
   src/mcap_merge.cpp
+  src/data_dir.cpp
 )
 add_library(pivot_logs ${PIVOT_LOGS_SOURCES})
-target_include_directories(pivot_logs PUBLIC include)
+add_library(pivot::logs ALIAS pivot_logs)  # as the installed package names it (docs/install.md)
+set_target_properties(pivot_logs PROPERTIES EXPORT_NAME logs)
+target_include_directories(pivot_logs PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(pivot_logs PRIVATE PkgConfig::ZSTD PkgConfig::LZ4)
 pivot_target_defaults(pivot_logs)
 
@@ -29,6 +32,8 @@ endif()
 # Protobuf schemas: generated at build time; the descriptor of each travels in the logs.
 add_subdirectory(proto)
 add_library(pivot_schemas src/recorder.cpp src/proto_json.cpp)
-target_include_directories(pivot_schemas PUBLIC include)
+add_library(pivot::schemas ALIAS pivot_schemas)
+set_target_properties(pivot_schemas PROPERTIES EXPORT_NAME schemas)
+target_include_directories(pivot_schemas PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(pivot_schemas PUBLIC pivot_logs pivot_proto)
 pivot_target_defaults(pivot_schemas)

@@ -32,10 +32,16 @@ add_library(pivot_sim
   src/observation.cpp
   src/task_sample.cpp
   src/task_run.cpp
+  src/data_dir.cpp
 )
-target_include_directories(pivot_sim PUBLIC include)
+add_library(pivot::sim ALIAS pivot_sim)
+set_target_properties(pivot_sim PROPERTIES EXPORT_NAME sim)
+target_include_directories(pivot_sim PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(pivot_sim
   PUBLIC pivot_core pivot_logs Eigen3::Eigen
   PRIVATE pivot_schemas embree urdfdom::urdfdom_model PNG::PNG PkgConfig::OSMESA fcl nlohmann_json::nlohmann_json Threads::Threads)
-target_compile_definitions(pivot_sim PUBLIC PIVOT_SIM_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+# The Panda's URDF folder in the source tree: where a build tree's programs find it; installed
+# programs find share/pivot/sim (src/data_dir.cpp, docs/install.md).
+set_source_files_properties(src/data_dir.cpp PROPERTIES
+  COMPILE_DEFINITIONS "PIVOT_SIM_SOURCE_DATA_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/data\"")
 pivot_target_defaults(pivot_sim)

@@ -31,6 +31,8 @@ pivot_test(test_mcap_kill SOURCES logs/test_mcap_kill.cpp LIBS pivot_logs nlohma
 pivot_test(test_recorder SOURCES logs/test_recorder.cpp LIBS pivot_schemas nlohmann_json::nlohmann_json LABELS logs)
 pivot_test(test_mcap_merge SOURCES logs/test_mcap_merge.cpp LIBS pivot_logs_asan nlohmann_json::nlohmann_json LABELS logs)
 add_dependencies(test_mcap_kill pivot)
+# The run-time lookup of the data (the URDF folder, the shipped model): docs/install.md.
+pivot_test(test_data_dir SOURCES logs/test_data_dir.cpp LIBS pivot_sim pivot_inference LABELS logs)
 
 # Perception.
 pivot_test(test_perception SOURCES core/test_perception.cpp LIBS pivot_core LABELS core)
@@ -57,6 +59,7 @@ target_include_directories(test_ipopt PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 # The simulator.
 pivot_test(test_scene SOURCES sim/test_scene.cpp LIBS pivot_sim nlohmann_json::nlohmann_json LABELS sim)
 pivot_test(test_robot SOURCES sim/test_robot.cpp LIBS pivot_sim urdfdom::urdfdom_model LABELS sim)
+target_compile_definitions(test_robot PRIVATE PIVOT_SIM_DATA_DIR="${CMAKE_SOURCE_DIR}/sim/data")
 pivot_test(test_depth_camera SOURCES sim/test_depth_camera.cpp LIBS pivot_sim embree LABELS sim)
 pivot_test(test_point_cloud SOURCES sim/test_point_cloud.cpp LIBS pivot_sim embree LABELS sim)
 pivot_test(test_render SOURCES sim/test_render.cpp LIBS pivot_sim PkgConfig::OSMESA PNG::PNG LABELS sim)
@@ -171,3 +174,10 @@ add_test(NAME cli_run_server COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/dds/cli_ru
   $<TARGET_FILE:pivot> ${CMAKE_SOURCE_DIR}/inference/models/precondition_skill_medium.pvw 97
   ${CMAKE_BINARY_DIR}/test-scratch/run_server)
 set_tests_properties(cli_run_server PROPERTIES LABELS "dds;planner" PASS_REGULAR_EXPRESSION "cli_run_server_ok")
+
+# pivot installed and embedded (docs/install.md): `cmake --install` into a scratch prefix, the
+# installed programs' data lookup, the example host program built out of tree against the prefix
+# and run, then `cpack -G DEB` extracted into a scratch root and the example built against it.
+add_test(NAME install_embed COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/install_embed.sh
+  ${CMAKE_BINARY_DIR} ${CMAKE_BINARY_DIR}/test-scratch/install_embed 102)
+set_tests_properties(install_embed PROPERTIES LABELS install SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -16,7 +16,6 @@ add_executable(pivot
 add_library(pivot_engine_scorer STATIC pivot/engine_scorer.cpp)
 target_include_directories(pivot_engine_scorer PUBLIC pivot)
 target_link_libraries(pivot_engine_scorer PUBLIC pivot_core PRIVATE pivot_inference)
-target_compile_definitions(pivot_engine_scorer PRIVATE PIVOT_DEFAULT_MODEL="${PIVOT_DEFAULT_MODEL}")
 pivot_target_defaults(pivot_engine_scorer)
 target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim pivot_core pivot_ipopt_clock
   pivot_engine_scorer CLI11::CLI11)

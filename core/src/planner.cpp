@@ -110,18 +110,21 @@ Status HfvcActionGenerator::actions(const ObjectPrimitive& state,
   Subgoal to_goal;
   if (has_goal_ && goal_subgoal(state, X_WO_goal_, planes, {}, goal_options_, to_goal))
     subgoals.push_back(to_goal);
+  if (has_goal_ && goal_topples_)
+    goal_topple_subgoals(state, X_WO_goal_, planes, {}, goal_options_, subgoals);
   std::vector<HfvcParameter> parameters;
   if (Status s = parameters_for_subgoals(state, planes, subgoals, parameters); !s.is_ok())
     return s.with_context("HFVC parameters");
   if (!synthesizer_) synthesizer_ = std::make_shared<HfvcSynthesizer>(execution_.hfvc);
   for (const HfvcParameter& parameter : parameters) {
-    if (parameter.subgoal.slot != kGoalSubgoalSlot &&
+    const int slot = parameter.subgoal.slot;
+    if (slot != kGoalSubgoalSlot && slot != kGoalToppleSlot &&
         floor_overhang(state, parameter.subgoal.X_WO, planes) > overhang_limit_)
       continue;
     if (!approach_obstruction(state, planes, parameter, hand_radius_, hand_patch_half_size_,
                               execution_)
              .empty() ||
-        ((depth == 0 || parameter.subgoal.slot == kGoalSubgoalSlot) &&
+        ((depth == 0 || goal_directed_slot(slot)) &&
          !start_balance_obstruction(state, mass_, planes, parameter, hand_patch_half_size_,
                                     execution_, *synthesizer_)
               .empty()))

@@ -553,6 +553,103 @@ bool goal_subgoal(const ObjectPrimitive& primitive, const Eigen::Isometry3d& X_W
   return true;
 }
 
+namespace {
+
+// The least turn between two orientations of the primitive over its symmetries (a cuboid's half
+// turns about its axes; a cylinder's turns about its axis and end over end).
+double turn_over_symmetries(const ObjectPrimitive& primitive, const Eigen::Matrix3d& R_WA,
+                            const Eigen::Matrix3d& R_WB) {
+  if (primitive.type == PrimitiveType::kCylinder)
+    return std::acos(std::clamp(std::abs(R_WA.col(2).dot(R_WB.col(2))), 0.0, 1.0));
+  const Eigen::Matrix3d R_AB = R_WA.transpose() * R_WB;
+  double best = M_PI;
+  for (const Eigen::Vector3d& d : {Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(1, -1, -1),
+                                   Eigen::Vector3d(-1, 1, -1), Eigen::Vector3d(-1, -1, 1)})
+    best = std::min(best, std::abs(Eigen::AngleAxisd(R_AB * d.asDiagonal()).angle()));
+  return best;
+}
+
+}  // namespace
+
+std::vector<PreTopplePose> pre_topple_poses(const ObjectPrimitive& primitive,
+                                            const Eigen::Isometry3d& X_WO_goal,
+                                            std::span<const EnvironmentPlane> planes,
+                                            const ParameterOptions& options) {
+  std::vector<PreTopplePose> out;
+  EnvironmentAxes axes;
+  if (!check_primitive(primitive).is_ok() || !environment_axes(planes, axes).is_ok() ||
+      !X_WO_goal.matrix().allFinite())
+    return out;
+  const int now = stable_pose(primitive, primitive.X_WO, axes.z_W);
+  const auto same_pose = [&](const Eigen::Isometry3d& X) {
+    const int k = stable_pose(primitive, X, axes.z_W);
+    return primitive.type == PrimitiveType::kCuboid ? k / 2 == now / 2 : k == now;
+  };
+  if (same_pose(X_WO_goal)) return out;
+  const EnvironmentPlane& floor = *find_floor(planes);
+  const Shape goal = make_shape(primitive, X_WO_goal);
+  std::array<Eigen::Vector3d, 2> axis_W;
+  const int n = tip_axes(goal, axes, axis_W);
+  for (int i = 0; i < n; ++i)
+    for (const double angle : {M_PI / 2, -M_PI / 2}) {
+      const Subgoal back = tip(goal, axis_W[i], angle, 0, axes, planes, floor);
+      if (back.against_wall || !same_pose(back.X_WO)) continue;
+      if (!(penetration(make_shape(primitive, back.X_WO), planes) <=
+            options.intersection_tolerance))
+        continue;
+      // The tip from there, as B.1 makes it, must come back onto the goal.
+      const Subgoal forth =
+          tip(make_shape(primitive, back.X_WO), axis_W[i], -angle, 0, axes, planes, floor);
+      if ((forth.X_WO.translation() - X_WO_goal.translation()).norm() > 1e-3 ||
+          Eigen::AngleAxisd(forth.X_WO.linear().transpose() * X_WO_goal.linear()).angle() >
+              0.5 * M_PI / 180)
+        continue;
+      out.push_back({back.X_WO, axis_W[i], -angle});
+    }
+  return out;
+}
+
+void goal_topple_subgoals(const ObjectPrimitive& primitive, const Eigen::Isometry3d& X_WO_goal,
+                          std::span<const EnvironmentPlane> planes, const ParameterOptions& options,
+                          const GoalSubgoalOptions& goal_options, std::vector<Subgoal>& out,
+                          double near_position, double near_rotation) {
+  const std::vector<PreTopplePose> before = pre_topple_poses(primitive, X_WO_goal, planes, options);
+  if (before.empty()) return;
+  EnvironmentAxes axes;
+  if (!environment_axes(planes, axes).is_ok()) return;
+  const EnvironmentPlane& floor = *find_floor(planes);
+  const Shape here = make_shape(primitive, primitive.X_WO);
+  for (size_t i = 0; i < before.size() && i < 4; ++i) {
+    const PreTopplePose& p = before[i];
+    if ((primitive.X_WO.translation() - p.X_WO.translation()).norm() <= near_position &&
+        turn_over_symmetries(primitive, primitive.X_WO.linear(), p.X_WO.linear()) <=
+            near_rotation) {
+      // There already: the tip from here about the object's own edge nearest the pre-topple one
+      // (a standing cylinder tips about any horizontal axis: the pre-topple pose's).
+      Eigen::Vector3d axis = p.axis_W;
+      double angle = p.angle;
+      std::array<Eigen::Vector3d, 2> own;
+      const int n = tip_axes(here, axes, own);
+      const bool standing_cylinder = primitive.type == PrimitiveType::kCylinder && n == 2;
+      if (!standing_cylinder) {
+        int best = 0;
+        for (int k = 1; k < n; ++k)
+          if (std::abs(own[k].dot(p.axis_W)) > std::abs(own[best].dot(p.axis_W))) best = k;
+        axis = own[best];
+        if (axis.dot(p.axis_W) < 0) angle = -angle;
+      }
+      Subgoal g = tip(here, axis, angle, kGoalToppleSlot, axes, planes, floor);
+      if (penetration(make_shape(primitive, g.X_WO), planes) <= options.intersection_tolerance)
+        out.push_back(g);
+      continue;
+    }
+    Subgoal g;
+    if (!goal_subgoal(primitive, p.X_WO, planes, options, goal_options, g)) continue;
+    g.slot = kFirstGoalApproachSlot + static_cast<int>(i);
+    out.push_back(g);
+  }
+}
+
 double primitive_half_extent(const ObjectPrimitive& primitive, const Eigen::Vector3d& direction_W) {
   const Eigen::Vector3d u = primitive.X_WO.linear().transpose() * direction_W.normalized();  // in O
   const Eigen::Vector3d& d = primitive.dimensions;

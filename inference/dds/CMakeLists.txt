@@ -20,7 +20,8 @@ add_custom_command(
 
 # Generated code: compiled without our warning flags (it is not ours), its headers SYSTEM.
 add_library(pivot_dds_types STATIC ${PIVOT_DDS_GEN_SOURCES})
-target_include_directories(pivot_dds_types SYSTEM PUBLIC ${PIVOT_DDS_GEN_DIR})
+target_include_directories(pivot_dds_types SYSTEM PUBLIC $<BUILD_INTERFACE:${PIVOT_DDS_GEN_DIR}>)
+set_target_properties(pivot_dds_types PROPERTIES EXPORT_NAME dds_types)
 target_link_libraries(pivot_dds_types PUBLIC fastcdr fastrtps)
 set_target_properties(pivot_dds_types PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
@@ -30,7 +31,10 @@ add_library(pivot_serve STATIC
   src/batcher.cpp
   src/client.cpp
   src/scene_io.cpp)
-target_include_directories(pivot_serve PUBLIC include PRIVATE src)
+add_library(pivot::dds ALIAS pivot_serve)
+set_target_properties(pivot_serve PROPERTIES EXPORT_NAME dds)
+target_include_directories(pivot_serve PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  PRIVATE src)
 target_link_libraries(pivot_serve
   PUBLIC pivot_inference
   PRIVATE pivot_dds_types nlohmann_json::nlohmann_json Threads::Threads)
@@ -41,9 +45,6 @@ pivot_target_defaults(pivot_serve)
 add_executable(pivot_dds cli_main.cpp ${CMAKE_SOURCE_DIR}/tools/pivot/cmd_serve.cpp)
 target_include_directories(pivot_dds PRIVATE ${CMAKE_SOURCE_DIR}/tools/pivot)
 target_link_libraries(pivot_dds PRIVATE pivot_serve pivot_inference CLI11::CLI11 Threads::Threads)
-# `pivot serve` without a model serves the shipped one (inference/models/README.md), as the main
-# job scores with it (tools/pivot/engine_scorer.cpp).
-target_compile_definitions(pivot_dds PRIVATE PIVOT_DEFAULT_MODEL="${PIVOT_DEFAULT_MODEL}")
 set_target_properties(pivot_dds PROPERTIES OUTPUT_NAME pivot-dds
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)
 pivot_target_defaults(pivot_dds)

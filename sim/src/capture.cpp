@@ -3,6 +3,7 @@
 #include <cmath>
 #include <random>
 
+#include "pivot/sim/data_dir.hpp"
 #include "pivot/sim/render.hpp"
 #include "pivot/sim/robot.hpp"
 
@@ -11,8 +12,7 @@ namespace pivot::sim {
 Status robot_bodies(const SceneRobot& robot, std::vector<Body>& out) {
   out.clear();
   if (robot.urdf.empty()) return Status::ok();
-  const std::string path =
-      robot.urdf.front() == '/' ? robot.urdf : std::string(PIVOT_SIM_DATA_DIR) + "/" + robot.urdf;
+  const std::string path = robot_urdf_path(robot.urdf);
   RobotModel model;
   PIVOT_RETURN_IF_ERROR(
       load_robot_model(path, "panda_link0", "panda_fingertip", model).with_context("robot.urdf"));

@@ -1,6 +1,7 @@
 // Building the contact engine's world: shapes, masses and inertias, friction, and the fingertip.
 #include <cmath>
 
+#include "pivot/sim/data_dir.hpp"
 #include "pivot/sim/physics.hpp"
 
 namespace pivot::sim {
@@ -306,9 +307,7 @@ Status build_physics_model(const Scene& scene, const PhysicsOptions& options,
   }
   if (fingertip) PIVOT_RETURN_IF_ERROR(out.add_fingertip(*fingertip, X_WF));
   if (fingertip && !scene.robot.urdf.empty()) {
-    const std::string path = scene.robot.urdf.front() == '/'
-                                 ? scene.robot.urdf
-                                 : std::string(PIVOT_SIM_DATA_DIR) + "/" + scene.robot.urdf;
+    const std::string path = robot_urdf_path(scene.robot.urdf);
     auto arm = std::make_shared<RobotModel>();
     PIVOT_RETURN_IF_ERROR(
         load_robot_model(path, "panda_link0", "panda_fingertip", *arm).with_context("robot.urdf"));

@@ -9,6 +9,7 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
 
+#include "pivot/sim/data_dir.hpp"
 #include "pivot/sim/pick_place.hpp"
 
 namespace pivot::sim {
@@ -68,9 +69,7 @@ Status make_arm_world(const Scene& scene, const ObjectPrimitive* object, double 
                       ArmWorld& out) {
   out = ArmWorld();
   if (scene.robot.urdf.empty()) return Status::error("pick-place: the scene has no robot");
-  const std::string path = scene.robot.urdf.front() == '/'
-                               ? scene.robot.urdf
-                               : std::string(PIVOT_SIM_DATA_DIR) + "/" + scene.robot.urdf;
+  const std::string path = robot_urdf_path(scene.robot.urdf);
   PIVOT_RETURN_IF_ERROR(load_robot_model(path, "panda_link0", "panda_hand_tcp", out.model)
                             .with_context("pick-place: robot.urdf"));
   out.data = RobotData(out.model);

@@ -194,6 +194,7 @@ class TaskActions final : public ActionGenerator {
               0.5 * skill_fingertip().box_size.head<2>().minCoeff()) {
     base_.set_execution(o.execution, scene.objects.empty() ? 0.3 : scene.objects[0].mass);
     base_.set_overhang_limit(o.overhang_limit);
+    base_.set_goal_topples(o.goal_topples);
     if (X_WO_goal) base_.set_goal(*X_WO_goal);
     aim_ = X_WO_goal != nullptr;
     pick_options_.grid_spacing = o.pick_place_grid;
@@ -234,7 +235,7 @@ class TaskActions final : public ActionGenerator {
     std::unique_ptr<SimSkillRobot> robot;
     PIVOT_RETURN_IF_ERROR(SimSkillRobot::create(scene_, {}, robot));
     for (const PlannerAction& a : hfvc) {
-      if (depth > 0 && a.hfvc.subgoal.slot != kGoalSubgoalSlot) {
+      if (depth > 0 && !goal_directed_slot(a.hfvc.subgoal.slot)) {
         out.push_back(a);
         continue;
       }

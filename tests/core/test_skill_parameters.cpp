@@ -594,5 +594,142 @@ TEST(SkillParameters, BadInputIsNamed) {
   EXPECT_TRUE(has(message(box, planes, options), "options.intersection_tolerance"));
 }
 
+// The goal-directed topples, against closed-form geometry and B.1's own tips. A 6 × 4 × 10 cm box
+// standing, its goal lying on its 4 cm side at a 30° yaw: tipped back over either end, the goal
+// stands h/2 + t/2 = 7 cm along its long axis from where it lies, 5 cm up; tipped over a long
+// edge it would lie on its 6 cm side, another stable pose, so only those two come back. From
+// either, one of B.1's own tips lands on the goal (over the box's symmetries), and
+// goal_topple_subgoals offers that tip there and a slide towards the other.
+TEST(GoalTopples, ABoxStandsAQuarterTurnFromItsLyingGoalAndTipsOntoIt) {
+  const std::vector<EnvironmentPlane> planes = make_shelf(shelf_pose(0.0));
+  const ObjectPrimitive box = make_box(0.12, 0.0);
+  Eigen::Isometry3d X_Wg = Eigen::Isometry3d::Identity();
+  X_Wg.linear() = (Eigen::AngleAxisd(30 * kDeg, Eigen::Vector3d::UnitZ()) *
+                   Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()))
+                      .toRotationMatrix();
+  X_Wg.translation() = Eigen::Vector3d(-0.05, 0.0, 0.02);
+  const Eigen::Vector3d along = X_Wg.linear().col(2);  // the long axis, level
+  ASSERT_NEAR(along.z(), 0.0, 1e-12);
+  const std::vector<PreTopplePose> before = pre_topple_poses(box, X_Wg, planes, {});
+  ASSERT_EQ(before.size(), 2u);
+  const auto same_box = [](const Eigen::Matrix3d& A, const Eigen::Matrix3d& B) {
+    const Eigen::Matrix3d D = A.transpose() * B;  // a symmetry: diagonal ±1, determinant 1
+    return (D.cwiseAbs() - Eigen::Matrix3d::Identity()).norm() < 1e-9;
+  };
+  std::set<int> sides;
+  for (const PreTopplePose& p : before) {
+    EXPECT_EQ(stable_pose(box, p.X_WO) / 2, 2);  // standing: O z vertical
+    const Eigen::Vector3d d = p.X_WO.translation() - X_Wg.translation();
+    EXPECT_NEAR(d.z(), 0.05 - 0.02, 1e-12);
+    EXPECT_NEAR((d - d.z() * Eigen::Vector3d::UnitZ()).cross(along).norm(), 0.0, 1e-12);
+    EXPECT_NEAR(std::abs(d.dot(along)), 0.05 + 0.02, 1e-12);
+    sides.insert(d.dot(along) > 0 ? 1 : -1);
+    ObjectPrimitive there = box;
+    there.X_WO = p.X_WO;
+    int landing = 0;
+    for (const Subgoal& g : subgoals_of(there, planes))
+      if (g.kind == SubgoalKind::kRotate90 &&
+          (g.X_WO.translation() - X_Wg.translation()).norm() < 1e-9 &&
+          same_box(g.X_WO.linear(), X_Wg.linear()))
+        ++landing;
+    EXPECT_EQ(landing, 1) << "B.1's tips from a pre-topple pose miss the goal";
+    std::vector<Subgoal> offered;
+    goal_topple_subgoals(there, X_Wg, planes, {}, {}, offered);
+    ASSERT_EQ(offered.size(), 2u);
+    const auto topple = std::find_if(offered.begin(), offered.end(),
+                                     [](const Subgoal& g) { return g.slot == kGoalToppleSlot; });
+    ASSERT_NE(topple, offered.end());
+    EXPECT_EQ(topple->kind, SubgoalKind::kRotate90);
+    EXPECT_NEAR((topple->X_WO.translation() - X_Wg.translation()).norm(), 0.0, 1e-9);
+    EXPECT_TRUE(same_box(topple->X_WO.linear(), X_Wg.linear()));
+  }
+  EXPECT_EQ(sides.size(), 2u);
+  // From the start, 12 cm and more away: a slide towards each, in the start's stable pose, turned
+  // by the goal's 30° yaw (a standing box's symmetries leave no nearer turn), at most 15 cm long.
+  std::vector<Subgoal> offered;
+  goal_topple_subgoals(box, X_Wg, planes, {}, {}, offered);
+  ASSERT_EQ(offered.size(), 2u);
+  std::set<int> slot_set;
+  for (const Subgoal& g : offered) {
+    slot_set.insert(g.slot);
+    EXPECT_TRUE(goal_directed_slot(g.slot));
+    EXPECT_EQ(g.kind, SubgoalKind::kTranslate);
+    EXPECT_EQ(stable_pose(box, g.X_WO) / 2, 2);
+    const Eigen::Vector3d to =
+        before[g.slot - kFirstGoalApproachSlot].X_WO.translation() - box.X_WO.translation();
+    EXPECT_NEAR(g.translation_W.normalized().dot(to.normalized()), 1.0, 1e-9);
+    EXPECT_NEAR(g.translation_W.norm(), std::min(to.norm(), GoalSubgoalOptions{}.max_distance),
+                1e-9);
+    if (to.norm() <= GoalSubgoalOptions{}.max_distance) {
+      EXPECT_NEAR(std::abs(g.planar_rotation), 30 * kDeg, 1e-9);
+    }
+  }
+  EXPECT_EQ(slot_set, (std::set<int>{kFirstGoalApproachSlot, kFirstGoalApproachSlot + 1}));
+  // A goal in the start's stable pose has none; nor does a non-finite one.
+  Eigen::Isometry3d standing = box.X_WO;
+  standing.translation().x() = -0.1;
+  EXPECT_TRUE(pre_topple_poses(box, standing, planes, {}).empty());
+  Eigen::Isometry3d bad = X_Wg;
+  bad.translation().x() = std::nan("");
+  EXPECT_TRUE(pre_topple_poses(box, bad, planes, {}).empty());
+}
+
+// A standing can whose goal lies at a 30° yaw (B.1 tips a standing cylinder along the shelf's axes
+// only, so no B.1 tip lands there): the pre-topple poses stand on either cap, h/2 + r along the
+// goal's axis from it; there, the goal-directed tip lands on the goal. Against the back wall the
+// pre-topple pose behind the goal is inside the wall and is not offered.
+TEST(GoalTopples, ACanStoodAtEitherEndTipsOntoItsLyingGoal) {
+  const std::vector<EnvironmentPlane> planes = make_shelf(shelf_pose(0.0));
+  const double r = 0.025, h = 0.08;
+  const ObjectPrimitive can =
+      make_object(PrimitiveType::kCylinder, {2 * r, 2 * r, h}, {0.12, 0.0, h / 2},
+                  Eigen::Matrix3d::Identity(), shelf_pose(0.0));
+  const auto lying_at = [&](double yaw, const Eigen::Vector3d& c) {
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+                  Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()))
+                     .toRotationMatrix();
+    X.translation() = c;
+    return X;
+  };
+  const Eigen::Isometry3d X_Wg = lying_at(30 * kDeg, {-0.06, -0.01, r});
+  const Eigen::Vector3d along = X_Wg.linear().col(2);
+  const std::vector<PreTopplePose> before = pre_topple_poses(can, X_Wg, planes, {});
+  ASSERT_EQ(before.size(), 2u);
+  for (const PreTopplePose& p : before) {
+    EXPECT_EQ(stable_pose(can, p.X_WO), 0);
+    const Eigen::Vector3d d = p.X_WO.translation() - X_Wg.translation();
+    EXPECT_NEAR(d.z(), h / 2 - r, 1e-12);
+    EXPECT_NEAR(std::abs(d.dot(along)), h / 2 + r, 1e-12);
+    ObjectPrimitive there = can;
+    there.X_WO = p.X_WO;
+    for (const Subgoal& g : subgoals_of(there, planes)) {
+      if (g.kind == SubgoalKind::kRotate90) {
+        EXPECT_GT((g.X_WO.translation() - X_Wg.translation()).norm(), 0.01);
+      }
+    }
+    std::vector<Subgoal> offered;
+    goal_topple_subgoals(there, X_Wg, planes, {}, {}, offered);
+    const auto topple = std::find_if(offered.begin(), offered.end(),
+                                     [](const Subgoal& g) { return g.slot == kGoalToppleSlot; });
+    ASSERT_NE(topple, offered.end());
+    EXPECT_NEAR((topple->X_WO.translation() - X_Wg.translation()).norm(), 0.0, 1e-9);
+    EXPECT_NEAR(std::abs(topple->X_WO.linear().col(2).dot(along)), 1.0, 1e-9);
+    // Slightly off the pre-topple pose (4 mm), the tip lands as far off the goal, not on it.
+    there.X_WO.translation() += Eigen::Vector3d(0.004, 0.0, 0.0);
+    offered.clear();
+    goal_topple_subgoals(there, X_Wg, planes, {}, {}, offered);
+    const auto near = std::find_if(offered.begin(), offered.end(),
+                                   [](const Subgoal& g) { return g.slot == kGoalToppleSlot; });
+    ASSERT_NE(near, offered.end());
+    EXPECT_NEAR((near->X_WO.translation() - X_Wg.translation()).norm(), 0.004, 1e-9);
+  }
+  // Lying across the shelf 5 mm from the back wall: standing behind it is inside the wall.
+  const Eigen::Isometry3d at_wall = lying_at(0.0, {0.0, kHalfDepth - h / 2 - 0.005, r});
+  const std::vector<PreTopplePose> one = pre_topple_poses(can, at_wall, planes, {});
+  ASSERT_EQ(one.size(), 1u);
+  EXPECT_LT(one[0].X_WO.translation().y(), at_wall.translation().y());
+}
+
 }  // namespace
 }  // namespace pivot

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <limits>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "engine_scorer.hpp"
@@ -120,21 +121,30 @@ TEST(TaskSampling, GoalsStayOnTheStartsSideOfADivider) {
   EXPECT_GE(divided, 10) << "too few divided shelves among the seeds to test";
 }
 
+// A box of the given size, its axes along the shelf's, centred at p_SO in the shelf frame S.
+ObjectPrimitive upright_box(const Vector3d& dimensions, const Eigen::Isometry3d& X_WS,
+                            const Vector3d& p_SO) {
+  ObjectPrimitive box;
+  box.type = PrimitiveType::kCuboid;
+  box.dimensions = dimensions;
+  Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();
+  X_SO.translation() = p_SO;
+  box.X_WO = X_WS * X_SO;
+  return box;
+}
+
 // A box 10 cm tall standing 6 cm inside the shelf's open front: toppled towards the opening (a
-// B.1 subgoal whose centre stays over the floor) it would lie 4 cm over the floor's edge. Measured here from the box's corners in the shelf
-// frame (the front edge is S y = 0): with the limit off some subgoals hang more than a quarter of
-// the box over the edge; with the default limit none does.
+// B.1 subgoal whose centre stays over the floor) it would lie 4 cm over the floor's edge. Measured
+// here from the box's corners in the shelf frame (the front edge is S y = 0): with the limit off
+// some subgoals hang more than a quarter of the box over the edge; with the default limit none
+// does.
 TEST(HfvcActions, NoSubgoalLeavesTheObjectHangingOverTheOpenFront) {
   Scene scene;
   scene.shelf.variant = ShelfVariant::kBackWall;
   const std::vector<EnvironmentPlane> planes = shelf_planes(scene.shelf);
   const Eigen::Isometry3d X_WS = scene.shelf.X_WS();
-  ObjectPrimitive box;
-  box.type = PrimitiveType::kCuboid;
-  box.dimensions = Vector3d(0.06, 0.05, 0.10);
-  Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();
-  X_SO.translation() = Vector3d(0.08, 0.085, 0.05);
-  box.X_WO = X_WS * X_SO;
+  const ObjectPrimitive box =
+      upright_box(Vector3d(0.06, 0.05, 0.10), X_WS, Vector3d(0.08, 0.085, 0.05));
   const auto overhang = [&](const Eigen::Isometry3d& X_WO) {
     double lo = 1e9, hi = -1e9;
     ObjectPrimitive b = box;
@@ -158,6 +168,61 @@ TEST(HfvcActions, NoSubgoalLeavesTheObjectHangingOverTheOpenFront) {
   };
   EXPECT_NEAR(worst(1.0), 0.4, 1e-6) << "the premise: the forward topple, 4 of its 10 cm over";
   EXPECT_LE(worst(0.25), 0.25 + 1e-9);
+}
+
+// The goal-directed topples in the planner's actions: a 6 × 4 × 10 cm box standing in the
+// middle of a shelf, its goal lying on its 6 cm side at a 20° yaw, each pre-topple pose (8 cm
+// along the goal's long axis, either way) under 10 cm from the start. Off (the default), no action
+// is in a goal-directed topple slot; on, the root has the slides to the two pre-topple poses, and
+// from the end of either slide (the planner's successor) one action lands within the goal test's
+// tolerance. Each passed the generator's checks (room for the hand, the start's balance).
+TEST(HfvcActions, GoalTopplesReachALyingGoalThroughAPreTopplePose) {
+  Scene scene;
+  scene.shelf.variant = ShelfVariant::kBackWall;
+  const std::vector<EnvironmentPlane> planes = shelf_planes(scene.shelf);
+  const Eigen::Isometry3d X_WS = scene.shelf.X_WS();
+  const ObjectPrimitive box =
+      upright_box(Vector3d(0.06, 0.04, 0.10), X_WS, Vector3d(-0.02, 0.06, 0.05));
+  Eigen::Isometry3d X_Sg = Eigen::Isometry3d::Identity();
+  X_Sg.linear() = (Eigen::AngleAxisd(20 * M_PI / 180, Vector3d::UnitZ()) *
+                   Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitY()))
+                      .toRotationMatrix();
+  X_Sg.translation() = Vector3d(-0.04, 0.10, 0.03);
+  const Eigen::Isometry3d X_Wg = X_WS * X_Sg;
+  ASSERT_LE(environment_penetration(box, X_Wg, planes), 1e-9) << "the premise: a free goal";
+  const FingertipSpec tip = skill_fingertip();
+  HfvcActionGenerator generator(0.5 * tip.box_size.z(), 0.5 * tip.box_size.head<2>().minCoeff());
+  generator.set_goal(X_Wg);
+  std::vector<PlannerAction> actions;
+  const auto in_slots = [&](int lo, int hi) {
+    int n = 0;
+    for (const PlannerAction& a : actions)
+      if (a.hfvc.subgoal.slot >= lo && a.hfvc.subgoal.slot <= hi) ++n;
+    return n;
+  };
+  ASSERT_TRUE(generator.actions(box, planes, 0, actions).is_ok());
+  EXPECT_EQ(in_slots(kFirstGoalApproachSlot, kGoalToppleSlot), 0);
+  generator.set_goal_topples(true);
+  ASSERT_TRUE(generator.actions(box, planes, 0, actions).is_ok());
+  std::set<int> approach_slots;
+  std::vector<Eigen::Isometry3d> ends;
+  for (const PlannerAction& a : actions)
+    if (a.hfvc.subgoal.slot >= kFirstGoalApproachSlot && a.hfvc.subgoal.slot < kGoalToppleSlot) {
+      approach_slots.insert(a.hfvc.subgoal.slot);
+      ends.push_back(a.X_WO_next);
+    }
+  EXPECT_EQ(approach_slots.size(), 2u);
+  PlannerOptions options;
+  for (const Eigen::Isometry3d& X : ends) {
+    ObjectPrimitive there = box;
+    there.X_WO = X;
+    ASSERT_TRUE(generator.actions(there, planes, 1, actions).is_ok());
+    int landing = 0;
+    for (const PlannerAction& a : actions)
+      if (a.hfvc.motion == MotionType::kTopple && at_goal(box, a.X_WO_next, X_Wg, options))
+        ++landing;
+    EXPECT_GE(landing, 1) << "no topple from the pre-topple pose lands on the goal";
+  }
 }
 
 TEST(TaskFiles, RoundTripAndErrorsNameTheField) {

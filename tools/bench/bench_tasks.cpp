@@ -11,7 +11,7 @@
 //               [--max-skills K]
 //               [--softmax-temperature T] [--path-cost-weight W] [--failure-penalty C]
 //               [--min-goal-probability P] [--path-probability] [--overhang-limit S]
-//               [--no-goal-subgoal] [--retry-failed] [--detail]
+//               [--no-goal-subgoal] [--goal-topples] [--retry-failed] [--detail]
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -40,7 +40,7 @@ struct Options {
   std::uint64_t first_seed = 1;
   std::vector<std::string> modes = {"full", "no-pc"};
   std::string model, no_params_model, dyn_model;
-  bool truth = false, detail = false, goal_subgoal = true;
+  bool truth = false, detail = false, goal_subgoal = true, goal_topples = false;
   bool avoid_failed = true;  // --retry-failed: offer a parameter that did not move the object again
   double temperature = 0.1;
   double path_cost_weight = 0.0;
@@ -97,6 +97,7 @@ Row run_one(std::uint64_t seed, const std::string& mode, const Options& o) {
   ro.truth = o.truth;
   ro.max_skills = o.max_skills;
   ro.goal_subgoals = o.goal_subgoal;
+  ro.goal_topples = o.goal_topples;
   ro.avoid_failed = o.avoid_failed;
   ro.planner.softmax_temperature = o.temperature;
   ro.planner.path_cost_weight = o.path_cost_weight;
@@ -326,6 +327,8 @@ int main(int argc, char** argv) {
       o.truth = true;
     else if (a == "--no-goal-subgoal")
       o.goal_subgoal = false;
+    else if (a == "--goal-topples")
+      o.goal_topples = true;
     else if (a == "--retry-failed")
       o.avoid_failed = false;
     else if (a == "--detail")
@@ -352,11 +355,12 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "bench_tasks: %d tasks from seed %llu, %d jobs, at most %d skills, %s, softmax T %.2f, path "
-      "cost weight %.2f, failure penalty %.2f, goal edges p >= %.2f, overhang <= %.2f%s%s\n",
+      "cost weight %.2f, failure penalty %.2f, goal edges p >= %.2f, overhang <= %.2f%s%s%s\n",
       o.tasks, static_cast<unsigned long long>(o.first_seed), o.jobs, o.max_skills,
       o.truth ? "truth" : "perceived", o.temperature, o.path_cost_weight, o.failure_penalty,
       o.min_goal_probability, o.overhang_limit, o.path_probability ? ", p along the path" : "",
-      o.goal_subgoal ? "" : ", no goal-directed subgoal");
+      o.goal_subgoal ? "" : ", no goal-directed subgoal",
+      o.goal_topples ? ", goal-directed topples" : "");
   std::fflush(stdout);
   for (const std::string& m : o.modes) summarise(m, run_mode(m, o));
   return 0;

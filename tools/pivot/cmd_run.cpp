@@ -39,6 +39,7 @@ void run_task_command(const TaskCommandArgs& a) {
   o.planner.seed = task.scene.seed;
   o.max_skills = a.max_skills;
   o.truth = a.truth;
+  o.goal_topples = a.goal_topples;
   o.png_dir = a.png_dir;
   o.report = [](const std::string& line) { std::printf("%s\n", line.c_str()); };
   std::unique_ptr<EngineScorer> model;
@@ -120,6 +121,9 @@ void add_run_command(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   run->add_flag("--truth", a->truth, "plan on the true object and shelf instead of perceiving");
+  run->add_flag("--goal-topples", a->goal_topples,
+                "also offer slides to where a quarter turn lands the object on a goal in another "
+                "stable pose, and that turn");
   run->add_flag("--server", a->server,
                 "score with a running `pivot serve` instead of in process (runs pivot-run)");
   run->add_option("--domain", a->domain, "DDS domain of the server")->capture_default_str();

@@ -13,6 +13,7 @@
 #include "pivot/dds/client.hpp"
 #include "pivot/dds/scene_io.hpp"
 #include "pivot/dds/server.hpp"
+#include "pivot/inference/default_model.hpp"
 
 namespace pivot::tools {
 
@@ -197,7 +198,7 @@ void add_serve_command(CLI::App& app) {
   auto model = std::make_shared<std::string>();
   auto tf = std::make_shared<TransportFlags>();
   auto o = std::make_shared<dds::ServerOptions>();
-  *model = PIVOT_DEFAULT_MODEL;
+  *model = inference::default_model_path();
   cmd->add_option("model", *model, "weight file (.pvw); default: the shipped model")
       ->capture_default_str();
   add_transport_flags(cmd, tf.get());

@@ -55,7 +55,7 @@ struct TaskCommandArgs {
   std::uint64_t seed = 1;
   int threads = 1, max_skills = 10;
   double budget = 30, softmax_temperature = 0.1, path_cost_weight = 0.0;
-  bool truth = false;
+  bool truth = false, goal_topples = false;
   // --server: score with a running `pivot serve` (only in pivot-run, which links Fast DDS).
   bool server = false;
   int domain = 0;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <random>
 
+#include "pivot/inference/default_model.hpp"
 #include "pivot/inference/engine.hpp"
 
 namespace pivot::tools {
@@ -43,9 +44,7 @@ Status model_scene(const PlanningScene& scene, int n_object, int n_env, std::uin
   return Status::ok();
 }
 
-std::string default_model_path() {
-  return PIVOT_DEFAULT_MODEL;
-}
+std::string default_model_path() { return inference::default_model_path(); }
 
 EngineScorer::~EngineScorer() = default;
 

@@ -105,7 +105,8 @@ class ActionGenerator {
 
 // The HFVC parameters of B.1 (generate_parameters) whose approach has room for the hand
 // (approach_obstruction), grouped by subgoal slot; with a goal set, also those of the
-// goal-directed subgoal (goal_subgoal, slot kGoalSubgoalSlot). Copyable.
+// goal-directed subgoal (goal_subgoal, slot kGoalSubgoalSlot) and, where set_goal_topples asks
+// for them, the goal-directed topples (goal_topple_subgoals). Copyable.
 class HfvcActionGenerator final : public ActionGenerator {
  public:
   HfvcActionGenerator(double hand_radius, double hand_patch_half_size)
@@ -127,6 +128,9 @@ class HfvcActionGenerator final : public ActionGenerator {
   // extent inside the edge; 0.5 allows what the centre test of `penetration` allows). The
   // goal-directed subgoal is exempt: it goes where the goal rests.
   void set_overhang_limit(double share) { overhang_limit_ = share; }
+  // For a goal in another stable pose, also the slides to where a quarter turn lands the object on
+  // the goal and, there, that turn (goal_topple_subgoals; off by default).
+  void set_goal_topples(bool on) { goal_topples_ = on; }
   [[nodiscard]] logs::Status actions(const ObjectPrimitive& state,
                                      std::span<const EnvironmentPlane> planes, int depth,
                                      std::vector<PlannerAction>& out) override;
@@ -138,6 +142,7 @@ class HfvcActionGenerator final : public ActionGenerator {
   double overhang_limit_ = 0.25;
   std::shared_ptr<HfvcSynthesizer> synthesizer_;  // for the start check, made on first use
   bool has_goal_ = false;
+  bool goal_topples_ = false;
   Eigen::Isometry3d X_WO_goal_ = Eigen::Isometry3d::Identity();
   GoalSubgoalOptions goal_options_;
 };

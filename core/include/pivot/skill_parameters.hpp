@@ -151,6 +151,43 @@ struct GoalSubgoalOptions {
                                 const ParameterOptions& options,
                                 const GoalSubgoalOptions& goal_options, Subgoal& out);
 
+// Goal-directed topples (docs/planner.md; not the paper's), for a goal in a neighbouring stable
+// pose: the resting poses from which B.1's quarter turn over a bottom edge lands the object on the
+// goal (the goal tipped back over each of its own bottom edges), the slides that bring the object
+// there (goal_subgoal towards each, slots kFirstGoalApproachSlot + i), and, once it is there, the
+// tip itself onto the goal (slot kGoalToppleSlot). B.1's own topples land where the object
+// happens to be, and a lying can or a flat box is harder to move to a goal than one standing.
+inline constexpr int kFirstGoalApproachSlot = 17;  // .. + 3
+inline constexpr int kGoalToppleSlot = 21;
+// Whether a subgoal slot is one of the planner's goal-directed ones (not B.1's 0..15).
+[[nodiscard]] inline bool goal_directed_slot(int slot) {
+  return slot >= kGoalSubgoalSlot && slot <= kGoalToppleSlot;
+}
+struct PreTopplePose {
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();  // resting, in the current stable pose
+  Eigen::Vector3d axis_W = Eigen::Vector3d::UnitX();       // the tip from here onto the goal:
+  double angle = 0.0;                                      // this turn about axis_W (±π/2)
+};
+// The pre-topple poses of X_WO_goal for the primitive (its dimensions and type; its own pose only
+// for the stable pose they must share): the goal tipped back over each bottom edge (cuboids 4,
+// a lying cylinder 2, a standing one 4), kept where the tip from there reproduces the goal (to
+// 1 mm and 0.5°; none was pushed off a wall), the pose is in the primitive's current stable pose
+// and clear of the environment (options.intersection_tolerance). Empty on bad input or when the
+// goal is in the current stable pose.
+[[nodiscard]] std::vector<PreTopplePose> pre_topple_poses(const ObjectPrimitive& primitive,
+                                                          const Eigen::Isometry3d& X_WO_goal,
+                                                          std::span<const EnvironmentPlane> planes,
+                                                          const ParameterOptions& options);
+// The goal-directed topple subgoals at the primitive's pose: where it lies within `near_position`
+// and `near_rotation` of a pre-topple pose (over its symmetries), the tip onto the goal from where
+// it is (kRotate90, slot kGoalToppleSlot); for each other pre-topple pose (at most 4), the slide
+// towards it (goal_subgoal's rules: max_distance, max_rotation; slot kFirstGoalApproachSlot + i).
+// Appended to `out`; nothing on bad input.
+void goal_topple_subgoals(const ObjectPrimitive& primitive, const Eigen::Isometry3d& X_WO_goal,
+                          std::span<const EnvironmentPlane> planes, const ParameterOptions& options,
+                          const GoalSubgoalOptions& goal_options, std::vector<Subgoal>& out,
+                          double near_position = 0.01, double near_rotation = 0.10471975511965977);
+
 // "front-push", "top-pivot", ...: the type as a short name.
 [[nodiscard]] std::string parameter_type_name(const HfvcParameter& parameter);
 

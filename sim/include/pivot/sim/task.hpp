@@ -86,6 +86,7 @@ struct TaskRunOptions {
   double pick_place_probability = 0.94;
   double pick_place_grid = 0.06;  // m, the placement grid's spacing
   bool goal_subgoals = true;      // add the goal-directed HFVC subgoal (skill_parameters.hpp)
+  bool goal_topples = false;      // and the goal-directed topples (goal_topple_subgoals)
   // HfvcActionGenerator::set_overhang_limit: a B.1 subgoal leaving more than this share of the
   // object beyond the floor's edge is not offered (1 turns the check off).
   double overhang_limit = 0.25;
