@@ -32,8 +32,17 @@ target_compile_definitions(pivot_run_cli PRIVATE PIVOT_VERSION="${PROJECT_VERSIO
 set_target_properties(pivot_run_cli PROPERTIES OUTPUT_NAME pivot-run
   RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
+# `pivot-dds serve` / `pivot-dds score` (also run as `pivot serve` / `pivot score`): the command
+# line of the precondition server (inference/dds), a binary of its own so that `pivot` links
+# neither Fast DDS nor libtorch.
+add_executable(pivot_dds pivot/dds_main.cpp pivot/cmd_serve.cpp)
+target_link_libraries(pivot_dds PRIVATE pivot_serve pivot_inference CLI11::CLI11 Threads::Threads)
+set_target_properties(pivot_dds PROPERTIES OUTPUT_NAME pivot-dds
+  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+pivot_target_defaults(pivot_dds)
+
 # `pivot train` runs pivot-train beside it (libtorch stays out of `pivot`), as `pivot serve` and
-# `pivot score` run pivot-dds (inference/dds).
+# `pivot score` run pivot-dds.
 add_executable(pivot_train_cli pivot/train_main.cpp pivot/cmd_train.cpp)
 target_link_libraries(pivot_train_cli PRIVATE pivot_train CLI11::CLI11)
 pivot_target_defaults(pivot_train_cli)

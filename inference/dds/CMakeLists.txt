@@ -39,12 +39,3 @@ target_link_libraries(pivot_serve
   PUBLIC pivot_inference
   PRIVATE pivot_dds_types nlohmann_json::nlohmann_json Threads::Threads)
 pivot_target_defaults(pivot_serve)
-
-# `pivot-dds serve` / `pivot-dds score` (also run as `pivot serve` / `pivot score`): its own
-# binary, so `pivot` links neither Fast DDS nor libtorch.
-add_executable(pivot_dds cli_main.cpp ${CMAKE_SOURCE_DIR}/tools/pivot/cmd_serve.cpp)
-target_include_directories(pivot_dds PRIVATE ${CMAKE_SOURCE_DIR}/tools/pivot)
-target_link_libraries(pivot_dds PRIVATE pivot_serve pivot_inference CLI11::CLI11 Threads::Threads)
-set_target_properties(pivot_dds PROPERTIES OUTPUT_NAME pivot-dds
-  RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)
-pivot_target_defaults(pivot_dds)
