@@ -73,6 +73,7 @@ pivot_test(test_skill_robot SOURCES sim/test_skill_robot.cpp LIBS pivot_sim pivo
 pivot_test(test_plot SOURCES sim/test_plot.cpp LIBS pivot_sim LABELS sim)
 pivot_test(test_task SOURCES sim/test_task.cpp LIBS pivot_sim pivot_schemas pivot_proto
   pivot_ipopt_clock pivot_engine_scorer pivot_inference LABELS sim planner)
+target_include_directories(test_task PRIVATE ${PROJECT_SOURCE_DIR}/sim/src)
 pivot_test(test_pick_place_sim SOURCES sim/test_pick_place_sim.cpp LIBS pivot_sim LABELS sim)
 # Data generation (issue 20): shards, resumption, workers, merge, statistics.
 pivot_test(test_datagen SOURCES sim/test_datagen.cpp LIBS pivot_sim pivot_schemas pivot_proto

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <random>
 
@@ -83,7 +84,45 @@ double floor_overhang(const ObjectPrimitive& object, const Eigen::Isometry3d& X_
   return least;
 }
 
+// Whether a wall stands along the edge of a floor patch that leaves it at p_W_edge in the outward
+// direction d_W: a side or back wall facing back into the patch whose plane passes within 3 cm of
+// the edge (the middle divider does not close an edge).
+bool edge_walled(const Eigen::Vector3d& p_W_edge, const Eigen::Vector3d& d_W,
+                 std::span<const EnvironmentPlane> planes) {
+  for (const EnvironmentPlane& w : planes) {
+    if (w.role == PlaneRole::kFloor || w.role == PlaneRole::kMiddleWall) continue;
+    if (w.normal_W.dot(d_W) > -0.9) continue;
+    if (std::abs(w.normal_W.dot(p_W_edge) - w.offset) < 0.03) return true;
+  }
+  return false;
+}
+
 }  // namespace
+
+double open_edge_clearance(const ObjectPrimitive& object, const Eigen::Isometry3d& X_WO,
+                           std::span<const EnvironmentPlane> planes) {
+  ObjectPrimitive at = object;
+  at.X_WO = X_WO;
+  double best = -std::numeric_limits<double>::infinity();  // over the floor patches
+  bool any = false;
+  for (const EnvironmentPlane& p : planes) {
+    if (p.role != PlaneRole::kFloor) continue;
+    any = true;
+    const Eigen::Vector3d r = X_WO.translation() - p.centre_W;
+    double least = std::numeric_limits<double>::infinity();  // over its open edges
+    for (int k = 0; k < 2; ++k) {
+      const Eigen::Vector3d axis = k == 0 ? p.axis_u_W : p.axis_v_W;
+      const double half = primitive_half_extent(at, axis);
+      for (const double sign : {-1.0, 1.0}) {
+        const Eigen::Vector3d d = sign * axis;
+        if (edge_walled(p.centre_W + p.half_size(k) * d, d, planes)) continue;
+        least = std::min(least, p.half_size(k) - (r.dot(d) + half));
+      }
+    }
+    best = std::max(best, least);
+  }
+  return any ? best : std::numeric_limits<double>::infinity();
+}
 
 Status FeasibleScorer::score(const PlanningScene&, std::span<const PlannerAction> actions,
                              std::span<double> probabilities) {
@@ -119,7 +158,9 @@ Status HfvcActionGenerator::actions(const ObjectPrimitive& state,
   for (const HfvcParameter& parameter : parameters) {
     const int slot = parameter.subgoal.slot;
     if (slot != kGoalSubgoalSlot && slot != kGoalToppleSlot &&
-        floor_overhang(state, parameter.subgoal.X_WO, planes) > overhang_limit_)
+        (floor_overhang(state, parameter.subgoal.X_WO, planes) > overhang_limit_ ||
+         (parameter.motion == MotionType::kTopple &&
+          open_edge_clearance(state, parameter.subgoal.X_WO, planes) < topple_edge_margin_)))
       continue;
     if (!approach_obstruction(state, planes, parameter, hand_radius_, hand_patch_half_size_,
                               execution_)

@@ -19,6 +19,7 @@
 #include "pivot/sim/skill_robot.hpp"
 #include "pivot/sim/task.hpp"
 #include "task_internal.hpp"
+#include "task_memory.hpp"
 
 namespace pivot::sim {
 
@@ -110,73 +111,6 @@ void perceive_round(const Scene& scene, bool truth, std::uint64_t seed, Perceive
   }
 }
 
-// The task's scorer with the loop's memory of HFVC skills that missed their subgoal: an action like
-// a failed one (its start within 3 cm and 15°, its contact point within 2 cm, its motion from the
-// start within 2 cm and 15°) has its probability halved, once per such failure. The model scores a
-// state from one perception; a skill that failed from there will likely fail again, and the
-// planner should look elsewhere before it tries again.
-class RememberingScorer final : public PreconditionScorer {
- public:
-  explicit RememberingScorer(PreconditionScorer& inner) : inner_(inner) {}
-  void remember(const Eigen::Isometry3d& X_WO_start, const Vector3d& contact_W,
-                const Eigen::Isometry3d& X_WO_subgoal) {
-    failed_.push_back({X_WO_start, contact_W, X_WO_subgoal * X_WO_start.inverse()});
-  }
-  Status score(const PlanningScene& scene, std::span<const PlannerAction> actions,
-               std::span<double> probabilities) override {
-    PIVOT_RETURN_IF_ERROR(inner_.score(scene, actions, probabilities));
-    discount(scene, actions, probabilities);
-    return Status::ok();
-  }
-  Status score_dynamics(const PlanningScene& scene, std::span<const PlannerAction> actions,
-                        std::span<double> probabilities,
-                        std::span<std::array<double, 3>> deltas) override {
-    PIVOT_RETURN_IF_ERROR(inner_.score_dynamics(scene, actions, probabilities, deltas));
-    discount(scene, actions, probabilities);
-    return Status::ok();
-  }
-  [[nodiscard]] std::string name() const override { return inner_.name(); }
-  [[nodiscard]] bool has_dynamics() const override { return inner_.has_dynamics(); }
-
- private:
-  struct Failure {
-    Eigen::Isometry3d X_WO_start;
-    Vector3d contact_W;
-    Eigen::Isometry3d motion_W;  // subgoal · start⁻¹
-  };
-  void discount(const PlanningScene& scene, std::span<const PlannerAction> actions,
-                std::span<double> probabilities) const {
-    if (failed_.empty()) return;
-    constexpr double kTurn = 15 * M_PI / 180;
-    const Eigen::Isometry3d& X_WO = scene.object.X_WO;
-    // The failures that started near this state (the state is the same for every action here;
-    // the comparison's ADD over a cylinder's turns is not cheap).
-    std::vector<const Failure*> near;
-    for (const Failure& f : failed_) {
-      if ((X_WO.translation() - f.X_WO_start.translation()).norm() > 0.03) continue;
-      const PoseComparison start = compare_object_poses(scene.object, X_WO, f.X_WO_start);
-      if (start.rotation_error <= kTurn) near.push_back(&f);
-    }
-    if (near.empty()) return;
-    for (std::size_t i = 0; i < actions.size(); ++i) {
-      const PlannerAction& a = actions[i];
-      if (a.kind != ActionKind::kHfvc) continue;
-      const Vector3d contact_W = X_WO * a.hfvc.contact.p_OC;
-      const Eigen::Isometry3d motion = a.hfvc.subgoal.X_WO * X_WO.inverse();
-      for (const Failure* pf : near) {
-        const Failure& f = *pf;
-        if ((contact_W - f.contact_W).norm() > 0.02) continue;
-        if ((motion.translation() - f.motion_W.translation()).norm() > 0.02) continue;
-        if (Eigen::AngleAxisd(motion.linear().transpose() * f.motion_W.linear()).angle() > kTurn)
-          continue;
-        probabilities[i] *= 0.5;
-      }
-    }
-  }
-  PreconditionScorer& inner_;
-  std::vector<Failure> failed_;
-};
-
 // The actions of a state: HFVC parameters (at the perceived state, depth 0, and for the
 // goal-directed subgoal at every depth, only those whose approach start the arm reaches from its
 // home configuration; at depth 0 not one that failed to move the object from here) and
@@ -194,6 +128,7 @@ class TaskActions final : public ActionGenerator {
               0.5 * skill_fingertip().box_size.head<2>().minCoeff()) {
     base_.set_execution(o.execution, scene.objects.empty() ? 0.3 : scene.objects[0].mass);
     base_.set_overhang_limit(o.overhang_limit);
+    base_.set_topple_edge_margin(o.topple_edge_margin);
     base_.set_goal_topples(o.goal_topples);
     if (X_WO_goal) base_.set_goal(*X_WO_goal);
     aim_ = X_WO_goal != nullptr;
@@ -488,6 +423,7 @@ Status execute_action(Scene& scene, const ObjectPrimitive& believed,
   const PoseComparison moved = compare_object_poses(believed, r.X_WO_start, r.X_WO_reached);
   skill.no_motion = !r.within_tolerance && moved.position_error < 0.005 &&
                     moved.rotation_error < 3 * M_PI / 180 && moved.same_stable_pose;
+  skill.did_not_topple = r.outcome == ExecutionOutcome::kDidNotTopple;
   duration = r.duration;
   scene.objects[0].X_WO = robot->data().X_WB[body] * X_BO;
   PIVOT_RETURN_IF_ERROR(settle_object(scene, 1.0));
@@ -615,7 +551,10 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
         if (o.avoid_failed && skill.no_motion)
           generator.remember_failure(skill.contact_W, skill.subgoal_W);
         if (o.avoid_failed && !skill.subgoal_reached)
-          score.remember(believed.X_WO, skill.contact_W, skill.subgoal_W);
+          score.remember(believed.X_WO, skill.contact_W, skill.subgoal_W,
+                         skill.no_motion        ? RememberingScorer::Kind::kNoMotion
+                         : skill.did_not_topple ? RememberingScorer::Kind::kDidNotTopple
+                                                : RememberingScorer::Kind::kMissed);
       } else {
         const PickPlaceParameter& pp = generator.pick_places().at(node.action.pick_place);
         skill.grasp_W = believed.X_WO * pp.X_OG;

@@ -20,6 +20,7 @@
 #include "pivot/sim/capture.hpp"
 #include "pivot/sim/skill_robot.hpp"
 #include "pivot/sim/task.hpp"
+#include "task_memory.hpp"
 
 namespace pivot::sim {
 namespace {
@@ -157,6 +158,7 @@ TEST(HfvcActions, NoSubgoalLeavesTheObjectHangingOverTheOpenFront) {
   };
   const FingertipSpec tip = skill_fingertip();
   HfvcActionGenerator generator(0.5 * tip.box_size.z(), 0.5 * tip.box_size.head<2>().minCoeff());
+  generator.set_topple_edge_margin(-1.0);  // the overhang limit alone
   std::vector<PlannerAction> actions;
   const auto worst = [&](double limit) {
     generator.set_overhang_limit(limit);
@@ -168,6 +170,163 @@ TEST(HfvcActions, NoSubgoalLeavesTheObjectHangingOverTheOpenFront) {
   };
   EXPECT_NEAR(worst(1.0), 0.4, 1e-6) << "the premise: the forward topple, 4 of its 10 cm over";
   EXPECT_LE(worst(0.25), 0.25 + 1e-9);
+}
+
+// open_edge_clearance against the shelf's own geometry (S: the front edge at y = 0, the back at
+// y = depth): a cylinder lying along S x, 4 cm from the back wall's plane. With the back wall the
+// only open edge is the front, as far as the can's near side is from y = 0; without it, the back
+// edge is open and nearer. The side walls never count (the can lies 2 cm from the left one).
+TEST(HfvcActions, OpenEdgeClearanceCountsOnlyEdgesWithoutAWall) {
+  for (const ShelfVariant variant : {ShelfVariant::kBackWall, ShelfVariant::kNoBackWall}) {
+    Scene scene;
+    scene.shelf.variant = variant;
+    const std::vector<EnvironmentPlane> planes = shelf_planes(scene.shelf);
+    const Eigen::Isometry3d X_WS = scene.shelf.X_WS();
+    ObjectPrimitive can;
+    can.type = PrimitiveType::kCylinder;
+    can.dimensions = Vector3d(0.07, 0.07, 0.10);  // diameter 7 cm, 10 cm long
+    Eigen::Isometry3d X_SO = Eigen::Isometry3d::Identity();
+    X_SO.linear() = Eigen::AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix();
+    const double y = scene.shelf.depth - 0.04 - 0.035;
+    X_SO.translation() = Vector3d(-0.5 * scene.shelf.inner_length + 0.02 + 0.05, y, 0.035);
+    can.X_WO = X_WS * X_SO;
+    double front = 1e9, back = 1e9;  // measured on the can's rims
+    for (const Vector3d& p : hull_points(can, can.X_WO)) {
+      const Vector3d p_S = X_WS.inverse() * p;
+      front = std::min(front, p_S.y());
+      back = std::min(back, scene.shelf.depth - p_S.y());
+    }
+    ASSERT_NEAR(back, 0.04, 1e-4) << "the premise";
+    const double expected = variant == ShelfVariant::kBackWall ? front : back;
+    EXPECT_NEAR(open_edge_clearance(can, can.X_WO, planes), expected, 1e-3)
+        << (variant == ShelfVariant::kBackWall ? "back wall" : "no back wall");
+  }
+}
+
+// The same box, 6 cm inside the open front: its topple towards the opening lands 4 cm over the
+// edge. With the topple margin off, some topple lands within 3 cm of the front edge (measured on
+// the corners); with the default 3 cm, none does, and the topples that keep clear remain.
+TEST(HfvcActions, NoToppleLandsNearAnOpenEdge) {
+  Scene scene;
+  scene.shelf.variant = ShelfVariant::kBackWall;
+  const std::vector<EnvironmentPlane> planes = shelf_planes(scene.shelf);
+  const Eigen::Isometry3d X_WS = scene.shelf.X_WS();
+  const ObjectPrimitive box =
+      upright_box(Vector3d(0.06, 0.05, 0.10), X_WS, Vector3d(0.08, 0.085, 0.05));
+  const auto front_gap = [&](const Eigen::Isometry3d& X_WO) {
+    double lo = 1e9;
+    for (const Vector3d& p : hull_points(box, X_WO)) lo = std::min(lo, (X_WS.inverse() * p).y());
+    return lo;
+  };
+  const FingertipSpec tip = skill_fingertip();
+  HfvcActionGenerator generator(0.5 * tip.box_size.z(), 0.5 * tip.box_size.head<2>().minCoeff());
+  generator.set_overhang_limit(1.0);
+  std::vector<PlannerAction> actions;
+  const auto topples = [&](double margin, double& nearest) {
+    generator.set_topple_edge_margin(margin);
+    EXPECT_TRUE(generator.actions(box, planes, 1, actions).is_ok());
+    int n = 0;
+    nearest = 1e9;
+    for (const PlannerAction& a : actions)
+      if (a.hfvc.motion == MotionType::kTopple)
+        ++n, nearest = std::min(nearest, front_gap(a.X_WO_next));
+    return n;
+  };
+  double nearest_off = 0, nearest_on = 0;
+  const int off = topples(-1.0, nearest_off), on = topples(0.03, nearest_on);
+  EXPECT_LT(nearest_off, 0.03) << "the premise: a topple lands near the edge";
+  EXPECT_GT(on, 0) << "the topples away from the edge stay";
+  EXPECT_LT(on, off);
+  EXPECT_GE(nearest_on, 0.03 - 1e-6);
+}
+
+// The task loop's memory (task_memory.hpp) on hand-built actions, every probability 1 before it:
+// a missed skill halves only actions like it (start, contact and motion); a topple that did not
+// tip the object halves every topple turning it the same way from a start within 5 cm, wherever it
+// touches, and nothing else; a skill that did not move the object halves every action into its
+// subgoal from the same start, wherever it touches; each failure halves once.
+TEST(TaskMemory, FailuresDiscountTheActionsTheyTellAbout) {
+  const ObjectPrimitive box = upright_box(Vector3d(0.06, 0.05, 0.10), Eigen::Isometry3d::Identity(),
+                                          Vector3d(0, 0.4, 0.15));
+  const Eigen::Isometry3d X0 = box.X_WO;
+  const auto shifted = [](const Eigen::Isometry3d& X, double dx) {
+    Eigen::Isometry3d out = X;
+    out.translation().x() += dx;
+    return out;
+  };
+  // Tipped a quarter turn about the back bottom edge (world x), and the other way.
+  const auto tipped = [&](const Eigen::Isometry3d& X, double sign) {
+    const Vector3d edge = X * Vector3d(0, sign * 0.025, -0.05);
+    Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+    turn.linear() = Eigen::AngleAxisd(-sign * M_PI / 2, Vector3d::UnitX()).toRotationMatrix();
+    return Eigen::Translation3d(edge) * turn * Eigen::Translation3d(-edge) * X;
+  };
+  const auto action = [](MotionType motion, const Vector3d& p_OC,
+                         const Eigen::Isometry3d& subgoal) {
+    PlannerAction a;
+    a.hfvc.motion = motion;
+    a.hfvc.contact.p_OC = p_OC;
+    a.hfvc.subgoal.X_WO = subgoal;
+    return a;
+  };
+  const Vector3d front_top(0, -0.025, 0.04), top_centre(0, 0, 0.05), side(0.03, 0, 0);
+  FeasibleScorer feasible;
+  const auto scores = [&](RememberingScorer& memory, const Eigen::Isometry3d& X_WO,
+                          const std::vector<PlannerAction>& actions) {
+    ObjectPrimitive state = box;
+    state.X_WO = X_WO;
+    const PlanningScene scene{state, {}, {}, {}, Vector3d::Zero()};
+    std::vector<double> p(actions.size());
+    EXPECT_TRUE(memory.score(scene, actions, p).is_ok());
+    return p;
+  };
+  using Kind = RememberingScorer::Kind;
+  {
+    RememberingScorer memory(feasible);
+    memory.remember(X0, X0 * front_top, tipped(X0, 1), Kind::kDidNotTopple);
+    const Eigen::Isometry3d X4 = shifted(X0, 0.04), X6 = shifted(X0, 0.06);
+    const std::vector<double> p =
+        scores(memory, X4,
+               {action(MotionType::kTopple, top_centre, tipped(X4, 1)),   // elsewhere, the same way
+                action(MotionType::kTopple, top_centre, tipped(X4, -1)),  // the other way
+                action(MotionType::kPush, front_top, shifted(X4, 0.05))});  // not a topple
+    EXPECT_DOUBLE_EQ(p[0], 0.5);
+    EXPECT_DOUBLE_EQ(p[1], 1.0);
+    EXPECT_DOUBLE_EQ(p[2], 1.0);
+    EXPECT_DOUBLE_EQ(
+        scores(memory, X6, {action(MotionType::kTopple, top_centre, tipped(X6, 1))})[0], 1.0)
+        << "6 cm away: beyond the 5 cm";
+    memory.remember(X0, X0 * side, tipped(X0, 1), Kind::kDidNotTopple);
+    EXPECT_DOUBLE_EQ(
+        scores(memory, X4, {action(MotionType::kTopple, top_centre, tipped(X4, 1))})[0], 0.25)
+        << "once per failure";
+  }
+  {
+    RememberingScorer memory(feasible);  // the same failure, only missed: the narrow rule
+    memory.remember(X0, X0 * front_top, tipped(X0, 1), Kind::kMissed);
+    const Eigen::Isometry3d X2 = shifted(X0, 0.015);
+    const std::vector<double> p =
+        scores(memory, X2,
+               {action(MotionType::kTopple, top_centre, tipped(X2, 1)),
+                action(MotionType::kTopple, front_top, tipped(X0, 1) * X0.inverse() * X2)});
+    EXPECT_DOUBLE_EQ(p[0], 1.0) << "another contact";
+    EXPECT_DOUBLE_EQ(p[1], 0.5) << "the same contact and motion, 1.5 cm from the start";
+  }
+  {
+    RememberingScorer memory(feasible);
+    const Eigen::Isometry3d slide = shifted(X0, 0.05);
+    memory.remember(X0, X0 * side, slide, Kind::kNoMotion);
+    const std::vector<double> p =
+        scores(memory, X0,
+               {action(MotionType::kPivot, top_centre, slide),          // elsewhere, same subgoal
+                action(MotionType::kPush, side, shifted(X0, -0.05))});  // another subgoal
+    EXPECT_DOUBLE_EQ(p[0], 0.5);
+    EXPECT_DOUBLE_EQ(p[1], 1.0);
+    const Eigen::Isometry3d X2 = shifted(X0, 0.02);
+    EXPECT_DOUBLE_EQ(
+        scores(memory, X2, {action(MotionType::kPivot, top_centre, shifted(X2, 0.05))})[0], 1.0)
+        << "2 cm from where it did not move";
+  }
 }
 
 // The goal-directed topples in the planner's actions: a 6 × 4 × 10 cm box standing in the

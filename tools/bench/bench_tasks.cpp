@@ -11,11 +11,13 @@
 //               [--max-skills K]
 //               [--softmax-temperature T] [--path-cost-weight W] [--failure-penalty C]
 //               [--min-goal-probability P] [--path-probability] [--overhang-limit S]
+//               [--topple-edge-margin M]
 //               [--no-goal-subgoal] [--goal-topples] [--retry-failed] [--detail]
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -48,6 +50,7 @@ struct Options {
   double failure_penalty = 1.0;
   bool path_probability = false;
   double overhang_limit = 0.25;
+  double topple_edge_margin = 0.03;
 };
 
 // One task's figures, as a line of text between processes.
@@ -57,6 +60,9 @@ struct Row {
       replans = 0, error = 0;
   double plan_length = 0, plan_seconds_sum = 0, position_error = 0, rotation_error = 0;
   std::vector<double> plan_seconds;
+  int cylinder = 0;  // the object's primitive
+  // Every executed skill as "type:reached" (reached: 1 where it reached its subgoal).
+  std::vector<std::string> skill_tags;
   std::string end;
 };
 
@@ -67,6 +73,8 @@ std::string encode(const Row& r) {
     << r.plan_length << ' ' << r.position_error << ' ' << r.rotation_error << ' '
     << r.plan_seconds.size();
   for (double t : r.plan_seconds) s << ' ' << t;
+  s << ' ' << r.cylinder << ' ' << r.skill_tags.size();
+  for (const std::string& t : r.skill_tags) s << ' ' << t;
   s << ' ' << (r.end.empty() ? "-" : r.end) << '\n';
   return s.str();
 }
@@ -78,6 +86,9 @@ bool decode(const std::string& line, Row& r) {
       r.replans >> r.error >> r.plan_length >> r.position_error >> r.rotation_error >> n;
   r.plan_seconds.resize(n);
   for (double& t : r.plan_seconds) s >> t;
+  s >> r.cylinder >> n;
+  r.skill_tags.resize(n);
+  for (std::string& t : r.skill_tags) s >> t;
   std::getline(s >> std::ws, r.end);
   return static_cast<bool>(s) || s.eof();
 }
@@ -105,6 +116,7 @@ Row run_one(std::uint64_t seed, const std::string& mode, const Options& o) {
   ro.planner.failure_penalty = o.failure_penalty;
   ro.planner.path_probability = o.path_probability;
   ro.overhang_limit = o.overhang_limit;
+  ro.topple_edge_margin = o.topple_edge_margin;
   ro.planner.seed = seed;
   std::unique_ptr<tools::EngineScorer> model;
   FeasibleScorer feasible;
@@ -127,6 +139,10 @@ Row run_one(std::uint64_t seed, const std::string& mode, const Options& o) {
   row.success = r.success, row.skills = r.skills_executed, row.rounds = r.rounds,
   row.replans = r.replans, row.end = r.end;
   row.plan_seconds = r.planning_seconds;
+  row.cylinder =
+      !task.scene.objects.empty() && task.scene.objects[0].shape == sim::ObjectShape::kCylinder;
+  for (const sim::TaskSkill& k : r.skills)
+    if (!k.before_motion) row.skill_tags.push_back(k.type + (k.subgoal_reached ? ":1" : ":0"));
   if (!r.plan_lengths.empty())
     row.plan_length = std::accumulate(r.plan_lengths.begin(), r.plan_lengths.end(), 0.0) /
                       static_cast<double>(r.plan_lengths.size());
@@ -271,6 +287,19 @@ void summarise(const std::string& mode, const std::vector<Row>& rows) {
   std::printf("  ends:");
   for (const auto& [end, n] : ends) std::printf("  %s %d", end.c_str(), n);
   std::printf("\n");
+  // Executed skills by type and primitive: how many, and the share that reached the subgoal.
+  std::map<std::string, std::array<int, 4>> by_type;  // cuboid n, reached, cylinder n, reached
+  for (const Row& r : rows)
+    for (const std::string& tag : r.skill_tags) {
+      const std::size_t colon = tag.rfind(':');
+      auto& c = by_type[tag.substr(0, colon)];
+      c[2 * r.cylinder] += 1;
+      c[2 * r.cylinder + 1] += tag.substr(colon + 1) == "1";
+    }
+  std::printf("  %-14s %8s %8s %8s %8s\n", "skill", "cuboid", "reached", "cylinder", "reached");
+  for (const auto& [type, c] : by_type)
+    std::printf("  %-14s %8d %7.0f%% %8d %7.0f%%\n", type.c_str(), c[0],
+                100.0 * c[1] / std::max(1, c[0]), c[2], 100.0 * c[3] / std::max(1, c[2]));
 }
 
 std::vector<std::string> split(const std::string& s) {
@@ -315,6 +344,8 @@ int main(int argc, char** argv) {
       o.temperature = std::atof(next().c_str());
     else if (a == "--path-cost-weight")
       o.path_cost_weight = std::atof(next().c_str());
+    else if (a == "--topple-edge-margin")
+      o.topple_edge_margin = std::atof(next().c_str());
     else if (a == "--overhang-limit")
       o.overhang_limit = std::atof(next().c_str());
     else if (a == "--path-probability")
@@ -355,10 +386,12 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "bench_tasks: %d tasks from seed %llu, %d jobs, at most %d skills, %s, softmax T %.2f, path "
-      "cost weight %.2f, failure penalty %.2f, goal edges p >= %.2f, overhang <= %.2f%s%s%s\n",
+      "cost weight %.2f, failure penalty %.2f, goal edges p >= %.2f, overhang <= %.2f, topple edge "
+      "margin %.3f m%s%s%s\n",
       o.tasks, static_cast<unsigned long long>(o.first_seed), o.jobs, o.max_skills,
       o.truth ? "truth" : "perceived", o.temperature, o.path_cost_weight, o.failure_penalty,
-      o.min_goal_probability, o.overhang_limit, o.path_probability ? ", p along the path" : "",
+      o.min_goal_probability, o.overhang_limit, o.topple_edge_margin,
+      o.path_probability ? ", p along the path" : "",
       o.goal_subgoal ? "" : ", no goal-directed subgoal",
       o.goal_topples ? ", goal-directed topples" : "");
   std::fflush(stdout);

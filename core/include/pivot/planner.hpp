@@ -128,6 +128,12 @@ class HfvcActionGenerator final : public ActionGenerator {
   // extent inside the edge; 0.5 allows what the centre test of `penetration` allows). The
   // goal-directed subgoal is exempt: it goes where the goal rests.
   void set_overhang_limit(double share) { overhang_limit_ = share; }
+  // A B.1 topple whose subgoal leaves less than this many metres between the object and an open
+  // edge of the floor (one no wall stands along: the front, a missing back wall) is not an action:
+  // a toppled object falls the last part of its turn freely, after sliding on the way, and a can
+  // lands rolling; near an open edge it leaves the shelf (default 0.03 m; negative: off). The
+  // goal-directed topple is exempt, as above.
+  void set_topple_edge_margin(double metres) { topple_edge_margin_ = metres; }
   // For a goal in another stable pose, also the slides to where a quarter turn lands the object on
   // the goal and, there, that turn (goal_topple_subgoals; off by default).
   void set_goal_topples(bool on) { goal_topples_ = on; }
@@ -140,12 +146,20 @@ class HfvcActionGenerator final : public ActionGenerator {
   ExecutionOptions execution_;
   double mass_ = 0.3;
   double overhang_limit_ = 0.25;
+  double topple_edge_margin_ = 0.03;
   std::shared_ptr<HfvcSynthesizer> synthesizer_;  // for the start check, made on first use
   bool has_goal_ = false;
   bool goal_topples_ = false;
   Eigen::Isometry3d X_WO_goal_ = Eigen::Isometry3d::Identity();
   GoalSubgoalOptions goal_options_;
 };
+
+// The least distance (metres) between the object at X_WO and an open edge of the floor patch it
+// rests on best: an edge no side or back wall stands along (the front; the back of a shelf
+// without a back wall). Negative: beyond the edge. +inf with no floor or no open edge.
+[[nodiscard]] double open_edge_clearance(const ObjectPrimitive& object,
+                                         const Eigen::Isometry3d& X_WO,
+                                         std::span<const EnvironmentPlane> planes);
 
 struct PlannerOptions {
   double budget = 30.0;               // s of wall-clock time; checked before each expansion

@@ -90,6 +90,9 @@ struct TaskRunOptions {
   // HfvcActionGenerator::set_overhang_limit: a B.1 subgoal leaving more than this share of the
   // object beyond the floor's edge is not offered (1 turns the check off).
   double overhang_limit = 0.25;
+  // HfvcActionGenerator::set_topple_edge_margin: a B.1 topple landing closer than this (m) to an
+  // open edge of the floor is not offered (negative: off).
+  double topple_edge_margin = 0.03;
   // An HFVC parameter that left the object where it was (no motion) is not offered again at the
   // root while the same contact point and subgoal come up (within 1 cm, and 1 cm and 10° over
   // the primitive's symmetries): the same perception would give it the same score, and the
@@ -97,7 +100,9 @@ struct TaskRunOptions {
   // was found blocked is not offered again with the same grasp and placement (the next grasp is
   // taken), and any failed one halves the probability of placements within 1 cm and 10° of its
   // placement, once per failure. And an HFVC skill that missed its subgoal halves the probability
-  // of like actions (start within 3 cm and 15°, contact within 2 cm, motion within 2 cm and 15°).
+  // of like actions (start within 3 cm and 15°, contact within 2 cm, motion within 2 cm and 15°);
+  // one that did not move the object, of every action into its subgoal from there; a topple that
+  // did not tip it, of every topple turning it the same way from within 5 cm (task_memory.hpp).
   bool avoid_failed = true;
   std::string png_dir;            // a debug image of each round, when set
   ExecutionOptions execution;
@@ -110,6 +115,7 @@ struct TaskSkill {
   std::string outcome;           // the execution's end
   bool subgoal_reached = false;  // the skill's own strict label
   bool no_motion = false;        // an HFVC skill that left the object where it was
+  bool did_not_topple = false;   // an HFVC topple that left the object in its stable pose
   // A pick-and-place whose arm path the dry runs found blocked before anything moved: nothing was
   // executed, and it does not count against max_skills (TaskResult::skills_executed).
   bool before_motion = false;
