@@ -11,6 +11,7 @@ set(PIVOT_LOGS_SOURCES
   src/mcap_tools.cpp
   src/mcap_merge.cpp
   src/data_dir.cpp
+  src/sha256.cpp
 )
 add_library(pivot_logs ${PIVOT_LOGS_SOURCES})
 add_library(pivot::logs ALIAS pivot_logs)  # as the installed package names it (docs/install.md)
@@ -31,7 +32,7 @@ endif()
 
 # Protobuf schemas: generated at build time; the descriptor of each travels in the logs.
 add_subdirectory(proto)
-add_library(pivot_schemas src/recorder.cpp src/proto_json.cpp)
+add_library(pivot_schemas src/recorder.cpp src/proto_json.cpp src/log_diff.cpp)
 add_library(pivot::schemas ALIAS pivot_schemas)
 set_target_properties(pivot_schemas PROPERTIES EXPORT_NAME schemas)
 target_include_directories(pivot_schemas PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -31,6 +31,9 @@ pivot_test(test_mcap_kill SOURCES logs/test_mcap_kill.cpp LIBS pivot_logs nlohma
 pivot_test(test_recorder SOURCES logs/test_recorder.cpp LIBS pivot_schemas nlohmann_json::nlohmann_json LABELS logs)
 pivot_test(test_mcap_merge SOURCES logs/test_mcap_merge.cpp LIBS pivot_logs_asan nlohmann_json::nlohmann_json LABELS logs)
 add_dependencies(test_mcap_kill pivot)
+# Content hashes for RunInfo and the log comparison behind `pivot replay` and `pivot log diff`.
+pivot_test(test_sha256 SOURCES logs/test_sha256.cpp LIBS pivot_logs_asan LABELS logs)
+pivot_test(test_log_diff SOURCES logs/test_log_diff.cpp LIBS pivot_schemas LABELS logs)
 # The run-time lookup of the data (the URDF folder, the shipped model): docs/install.md.
 pivot_test(test_data_dir SOURCES logs/test_data_dir.cpp LIBS pivot_sim pivot_inference LABELS logs)
 
@@ -93,6 +96,13 @@ set_tests_properties(node_independent_reader PROPERTIES FIXTURES_REQUIRED test_l
 add_test(NAME cli_help COMMAND pivot --help)
 add_test(NAME cli_log_help COMMAND pivot log info --help)
 set_tests_properties(cli_help cli_log_help PROPERTIES PASS_REGULAR_EXPRESSION "Usage")
+# `pivot replay` and `pivot log diff`: determinism, an altered log, bad logs (issue 22).
+pivot_test(test_replay SOURCES tools/test_replay.cpp LIBS pivot_schemas LABELS logs)
+add_dependencies(test_replay pivot)
+# The golden logs (tests/golden/README.md) replayed bit for bit; regenerate.sh remakes them.
+add_test(NAME golden_replay COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/replay_golden.sh
+  $<TARGET_FILE:pivot> ${CMAKE_CURRENT_SOURCE_DIR}/golden ${CMAKE_BINARY_DIR}/test-scratch/golden)
+set_tests_properties(golden_replay PROPERTIES LABELS logs PASS_REGULAR_EXPRESSION "golden_replay_ok")
 add_test(NAME cli_errors COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_errors.sh $<TARGET_FILE:pivot> ${CMAKE_BINARY_DIR}/test-scratch/cli)
 # The regression inputs (../shared/regressions) through the command: one line, bounded time and memory.
 add_test(NAME cli_regressions COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/cli_regressions.sh $<TARGET_FILE:pivot> ${PIVOT_SHARED_DIR} ${CMAKE_BINARY_DIR}/test-scratch/cli_regressions)

@@ -1,4 +1,18 @@
 add_subdirectory(train)  # pivot_train: precondition dataset, libtorch model and training
+# The build's identity for every log's pivot.RunInfo (build_info.hpp): compiler, build type and
+# the git commit at configure time (read locally; a new commit moves .git/logs/HEAD, which
+# reconfigures, so only build_info.cpp recompiles).
+set(PIVOT_GIT_COMMIT "")
+find_package(Git QUIET)
+if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
+  execute_process(COMMAND ${GIT_EXECUTABLE} -C ${PROJECT_SOURCE_DIR} rev-parse HEAD
+    OUTPUT_VARIABLE PIVOT_GIT_COMMIT OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/.git/logs/HEAD)
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/.git/logs/HEAD)
+  endif()
+endif()
+configure_file(pivot/build_info.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp @ONLY)
+
 # The pivot command line.
 add_executable(pivot
   pivot/main.cpp
@@ -10,12 +24,14 @@ add_executable(pivot
   pivot/cmd_skill.cpp
   pivot/cmd_datagen.cpp
   pivot/cmd_run.cpp
+  pivot/cmd_replay.cpp
   pivot/run_log.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp
 )
 # The planner's in-process scorer (the SIMD engine), shared with bench_tasks.
 add_library(pivot_engine_scorer STATIC pivot/engine_scorer.cpp)
 target_include_directories(pivot_engine_scorer PUBLIC pivot)
-target_link_libraries(pivot_engine_scorer PUBLIC pivot_core PRIVATE pivot_inference)
+target_link_libraries(pivot_engine_scorer PUBLIC pivot_core PRIVATE pivot_inference pivot_logs)
 pivot_target_defaults(pivot_engine_scorer)
 target_link_libraries(pivot PRIVATE pivot_logs pivot_schemas pivot_sim pivot_core pivot_ipopt_clock
   pivot_engine_scorer CLI11::CLI11)
@@ -24,7 +40,8 @@ target_compile_definitions(pivot PRIVATE PIVOT_VERSION="${PROJECT_VERSION}")
 set_target_properties(pivot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 # `pivot run --server` runs pivot-run beside it: the task loop with the DDS client as its scorer.
-add_executable(pivot_run_cli pivot/run_main.cpp pivot/cmd_run.cpp pivot/run_log.cpp pivot/dds_scorer.cpp)
+add_executable(pivot_run_cli pivot/run_main.cpp pivot/cmd_run.cpp pivot/run_log.cpp pivot/dds_scorer.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp)
 target_link_libraries(pivot_run_cli PRIVATE pivot_logs pivot_schemas pivot_sim pivot_core
   pivot_ipopt_clock pivot_engine_scorer pivot_serve CLI11::CLI11)
 pivot_target_defaults(pivot_run_cli)

@@ -105,7 +105,8 @@ void load(const Schema& schema, ProtobufDecoder& /*unused*/, auto& e) {
 
 }  // namespace
 
-Status ProtobufDecoder::to_json(const Schema& schema, ByteView data, std::string& json) {
+Status ProtobufDecoder::parse(const Schema& schema, ByteView data,
+                              std::unique_ptr<pb::Message>& message) {
   if (schema.encoding != "protobuf") {
     return Status::error("schema " + schema.name + " has encoding \"" + schema.encoding +
                          "\", not protobuf");
@@ -117,11 +118,18 @@ Status ProtobufDecoder::to_json(const Schema& schema, ByteView data, std::string
   }
   if (!slot->error.empty()) return Status::error(slot->error);
   CapturedProtobufLog log;
-  std::unique_ptr<pb::Message> message(slot->prototype->New());
+  message.reset(slot->prototype->New());
   if (data.size() > static_cast<std::size_t>(INT32_MAX) ||
       !message->ParseFromArray(data.data(), static_cast<int>(data.size()))) {
     return Status::error("message bytes do not parse as " + schema.name + log.suffix());
   }
+  return Status::ok();
+}
+
+Status ProtobufDecoder::to_json(const Schema& schema, ByteView data, std::string& json) {
+  std::unique_ptr<pb::Message> message;
+  PIVOT_RETURN_IF_ERROR(parse(schema, data, message));
+  CapturedProtobufLog log;
   pb::util::JsonPrintOptions options;
   options.preserve_proto_field_names = true;
   json.clear();

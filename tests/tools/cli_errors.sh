@@ -90,8 +90,10 @@ expect_error "merge: $dir/none.mcap: no such file or folder" log merge "$dir/m.m
 expect_error "merge: the output $dir/good.mcap is also an input" log merge "$dir/good.mcap" "$dir/good.mcap"
 expect_error "bad closing magic" log merge "$dir/m.mcap" "$dir/good.mcap" "$dir/cut.mcap"
 
-# Deterministic: the same seed gives the same log, byte for byte.
-"$pivot" demo --seed 4 --out "$dir/again1/demo.mcap" >/dev/null && "$pivot" demo --seed 4 --out "$dir/again2/demo.mcap" >/dev/null
+# Deterministic: the same command line gives the same log, byte for byte (the log records its
+# command line, so both runs write demo.mcap, each in its own folder).
+mkdir -p "$dir/again1" "$dir/again2"
+(cd "$dir/again1" && "$pivot" demo --seed 4 --out demo.mcap >/dev/null) && (cd "$dir/again2" && "$pivot" demo --seed 4 --out demo.mcap >/dev/null)
 if cmp -s "$dir/again1/demo.mcap" "$dir/again2/demo.mcap"; then
   passes=$((passes + 1))
 else

@@ -25,6 +25,8 @@ struct CommandError : std::runtime_error {
 };
 
 void add_log_commands(CLI::App& app);
+// `pivot replay` and `pivot log diff` (cmd_replay.cpp); after add_log_commands.
+void add_replay_commands(CLI::App& app);
 void add_demo_command(CLI::App& app);
 void add_sim_commands(CLI::App& app);
 void add_perceive_command(CLI::App& app);
@@ -70,8 +72,10 @@ void run_task_command(const TaskCommandArgs& args);
 // The scene a command runs on: the scene file when one is named, else one sampled from `seed`.
 void scene_from_file_or_seed(const std::string& scene_file, std::uint64_t seed,
                              pivot::sim::Scene& out);
-// Opens `path` (creating its folder) and writes the run's identity (`command`, `seed`, version) on
-// /run/info at log time 0, as every log pivot writes starts.
+// Opens `path` (creating its folder) and writes the run's identity on /run/info at log time 0, as
+// every log pivot writes starts: `command`, `seed`, version, this process's full command line, the
+// model EngineScorer loaded last (path, SHA-256, kernel path) if any, and the build (compiler,
+// build type, git commit); docs/logs.md.
 void open_run_log(pivot::logs::Recorder& rec, const std::string& path, const std::string& command,
                   std::uint64_t seed);
 

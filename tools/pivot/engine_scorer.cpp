@@ -6,6 +6,7 @@
 
 #include "pivot/inference/default_model.hpp"
 #include "pivot/inference/engine.hpp"
+#include "pivot/logs/sha256.hpp"
 
 namespace pivot::tools {
 
@@ -46,6 +47,17 @@ Status model_scene(const PlanningScene& scene, int n_object, int n_env, std::uin
 
 std::string default_model_path() { return inference::default_model_path(); }
 
+namespace {
+
+LoadedModel& last_loaded() {
+  static LoadedModel model;
+  return model;
+}
+
+}  // namespace
+
+const LoadedModel& loaded_model() { return last_loaded(); }
+
 EngineScorer::~EngineScorer() = default;
 
 Status EngineScorer::create(const std::string& path, int threads, std::uint64_t seed,
@@ -64,6 +76,9 @@ Status EngineScorer::create(const std::string& path, int threads, std::uint64_t 
       inference::Engine::create(model, eo, &s->engine_).with_context("model " + path));
   s->name_ = "model " + model->config().version;
   s->seed_ = seed;
+  LoadedModel loaded{path, "", inference::isa_name(s->engine_->isa())};
+  PIVOT_RETURN_IF_ERROR(logs::sha256_file(path, loaded.sha256).with_context("model"));
+  last_loaded() = std::move(loaded);
   out = std::move(s);
   return Status::ok();
 }

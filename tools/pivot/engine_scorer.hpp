@@ -60,4 +60,12 @@ class EngineScorer final : public PreconditionScorer {
 // The model the planner uses by default: the one shipped in inference/models.
 [[nodiscard]] std::string default_model_path();
 
+// The model the last successful EngineScorer::create in this process loaded, for the run's log
+// (pivot.RunInfo): its path, the SHA-256 of the file and the engine's kernel path. All empty
+// before one was loaded.
+struct LoadedModel {
+  std::string path, sha256, isa;
+};
+[[nodiscard]] const LoadedModel& loaded_model();
+
 }  // namespace pivot::tools

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   pivot::tools::add_demo_command(app);
   pivot::tools::add_log_commands(app);
+  pivot::tools::add_replay_commands(app);
   pivot::tools::add_sim_commands(app);
   pivot::tools::add_perceive_command(app);
   pivot::tools::add_skill_command(app);

@@ -28,6 +28,10 @@ class ProtobufDecoder {
   // A schema that is not protobuf, a descriptor set that does not load, or bytes that do not parse
   // as the named type give an error saying which.
   Status to_json(const Schema& schema, ByteView data, std::string& json);
+  // `message` receives the bytes parsed as the schema's type (a dynamic message of the schema's
+  // own descriptor pool, valid while this decoder lives). Errors: as to_json.
+  Status parse(const Schema& schema, ByteView data,
+               std::unique_ptr<google::protobuf::Message>& message);
 
  private:
   struct Entry;
