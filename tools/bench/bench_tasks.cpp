@@ -142,7 +142,13 @@ Row run_one(std::uint64_t seed, const std::string& mode, const Options& o) {
   row.cylinder =
       !task.scene.objects.empty() && task.scene.objects[0].shape == sim::ObjectShape::kCylinder;
   for (const sim::TaskSkill& k : r.skills)
-    if (!k.before_motion) row.skill_tags.push_back(k.type + (k.subgoal_reached ? ":1" : ":0"));
+    if (!k.before_motion) {
+      // A cylinder's topple by where it turns the can: up onto an end (/up), or onto its side (/down).
+      std::string type = k.type;
+      if (row.cylinder && type.ends_with("-topple"))
+        type += std::abs(k.subgoal_W.linear().col(2).z()) > 0.7 ? "/up" : "/down";
+      row.skill_tags.push_back(type + (k.subgoal_reached ? ":1" : ":0"));
+    }
   if (!r.plan_lengths.empty())
     row.plan_length = std::accumulate(r.plan_lengths.begin(), r.plan_lengths.end(), 0.0) /
                       static_cast<double>(r.plan_lengths.size());
@@ -296,9 +302,9 @@ void summarise(const std::string& mode, const std::vector<Row>& rows) {
       c[2 * r.cylinder] += 1;
       c[2 * r.cylinder + 1] += tag.substr(colon + 1) == "1";
     }
-  std::printf("  %-14s %8s %8s %8s %8s\n", "skill", "cuboid", "reached", "cylinder", "reached");
+  std::printf("  %-18s %8s %8s %8s %8s\n", "skill", "cuboid", "reached", "cylinder", "reached");
   for (const auto& [type, c] : by_type)
-    std::printf("  %-14s %8d %7.0f%% %8d %7.0f%%\n", type.c_str(), c[0],
+    std::printf("  %-18s %8d %7.0f%% %8d %7.0f%%\n", type.c_str(), c[0],
                 100.0 * c[1] / std::max(1, c[0]), c[2], 100.0 * c[3] / std::max(1, c[2]));
 }
 
