@@ -143,7 +143,7 @@ Row run_one(std::uint64_t seed, const std::string& mode, const Options& o) {
       !task.scene.objects.empty() && task.scene.objects[0].shape == sim::ObjectShape::kCylinder;
   for (const sim::TaskSkill& k : r.skills)
     if (!k.before_motion) {
-      // A cylinder's topple by where it turns the can: up onto an end (/up), or onto its side (/down).
+      // A cylinder's topple by where it turns the can: onto an end (/up) or its side (/down).
       std::string type = k.type;
       if (row.cylinder && type.ends_with("-topple"))
         type += std::abs(k.subgoal_W.linear().col(2).z()) > 0.7 ? "/up" : "/down";
