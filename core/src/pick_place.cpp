@@ -320,18 +320,40 @@ std::vector<double> grid(double range, double spacing) {
 
 double box_plane_penetration(const Isometry3d& X_WB, const Vector3d& size,
                              std::span<const EnvironmentPlane> planes) {
+  constexpr double kLoneDividerThickness = 0.01;  // m: the thinnest board the shelves are built of
+  std::array<Vector3d, 8> corners;
+  for (int c = 0; c < 8; ++c)
+    corners[c] = X_WB * Vector3d((c & 1 ? 0.5 : -0.5) * size.x(), (c & 2 ? 0.5 : -0.5) * size.y(),
+                                 (c & 4 ? 0.5 : -0.5) * size.z());
+  const auto over_patch = [](const EnvironmentPlane& plane, const Vector3d& p) {
+    const Vector3d q = p - plane.centre_W;
+    return std::abs(q.dot(plane.axis_u_W)) <= plane.half_size.x() &&
+           std::abs(q.dot(plane.axis_v_W)) <= plane.half_size.y();
+  };
   double worst = -std::numeric_limits<double>::infinity();
-  for (int c = 0; c < 8; ++c) {
-    const Vector3d corner_B((c & 1 ? 0.5 : -0.5) * size.x(), (c & 2 ? 0.5 : -0.5) * size.y(),
-                            (c & 4 ? 0.5 : -0.5) * size.z());
-    const Vector3d p = X_WB * corner_B;
-    for (const EnvironmentPlane& plane : planes) {
-      const Vector3d q = p - plane.centre_W;
-      if (std::abs(q.dot(plane.axis_u_W)) > plane.half_size.x() ||
-          std::abs(q.dot(plane.axis_v_W)) > plane.half_size.y())
+  for (const EnvironmentPlane& plane : planes) {
+    // A divider's face bounds a slab together with its opposite face, not a half-space: the box
+    // penetrates by the overlap of its extent along the normal with the slab's (a box on the far
+    // side of the divider is clear; one straddling it is not). A face seen without its opposite
+    // one bounds a slab of kLoneDividerThickness.
+    if (plane.role == PlaneRole::kMiddleWall) {
+      double back = plane.offset - kLoneDividerThickness;  // the slab's far side, along the normal
+      for (const EnvironmentPlane& other : planes)
+        if (other.role == PlaneRole::kMiddleWall && other.normal_W.dot(plane.normal_W) < -0.9)
+          back = -other.offset;
+      if (std::none_of(corners.begin(), corners.end(),
+                       [&](const Vector3d& p) { return over_patch(plane, p); }))
         continue;
-      worst = std::max(worst, plane.offset - plane.normal_W.dot(p));
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (const Vector3d& p : corners) {
+        lo = std::min(lo, plane.normal_W.dot(p));
+        hi = std::max(hi, plane.normal_W.dot(p));
+      }
+      worst = std::max(worst, std::min(hi, plane.offset) - std::max(lo, back));
+      continue;
     }
+    for (const Vector3d& p : corners)
+      if (over_patch(plane, p)) worst = std::max(worst, plane.offset - plane.normal_W.dot(p));
   }
   return worst;
 }

@@ -198,6 +198,79 @@ void expect_inside_shelf(const Eigen::Vector3d& dims, const Eigen::Isometry3d& X
   }
 }
 
+// make_shelf with a 2 cm divider board standing at x in [0.05, 0.07]: its two faces.
+std::vector<EnvironmentPlane> make_divided_shelf() {
+  const Eigen::Vector3d X = Eigen::Vector3d::UnitX(), Y = Eigen::Vector3d::UnitY(),
+                        Z = Eigen::Vector3d::UnitZ();
+  std::vector<EnvironmentPlane> planes = make_shelf();
+  planes.push_back(
+      plane(PlaneRole::kMiddleWall, -X, {0.05, 0, kHalfHeight}, Y, Z, kHalfDepth, kHalfHeight));
+  planes.push_back(
+      plane(PlaneRole::kMiddleWall, X, {0.07, 0, kHalfHeight}, Y, Z, kHalfDepth, kHalfHeight));
+  return planes;
+}
+
+TEST(PickPlaceHand, ADividerIsABoardNotTwoHalfSpaces) {
+  const auto planes = make_divided_shelf();
+  // A 2 × 4 × 6 cm box at height 0.1 m, slid along x: its x extent [c − 0.01, c + 0.01] against
+  // the board's [0.05, 0.07]. Clear in either bay (no overlap), penetrating by the overlap when
+  // it enters the board from either side, and by the board's 2 cm when it is wider and straddles it.
+  const Eigen::Vector3d size(0.02, 0.04, 0.06);
+  const auto at = [](double x) {
+    Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();
+    X_WB.translation() = Eigen::Vector3d(x, 0.0, 0.1);
+    return X_WB;
+  };
+  for (double c : {-0.15, -0.02, 0.03, 0.09, 0.15})
+    EXPECT_LT(box_plane_penetration(at(c), size, planes), 0.0) << c;
+  EXPECT_NEAR(box_plane_penetration(at(0.045), size, planes), 0.005, 1e-12);  // enters from left
+  EXPECT_NEAR(box_plane_penetration(at(0.074), size, planes), 0.006, 1e-12);  // from the right
+  EXPECT_NEAR(box_plane_penetration(at(0.06), Eigen::Vector3d(0.10, 0.04, 0.06), planes), 0.02,
+              1e-12);
+  // Above the board's patch (the shelf is 0.3 m tall) nothing is hit.
+  Eigen::Isometry3d high = at(0.06);
+  high.translation().z() = 0.5;
+  EXPECT_LT(box_plane_penetration(high, size, planes), 0.0);
+  // A lone face (its opposite not perceived) stands for a 1 cm board behind it.
+  std::vector<EnvironmentPlane> lone = make_shelf();
+  lone.push_back(planes[4]);  // the face at x = 0.05, facing −x: the board is x in [0.05, 0.06]
+  EXPECT_LT(box_plane_penetration(at(0.09), size, lone), 0.0);
+  EXPECT_NEAR(box_plane_penetration(at(0.055), size, lone), 0.01, 1e-12);
+}
+
+TEST(PickPlaceGrasps, ACanBesideADividerIsGraspedFromWhereTheHandFits) {
+  // A standing can, 5 cm across and 10 cm tall, 6 cm left of the divider's left face: grasps
+  // exist, and every one keeps the hand's boxes out of the board (checked here against the
+  // board's x range by the boxes' corners: the palm's 20 cm across the fingers must not reach it).
+  ObjectPrimitive can = make_object(PrimitiveType::kCylinder, {0.05, 0.05, 0.10});
+  can.X_WO.translation().x() = -0.01;
+  const auto planes = make_divided_shelf();
+  std::vector<Grasp> grasps;
+  ASSERT_TRUE(generate_grasps(can, planes, {}, grasps).is_ok());
+  ASSERT_FALSE(grasps.empty());
+  const PickPlaceOptions o;
+  for (const Grasp& g : grasps) {
+    const Eigen::Isometry3d X_WG = can.X_WO * g.X_OG;
+    // The palm: o.palm_size centred o.palm_offset behind the TCP.
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d corner_P((c & 1 ? 0.5 : -0.5) * o.palm_size.x(),
+                                     (c & 2 ? 0.5 : -0.5) * o.palm_size.y(),
+                                     (c & 4 ? 0.5 : -0.5) * o.palm_size.z());
+      const Eigen::Vector3d p = X_WG * (corner_P - o.palm_offset * Eigen::Vector3d::UnitZ());
+      if (p.z() < 2 * kHalfHeight && std::abs(p.y()) < kHalfDepth) {
+        EXPECT_LT(p.x(), 0.05 + o.intersection_tolerance) << "palm corner " << p.transpose();
+      }
+    }
+  }
+  // The same can with the divider read as two half-spaces would get none: every grasp here has
+  // its palm in the left bay, which lies behind the board's right face.
+  std::vector<EnvironmentPlane> as_walls = planes;
+  as_walls[4].role = as_walls[5].role = PlaneRole::kLeftWall;
+  std::vector<Grasp> none;
+  ASSERT_TRUE(generate_grasps(can, as_walls, {}, none).is_ok());
+  EXPECT_TRUE(none.empty());
+}
+
 TEST(PickPlacePlacements, OnTheFloorInsideTheShelfInFiveStablePoses) {
   const ObjectPrimitive box = make_object(PrimitiveType::kCuboid, {0.05, 0.04, 0.10}, 0.3);
   PickPlaceOptions options;

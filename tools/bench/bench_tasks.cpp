@@ -208,10 +208,11 @@ std::vector<Row> run_mode(const std::string& mode, const Options& o) {
         partial[k].erase(0, nl + 1);
         if (o.detail)
           std::printf(
-              "%-6s task %4llu  %s  %-16s skills %2d rounds %2d  error %6.1f mm %5.1f deg\n",
+              "%-6s task %4llu  %s  %-16s skills %2d rounds %2d  error %6.1f mm %5.1f deg  %s %s\n",
               mode.c_str(), static_cast<unsigned long long>(r.seed), r.success ? "ok  " : "fail",
               r.end.c_str(), r.skills, r.rounds, r.position_error * 1e3,
-              r.rotation_error * 180 / M_PI);
+              r.rotation_error * 180 / M_PI, r.cylinder ? "cylinder" : "cuboid",
+              r.same_pose ? "same-pose" : "other-pose");
         if (tty) {
           const double s = std::chrono::duration<double>(Clock::now() - t0).count();
           const double rate = static_cast<double>(rows.size()) / s;
@@ -270,6 +271,8 @@ void summarise(const std::string& mode, const std::vector<Row>& rows) {
         std::string(r.start_wall ? "wall" : "middle") + " -> " + (r.goal_wall ? "wall" : "middle");
     add(seg[where], r);
     add(seg[r.same_pose ? "same stable pose" : "other stable pose"], r);
+    add(seg[std::string(r.cylinder ? "cylinder" : "cuboid") + (r.same_pose ? ", same" : ", other")],
+        r);
     ++ends[r.end];
   }
   std::printf("\nmode %s: %zu tasks%s\n", mode.c_str(), rows.size() - unsampled,
@@ -277,7 +280,8 @@ void summarise(const std::string& mode, const std::vector<Row>& rows) {
   std::printf("  %-18s %5s %8s %10s %10s %8s %8s %8s\n", "segment", "tasks", "success",
               "plan s med", "plan s mean", "length", "skills", "replans");
   for (const char* key : {"all", "middle -> middle", "middle -> wall", "wall -> middle",
-                          "wall -> wall", "same stable pose", "other stable pose"}) {
+                          "wall -> wall", "same stable pose", "other stable pose", "cuboid, same",
+                          "cuboid, other", "cylinder, same", "cylinder, other"}) {
     auto it = seg.find(key);
     if (it == seg.end()) continue;
     const Acc& a = it->second;

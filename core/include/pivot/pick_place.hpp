@@ -127,7 +127,10 @@ struct PickPlaceOptions {
     std::vector<PickPlaceParameter>& out);
 
 // Deepest penetration (m) of a box (full sizes, pose X_WB) into the planes, counting only corners
-// whose projection lies on the plane's patch; ≤ 0 when clear. For the hand's parts.
+// whose projection lies on the plane's patch; ≤ 0 when clear. A divider (PlaneRole::kMiddleWall)
+// is the slab between its two opposite faces (a lone face: a 1 cm slab behind it), penetrated by
+// the overlap of the box's extent along the normal with the slab's, so that a box in the bay on
+// either side is clear and one through the divider is not. For the hand's parts.
 [[nodiscard]] double box_plane_penetration(const Eigen::Isometry3d& X_WB,
                                            const Eigen::Vector3d& size,
                                            std::span<const EnvironmentPlane> planes);
