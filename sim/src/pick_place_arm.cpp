@@ -2,6 +2,8 @@
 // the shelf's boards and the object; and the reachability predicate built on them.
 #include "pick_place_arm.hpp"
 
+#include <random>
+
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
 #include <fcl/geometry/shape/cylinder.h>
@@ -150,19 +152,29 @@ void set_object_pose(ArmWorld& world, const Eigen::Isometry3d& X_WO) {
 }  // namespace internal
 
 std::function<bool(const Eigen::Isometry3d& X_WG)> pick_place_reachability(
-    const Scene& scene, const ObjectPrimitive& perceived) {
+    const Scene& scene, const ObjectPrimitive& perceived, int arm_configurations) {
   auto world = std::make_shared<internal::ArmWorld>();
-  if (!internal::make_arm_world(scene, &perceived, 0.005, *world).is_ok())
+  if (arm_configurations < 1 || !internal::make_arm_world(scene, &perceived, 0.005, *world).is_ok())
     return [](const Eigen::Isometry3d&) { return false; };
   const double approach = PickPlaceOptions{}.approach_distance;
-  return [world, approach](const Eigen::Isometry3d& X_WG) {
-    Eigen::VectorXd q_grasp, q_pre;
+  return [world, approach, arm_configurations](const Eigen::Isometry3d& X_WG) {
     if (!X_WG.matrix().allFinite()) return false;
-    if (!internal::reach(*world, X_WG, world->q_ready, 3, q_grasp)) return false;
-    if (!internal::arm_collision(*world, q_grasp, true, false).empty()) return false;
     const Eigen::Isometry3d X_WPre = X_WG * Eigen::Translation3d(0, 0, -approach);
-    if (!internal::reach(*world, X_WPre, q_grasp, 1, q_pre)) return false;
-    return internal::arm_collision(*world, q_pre, true, false).empty();
+    // The IK solution from the ready pose, then from the same seeded in-limit configurations every
+    // call (so the answer for a pose does not depend on what was asked before): the arm is
+    // redundant, and an elbow that hits a wall in one solution may clear it in another.
+    std::mt19937 rng(1);
+    Eigen::VectorXd seed = world->q_ready, q_grasp, q_pre;
+    for (int attempt = 0; attempt < arm_configurations; ++attempt) {
+      for (int j = 0; attempt > 0 && j < world->model.nq; ++j)
+        seed[j] = std::uniform_real_distribution<double>(world->model.q_lower[j],
+                                                         world->model.q_upper[j])(rng);
+      if (!internal::reach(*world, X_WG, seed, attempt == 0 ? 3 : 0, q_grasp)) continue;
+      if (!internal::arm_collision(*world, q_grasp, true, false).empty()) continue;
+      if (!internal::reach(*world, X_WPre, q_grasp, 1, q_pre)) continue;
+      if (internal::arm_collision(*world, q_pre, true, false).empty()) return true;
+    }
+    return false;
   };
 }
 

@@ -12,6 +12,7 @@
 #include "pivot/sim/capture.hpp"
 #include "pivot/sim/pick_place.hpp"
 #include "pivot/sim/skill_robot.hpp"
+#include "pivot/sim/task.hpp"
 
 namespace pivot::sim {
 namespace {
@@ -177,6 +178,43 @@ TEST(PickPlaceSim, ReachabilityRefusesTheShelfAndTheUnreachable) {
   Scene no_robot = scene;
   no_robot.robot.urdf.clear();
   EXPECT_FALSE(pick_place_reachability(no_robot, truth)(truth.X_WO * p.X_OG));
+}
+
+TEST(PickPlaceSim, ReachabilityTriesOtherArmConfigurationsNearTheWalls) {
+  // Task 3's goal, where the IK solution from the ready pose puts a link through a wall for half
+  // of the hand's poses that a second solution clears (14 of 28 with one configuration, all 28
+  // with four). The hand's poses: at the pick and at every placement the geometric filters keep.
+  Task task;
+  ASSERT_TRUE(sample_task(3, {}, task).is_ok());
+  ObjectPrimitive can = true_primitive(task.scene.objects[0]);
+  can.X_WO = task.X_WO_goal;
+  std::vector<PickPlaceParameter> params;
+  ASSERT_TRUE(
+      generate_pick_place_parameters(can, shelf_planes(task.scene.shelf), {}, {}, params).is_ok());
+  ASSERT_GE(params.size(), 20u);
+  std::vector<Eigen::Isometry3d> poses;
+  for (const PickPlaceParameter& p : params) {
+    poses.push_back(can.X_WO * p.X_OG);
+    poses.push_back(p.X_WO_place * p.X_OG);
+  }
+  const auto one = pick_place_reachability(task.scene, can, 1);
+  const auto four = pick_place_reachability(task.scene, can, 4);
+  std::vector<bool> by_four(poses.size());
+  int n_one = 0, n_four = 0;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    const bool a = one(poses[i]);
+    by_four[i] = four(poses[i]);
+    n_one += a, n_four += by_four[i];
+    // The first configuration tried is the same: what it reaches, more tries reach too.
+    if (a) {
+      EXPECT_TRUE(by_four[i]) << "grasp " << i;
+    }
+  }
+  EXPECT_GT(n_four, n_one) << "no grasp needed a second arm configuration";
+  // The answer for a pose does not depend on what was asked before: again, in reverse order.
+  for (std::size_t i = poses.size(); i-- > 0;) EXPECT_EQ(four(poses[i]), by_four[i]) << i;
+  // No configuration to try refuses everything.
+  EXPECT_FALSE(pick_place_reachability(task.scene, can, 0)(poses[0]));
 }
 
 TEST(PickPlaceSim, GeneratedParametersExecuteOnASampledScene) {

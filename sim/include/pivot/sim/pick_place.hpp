@@ -79,13 +79,16 @@ Status execute_pick_place(const Scene& scene, const ObjectPrimitive& perceived,
                           PickPlaceResult& out);
 
 // A reachability/collision predicate for generate_pick_place_parameters built on the scene's arm
-// and shelf: the TCP at X_WG and backed off along −G z by the approach distance is reached by IK
-// (seeded from the scene's ready pose), and at both the arm's and hand's collision shapes (the
-// closed-finger block aside, which stands for fingers that are open around the object) clear the
-// shelf boards grown by 5 mm, and the arm's links other than the hand clear the perceived object.
-// A scene without a robot or whose URDF does not load gives a predicate that refuses everything.
+// and shelf: the TCP at X_WG and backed off along −G z by the approach distance is reached by IK,
+// and at both the arm's and hand's collision shapes (the closed-finger block aside, which stands
+// for fingers that are open around the object) clear the shelf boards grown by 5 mm, and the arm's
+// links other than the hand clear the perceived object. Up to arm_configurations IK solutions are
+// tried for one that is clear: the one seeded from the scene's ready pose, then ones from a fixed
+// sequence of in-limit configurations (the redundant arm's elbow may clear a wall one solution
+// hits), so the answer for a pose is the same whatever was asked before. A scene without a robot,
+// a URDF that does not load or arm_configurations < 1 gives a predicate that refuses everything.
 // Not thread-safe (it reuses one kinematics workspace); copies share it.
 std::function<bool(const Eigen::Isometry3d& X_WG)> pick_place_reachability(
-    const Scene& scene, const ObjectPrimitive& perceived);
+    const Scene& scene, const ObjectPrimitive& perceived, int arm_configurations = 4);
 
 }  // namespace pivot::sim
