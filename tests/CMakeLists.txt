@@ -91,6 +91,13 @@ set_tests_properties(test_mcap_roundtrip test_mcap_kill test_recorder test_mcap_
 add_test(NAME node_independent_reader
   COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/node/read_logs.mjs ${PIVOT_TEST_LOG_DIR})
 set_tests_properties(node_independent_reader PROPERTIES FIXTURES_REQUIRED test_logs LABELS logs)
+# The viewer layout in docs/foxglove names only topics and fields a real run log has (the golden
+# run log, read with the same independent reader).
+add_test(NAME node_layout
+  COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/node/check_layout.mjs
+          ${CMAKE_SOURCE_DIR}/docs/foxglove/pivot-run.layout.json
+          ${CMAKE_CURRENT_SOURCE_DIR}/golden/run.mcap)
+set_tests_properties(node_layout PROPERTIES LABELS logs)
 
 # The command line: help works, errors are one line and non-zero.
 add_test(NAME cli_help COMMAND pivot --help)

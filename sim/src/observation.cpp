@@ -59,6 +59,8 @@ std::string observe_for_model(const Scene& scene, const SceneCapture& capture, b
     out.planes = r.planes;
     object_indices = r.object_indices;
     env_indices = r.environment_indices;
+    out.perceived = true;
+    out.perception = std::move(r);
   }
   if (object_indices.empty() || env_indices.empty()) return "no object or no environment points";
   keep_points(capture.fused.positions, object_indices, object_points, mix_seed(seed, 1, 0),

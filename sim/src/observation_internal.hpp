@@ -33,6 +33,10 @@ struct ModelObservation {
   ObjectPrimitive object;
   std::vector<EnvironmentPlane> planes;
   std::vector<float> object_xyz, env_xyz;
+  // What perception made of the whole fused cloud (segmentation, both fits, contact candidates),
+  // for the logs; empty with `truth`.
+  bool perceived = false;
+  PerceptionResult perception;
 };
 // Empty when it worked; else why not ("perception: ...", "no object or no environment points").
 // one_object: the scene is known to hold one object, so every object cluster is a piece of it (a

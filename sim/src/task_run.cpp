@@ -10,11 +10,13 @@
 #include "pivot/PlanningRound.pb.h"
 #include "pivot/foxglove_convert.hpp"
 #include "pivot/logs/recorder.hpp"
+#include "pivot/perception_log.hpp"
 #include "pivot/pick_place.hpp"
 #include "pivot/sim/capture.hpp"
 #include "pivot/sim/pick_place.hpp"
 #include "pivot/sim/png.hpp"
 #include "pivot/sim/render.hpp"
+#include "pivot/sim/scene_log.hpp"
 #include "pivot/sim/skill_log.hpp"
 #include "pivot/sim/skill_robot.hpp"
 #include "pivot/sim/task.hpp"
@@ -35,6 +37,8 @@ struct Perceived {
   std::vector<EnvironmentPlane> planes;
   std::vector<float> object_xyz, env_xyz;
   SceneCapture capture;
+  bool perceived = false;  // perception ran (not --truth): `perception` holds its result
+  PerceptionResult perception;
 };
 
 // The contact engine's compliance can leave the object up to about a millimetre inside a board,
@@ -101,6 +105,8 @@ void perceive_round(const Scene& scene, bool truth, std::uint64_t seed, Perceive
   out.planes = std::move(seen.planes);
   out.object_xyz = std::move(seen.object_xyz);
   out.env_xyz = std::move(seen.env_xyz);
+  out.perceived = seen.perceived;
+  out.perception = std::move(seen.perception);
   if (!out.object.dimensions.allFinite() || !(out.object.dimensions.minCoeff() > 0) ||
       !out.object.X_WO.matrix().allFinite()) {
     char m[160];
@@ -499,7 +505,15 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_plan).count());
     ++out.rounds;
     out.plan_lengths.push_back(static_cast<int>(plan.path.size()));
-    if (rec) PIVOT_RETURN_IF_ERROR(log_round(*rec, round, o, score.name(), seen, X_Wg, plan, t));
+    if (rec) {
+      // What the robot saw: the first round's capture as a scene (cameras' depth images and
+      // calibrations, the fused cloud, the truth, the scene file attached), and every round's
+      // perception (segmentation, primitive, planes, contacts) at the round's log time.
+      if (round == 0) PIVOT_RETURN_IF_ERROR(log_scene(*rec, scene, seen.capture, {}, t));
+      if (seen.perceived)
+        PIVOT_RETURN_IF_ERROR(log_perception(*rec, seen.perception, seen.capture.fused.positions, t));
+      PIVOT_RETURN_IF_ERROR(log_round(*rec, round, o, score.name(), seen, X_Wg, plan, t));
+    }
     if (!o.png_dir.empty())
       PIVOT_RETURN_IF_ERROR(
           write_round_image(scene, seen, X_Wg, plan, o.png_dir, round, out.images));
