@@ -90,6 +90,7 @@ class ArmFollower {
     return "";
   }
   const std::string& reason() const { return reason_; }
+  const Eigen::VectorXd& q() const { return q_; }
 
  private:
   internal::ArmWorld& arm_;
@@ -105,6 +106,7 @@ struct Segment {
   Isometry3d A, B;
   double s0 = 0, s1 = 0;
   int steps = 1;
+  const char* phase = "";
   bool carrying = false;    // the object should be in the hand
   bool grip_after = false;  // measure the grip at the end (the close is done)
 };
@@ -232,7 +234,7 @@ Status check_input(const Scene& scene, const ObjectPrimitive& perceived,
 
 Status execute_pick_place(const Scene& scene, const ObjectPrimitive& perceived,
                           const PickPlaceParameter& parameter, const PickPlaceExecOptions& options,
-                          PickPlaceResult& out) {
+                          PickPlaceResult& out, const PickPlaceObserver& observer) {
   out = PickPlaceResult();
   PIVOT_RETURN_IF_ERROR(check_input(scene, perceived, parameter));
   PIVOT_RETURN_IF_ERROR(check_options(options));
@@ -281,6 +283,9 @@ Status execute_pick_place(const Scene& scene, const ObjectPrimitive& perceived,
       segment(X_WG_place, X_WG_place, closed, open, options.close_time, options),
       segment(X_WG_place, X_WG_retreat, open, open, 0.1, options),
       segment(X_WG_retreat, X_WG_retreat, open, open, options.settle_time, options)};
+  const char* phases[] = {"pre-grasp", "approach", "close", "hold",    "lift",
+                          "carry",     "lower",    "open",  "retreat", "settle"};
+  for (std::size_t i = 0; i < path.size(); ++i) path[i].phase = phases[i];
   path[3].grip_after = true;
   for (int i = 4; i <= 6; ++i) path[i].carrying = true;
 
@@ -302,7 +307,21 @@ Status execute_pick_place(const Scene& scene, const ObjectPrimitive& perceived,
         reason = follower.reason();
         break;
       }
-      PIVOT_RETURN_IF_ERROR(hand.step(X_WG, seg.s0 + (seg.s1 - seg.s0) * k / seg.steps));
+      const double separation = seg.s0 + (seg.s1 - seg.s0) * k / seg.steps;
+      PIVOT_RETURN_IF_ERROR(hand.step(X_WG, separation));
+      if (observer) {
+        PickPlaceStep step;
+        step.time = data.time;
+        step.phase = seg.phase;
+        step.X_WG_command = X_WG;
+        step.X_WG_actual = hand.actual_X_WG();
+        step.separation = separation;
+        step.grip_left = hand.grip(0), step.grip_right = hand.grip(1);
+        step.X_WO = data.X_WO(model, object);
+        step.q_arm = &follower.q();
+        step.model = &model, step.data = &data;
+        observer(step);
+      }
       if (seg.carrying) {
         const Isometry3d X_GO = hand.actual_X_WG().inverse() * data.X_WO(model, object);
         out.max_slip =

@@ -13,6 +13,7 @@
 #include "pivot/perception_log.hpp"
 #include "pivot/pick_place.hpp"
 #include "pivot/sim/capture.hpp"
+#include "pivot/sim/physics_log.hpp"
 #include "pivot/sim/pick_place.hpp"
 #include "pivot/sim/png.hpp"
 #include "pivot/sim/render.hpp"
@@ -366,7 +367,33 @@ Status execute_pick_place_action(Scene& scene, const ObjectPrimitive& believed,
                                  std::uint64_t t0, TaskSkill& skill, double& duration) {
   skill.type = "pick-place";
   PickPlaceResult r;
-  PIVOT_RETURN_IF_ERROR(execute_pick_place(scene, believed, parameter, {}, r));
+  // Every control step to the log, as an HFVC skill's: the engine's world on /sim/world and
+  // /sim/state, and the hand, pads and arm on /pick_place/step. The first error is kept.
+  Status log_status;
+  bool first_step = true;
+  PickPlaceObserver observer;
+  if (rec)
+    observer = [&](const PickPlaceStep& k) {
+      if (!log_status.is_ok()) return;
+      const std::uint64_t t = t0 + static_cast<std::uint64_t>(std::llround(k.time * 1e9));
+      pivot::PickPlaceStep m;
+      set_timestamp(m.mutable_timestamp(), t);
+      m.set_phase(k.phase);
+      set_pose(m.mutable_hand_command(), k.X_WG_command);
+      set_pose(m.mutable_hand_actual(), k.X_WG_actual);
+      m.set_separation(k.separation);
+      m.set_grip_force_left(k.grip_left);
+      m.set_grip_force_right(k.grip_right);
+      set_pose(m.mutable_object_pose(), k.X_WO);
+      if (k.q_arm)
+        for (int j = 0; j < k.q_arm->size(); ++j) m.add_arm_q((*k.q_arm)[j]);
+      log_status = rec->write("/pick_place/step", m, t);
+      if (log_status.is_ok())
+        log_status = log_physics_state(*rec, *k.model, *k.data, first_step, t0);
+      first_step = false;
+    };
+  PIVOT_RETURN_IF_ERROR(execute_pick_place(scene, believed, parameter, {}, r, observer));
+  PIVOT_RETURN_IF_ERROR(log_status);
   skill.outcome = r.end;
   skill.subgoal_reached = r.success;
   skill.before_motion = r.before_motion;

@@ -4,7 +4,9 @@
 // predicate against the shelf.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "alloc_counter.hpp"
@@ -68,6 +70,59 @@ TEST(PickPlaceSim, LiftsAndPlacesABoxWithinTolerance) {
   EXPECT_NEAR(r.min_grip_force, PickPlaceExecOptions{}.grip_force, 2.0);
   EXPECT_LT(r.max_slip, 0.005);
   EXPECT_GT(r.duration, 1.0);
+}
+
+// The observer sees every control step in the path's order, changes nothing, and what it sees is
+// the physics: the pads press with the grip force while they hold, and the box stays where the
+// hand holds it while it is carried.
+TEST(PickPlaceSim, ObserverSeesEveryStepOfThePath) {
+  const Scene scene = box_scene(0.3);
+  const ObjectPrimitive truth = true_primitive(scene.objects[0]);
+  const PickPlaceParameter p = front_grasp(scene);
+  const PickPlaceExecOptions options;
+  PickPlaceResult plain, watched;
+  ASSERT_TRUE(execute_pick_place(scene, truth, p, options, plain).is_ok());
+  std::vector<std::string> phases;
+  std::vector<double> times;
+  double min_hold_grip = 1e9, max_hold_grip = 0, max_carry_offset = 0;
+  Eigen::Isometry3d X_GO_hold = Eigen::Isometry3d::Identity();
+  std::size_t arm_joints = 0;
+  const auto observer = [&](const PickPlaceStep& k) {
+    if (phases.empty() || phases.back() != k.phase) phases.push_back(k.phase);
+    times.push_back(k.time);
+    ASSERT_NE(k.model, nullptr);
+    ASSERT_NE(k.data, nullptr);
+    EXPECT_EQ(k.data->time, k.time);
+    ASSERT_NE(k.q_arm, nullptr);
+    arm_joints = static_cast<std::size_t>(k.q_arm->size());
+    if (std::string(k.phase) == "hold") {
+      min_hold_grip = std::min({min_hold_grip, k.grip_left, k.grip_right});
+      max_hold_grip = std::max({max_hold_grip, k.grip_left, k.grip_right});
+      X_GO_hold = k.X_WG_actual.inverse() * k.X_WO;
+    }
+    if (std::string(k.phase) == "carry")
+      max_carry_offset = std::max(
+          max_carry_offset,
+          (k.X_WO.translation() - (k.X_WG_actual * X_GO_hold).translation()).norm());
+  };
+  ASSERT_TRUE(execute_pick_place(scene, truth, p, options, watched, observer).is_ok());
+  // Watching changes nothing.
+  EXPECT_EQ(watched.end, plain.end);
+  EXPECT_EQ(watched.X_WO_end.matrix(), plain.X_WO_end.matrix());
+  EXPECT_EQ(watched.duration, plain.duration);
+  EXPECT_EQ(phases, (std::vector<std::string>{"pre-grasp", "approach", "close", "hold", "lift",
+                                               "carry", "lower", "open", "retreat", "settle"}));
+  // One step per control period, the last at the execution's end.
+  ASSERT_GT(times.size(), 100u);
+  for (std::size_t i = 1; i < times.size(); ++i)
+    EXPECT_NEAR(times[i] - times[i - 1], options.physics.control_dt, 1e-9) << i;
+  EXPECT_DOUBLE_EQ(times.back(), plain.duration);
+  EXPECT_EQ(arm_joints, 7u);  // the Panda's arm joints
+  // Held: each pad's normal force settles at the drive's force limit (the target is past the box).
+  EXPECT_NEAR(max_hold_grip, options.grip_force, 0.1 * options.grip_force);
+  EXPECT_GT(min_hold_grip, 0.0);
+  // Carried: the box keeps its place in the hand within the slip threshold.
+  EXPECT_LT(max_carry_offset, options.slip_distance);
 }
 
 // With friction μ between pads and object and grip F per finger, the fingers carry at most 2 μ F

@@ -70,13 +70,31 @@ struct PickPlaceResult {
   double min_grip_force = 0;  // N, the smaller finger's normal force at the end of the close
 };
 
+// One control step of an execution, as an observer sees it after the contact engine's step.
+struct PickPlaceStep {
+  double time = 0;           // s simulated
+  const char* phase = "";    // "pre-grasp", "approach", "close", "hold", "lift", "carry",
+                             // "lower", "open", "retreat", "settle"
+  Eigen::Isometry3d X_WG_command = Eigen::Isometry3d::Identity();  // the hand's reference (TCP)
+  Eigen::Isometry3d X_WG_actual = Eigen::Isometry3d::Identity();   // the pads' midpoint
+  double separation = 0;                    // m, commanded between the pads' inner faces
+  double grip_left = 0, grip_right = 0;     // N, each pad's normal force on the object
+  Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();  // the true object
+  const Eigen::VectorXd* q_arm = nullptr;   // the arm following the hand (joint positions)
+  const PhysicsModel* model = nullptr;      // the engine's model and state, to draw or log
+  const PhysicsData* data = nullptr;
+};
+using PickPlaceObserver = std::function<void(const PickPlaceStep&)>;
+
 // Executes one parameter on the true scene (scene.objects[0] at its true pose; `perceived` is what
 // the robot believes, the parameter is relative to it). Errors only for bad input (no object, no
 // robot, a non-finite parameter or a width that is not positive, bad options) or a broken robot
 // (the URDF does not load), never for a failed grasp: that is a result with success = false.
+// `observer`, when given, sees every control step that ran (none when the arm's dry runs found
+// the path blocked); it does not change what happens.
 Status execute_pick_place(const Scene& scene, const ObjectPrimitive& perceived,
                           const PickPlaceParameter& parameter, const PickPlaceExecOptions& options,
-                          PickPlaceResult& out);
+                          PickPlaceResult& out, const PickPlaceObserver& observer = {});
 
 // A reachability/collision predicate for generate_pick_place_parameters built on the scene's arm
 // and shelf: the TCP at X_WG and backed off along −G z by the approach distance is reached by IK,
