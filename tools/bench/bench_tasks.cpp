@@ -147,7 +147,7 @@ Row run_one(std::uint64_t seed, const std::string& mode, const Options& o) {
       std::string type = k.type;
       if (row.cylinder && type.ends_with("-topple"))
         type += std::abs(k.subgoal_W.linear().col(2).z()) > 0.7 ? "/up" : "/down";
-      row.skill_tags.push_back(type + (k.subgoal_reached ? ":1" : ":0"));
+      row.skill_tags.push_back(type + (k.subgoal_reached ? ":1" : k.no_motion ? ":n" : ":0"));
     }
   if (!r.plan_lengths.empty())
     row.plan_length = std::accumulate(r.plan_lengths.begin(), r.plan_lengths.end(), 0.0) /
@@ -206,13 +206,18 @@ std::vector<Row> run_mode(const std::string& mode, const Options& o) {
         Row r;
         if (decode(partial[k].substr(0, nl), r)) rows.push_back(r);
         partial[k].erase(0, nl + 1);
-        if (o.detail)
+        if (o.detail) {
+          // Then each executed skill as type:end (1 reached, n no motion, 0 otherwise).
+          std::string skills;
+          for (const std::string& t : r.skill_tags) skills += " " + t;
           std::printf(
-              "%-6s task %4llu  %s  %-16s skills %2d rounds %2d  error %6.1f mm %5.1f deg  %s %s\n",
+              "%-6s task %4llu  %s  %-16s skills %2d rounds %2d  error %6.1f mm %5.1f deg  %s %s "
+              "|%s\n",
               mode.c_str(), static_cast<unsigned long long>(r.seed), r.success ? "ok  " : "fail",
               r.end.c_str(), r.skills, r.rounds, r.position_error * 1e3,
               r.rotation_error * 180 / M_PI, r.cylinder ? "cylinder" : "cuboid",
-              r.same_pose ? "same-pose" : "other-pose");
+              r.same_pose ? "same-pose" : "other-pose", skills.c_str());
+        }
         if (tty) {
           const double s = std::chrono::duration<double>(Clock::now() - t0).count();
           const double rate = static_cast<double>(rows.size()) / s;
@@ -297,19 +302,24 @@ void summarise(const std::string& mode, const std::vector<Row>& rows) {
   std::printf("  ends:");
   for (const auto& [end, n] : ends) std::printf("  %s %d", end.c_str(), n);
   std::printf("\n");
-  // Executed skills by type and primitive: how many, and the share that reached the subgoal.
-  std::map<std::string, std::array<int, 4>> by_type;  // cuboid n, reached, cylinder n, reached
+  // Executed skills by type and primitive: how many, the share that reached the subgoal and the
+  // share that left the object where it was.
+  std::map<std::string, std::array<int, 6>> by_type;
   for (const Row& r : rows)
     for (const std::string& tag : r.skill_tags) {
       const std::size_t colon = tag.rfind(':');
       auto& c = by_type[tag.substr(0, colon)];
-      c[2 * r.cylinder] += 1;
-      c[2 * r.cylinder + 1] += tag.substr(colon + 1) == "1";
+      const std::string end = tag.substr(colon + 1);
+      c[3 * r.cylinder] += 1;
+      c[3 * r.cylinder + 1] += end == "1";
+      c[3 * r.cylinder + 2] += end == "n";
     }
-  std::printf("  %-18s %8s %8s %8s %8s\n", "skill", "cuboid", "reached", "cylinder", "reached");
+  std::printf("  %-18s %8s %8s %8s %8s %8s %8s\n", "skill", "cuboid", "reached", "no move",
+              "cylinder", "reached", "no move");
   for (const auto& [type, c] : by_type)
-    std::printf("  %-18s %8d %7.0f%% %8d %7.0f%%\n", type.c_str(), c[0],
-                100.0 * c[1] / std::max(1, c[0]), c[2], 100.0 * c[3] / std::max(1, c[2]));
+    std::printf("  %-18s %8d %7.0f%% %7.0f%% %8d %7.0f%% %7.0f%%\n", type.c_str(), c[0],
+                100.0 * c[1] / std::max(1, c[0]), 100.0 * c[2] / std::max(1, c[0]), c[3],
+                100.0 * c[4] / std::max(1, c[3]), 100.0 * c[5] / std::max(1, c[3]));
 }
 
 std::vector<std::string> split(const std::string& s) {
