@@ -2,14 +2,14 @@
 // the shelf's boards and the object; and the reachability predicate built on them.
 #include "pick_place_arm.hpp"
 
-#include <random>
-
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/capsule.h>
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/geometry/shape/sphere.h>
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
+
+#include <random>
 
 #include "pivot/sim/data_dir.hpp"
 #include "pivot/sim/pick_place.hpp"

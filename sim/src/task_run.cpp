@@ -538,7 +538,8 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
       // perception (segmentation, primitive, planes, contacts) at the round's log time.
       if (round == 0) PIVOT_RETURN_IF_ERROR(log_scene(*rec, scene, seen.capture, {}, t));
       if (seen.perceived)
-        PIVOT_RETURN_IF_ERROR(log_perception(*rec, seen.perception, seen.capture.fused.positions, t));
+        PIVOT_RETURN_IF_ERROR(
+            log_perception(*rec, seen.perception, seen.capture.fused.positions, t));
       PIVOT_RETURN_IF_ERROR(log_round(*rec, round, o, score.name(), seen, X_Wg, plan, t));
     }
     if (!o.png_dir.empty())

@@ -214,7 +214,8 @@ TEST(PickPlaceHand, ADividerIsABoardNotTwoHalfSpaces) {
   const auto planes = make_divided_shelf();
   // A 2 × 4 × 6 cm box at height 0.1 m, slid along x: its x extent [c − 0.01, c + 0.01] against
   // the board's [0.05, 0.07]. Clear in either bay (no overlap), penetrating by the overlap when
-  // it enters the board from either side, and by the board's 2 cm when it is wider and straddles it.
+  // it enters the board from either side, and by the board's 2 cm when it is wider and straddles
+  // it.
   const Eigen::Vector3d size(0.02, 0.04, 0.06);
   const auto at = [](double x) {
     Eigen::Isometry3d X_WB = Eigen::Isometry3d::Identity();

@@ -101,9 +101,9 @@ TEST(PickPlaceSim, ObserverSeesEveryStepOfThePath) {
       X_GO_hold = k.X_WG_actual.inverse() * k.X_WO;
     }
     if (std::string(k.phase) == "carry")
-      max_carry_offset = std::max(
-          max_carry_offset,
-          (k.X_WO.translation() - (k.X_WG_actual * X_GO_hold).translation()).norm());
+      max_carry_offset =
+          std::max(max_carry_offset,
+                   (k.X_WO.translation() - (k.X_WG_actual * X_GO_hold).translation()).norm());
   };
   ASSERT_TRUE(execute_pick_place(scene, truth, p, options, watched, observer).is_ok());
   // Watching changes nothing.
@@ -111,7 +111,7 @@ TEST(PickPlaceSim, ObserverSeesEveryStepOfThePath) {
   EXPECT_EQ(watched.X_WO_end.matrix(), plain.X_WO_end.matrix());
   EXPECT_EQ(watched.duration, plain.duration);
   EXPECT_EQ(phases, (std::vector<std::string>{"pre-grasp", "approach", "close", "hold", "lift",
-                                               "carry", "lower", "open", "retreat", "settle"}));
+                                              "carry", "lower", "open", "retreat", "settle"}));
   // One step per control period, the last at the execution's end.
   ASSERT_GT(times.size(), 100u);
   for (std::size_t i = 1; i < times.size(); ++i)

@@ -72,16 +72,16 @@ struct PickPlaceResult {
 
 // One control step of an execution, as an observer sees it after the contact engine's step.
 struct PickPlaceStep {
-  double time = 0;           // s simulated
-  const char* phase = "";    // "pre-grasp", "approach", "close", "hold", "lift", "carry",
-                             // "lower", "open", "retreat", "settle"
+  double time = 0;         // s simulated
+  const char* phase = "";  // "pre-grasp", "approach", "close", "hold", "lift", "carry",
+                           // "lower", "open", "retreat", "settle"
   Eigen::Isometry3d X_WG_command = Eigen::Isometry3d::Identity();  // the hand's reference (TCP)
   Eigen::Isometry3d X_WG_actual = Eigen::Isometry3d::Identity();   // the pads' midpoint
-  double separation = 0;                    // m, commanded between the pads' inner faces
-  double grip_left = 0, grip_right = 0;     // N, each pad's normal force on the object
+  double separation = 0;                 // m, commanded between the pads' inner faces
+  double grip_left = 0, grip_right = 0;  // N, each pad's normal force on the object
   Eigen::Isometry3d X_WO = Eigen::Isometry3d::Identity();  // the true object
-  const Eigen::VectorXd* q_arm = nullptr;   // the arm following the hand (joint positions)
-  const PhysicsModel* model = nullptr;      // the engine's model and state, to draw or log
+  const Eigen::VectorXd* q_arm = nullptr;  // the arm following the hand (joint positions)
+  const PhysicsModel* model = nullptr;     // the engine's model and state, to draw or log
   const PhysicsData* data = nullptr;
 };
 using PickPlaceObserver = std::function<void(const PickPlaceStep&)>;
