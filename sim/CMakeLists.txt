@@ -24,6 +24,7 @@ add_library(pivot_sim
   src/physics_log.cpp
   src/skill_robot.cpp
   src/skill_log.cpp
+  src/estimated_scorer.cpp
   src/pick_place.cpp
   src/pick_place_arm.cpp
   src/datagen.cpp

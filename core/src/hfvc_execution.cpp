@@ -663,6 +663,7 @@ Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const Executio
   // The loop: synthesise, command, step, until the errors stop improving.
   const double t_hfvc = o.time;
   double best_position = std::numeric_limits<double>::infinity(), best_rotation = best_position;
+  double best_force = 0.0;
   double last_improvement = o.time;
   int failures_in_a_row = 0;
   HfvcCommand command;
@@ -689,7 +690,7 @@ Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const Executio
       observer(step);
     }
     // The termination rule (B.3): neither error has improved (by more than the noise floor)
-    // on its value at the last improvement for stall_time.
+    // on its value at the last improvement for stall_time, nor has the hand's force grown.
     if (report.position_error < best_position - options.position_improvement) {
       best_position = report.position_error;
       last_improvement = o.time;
@@ -698,10 +699,18 @@ Status execute_hfvc(const ExecutionTask& task, SkillRobot& robot, const Executio
       best_rotation = report.rotation_error;
       last_improvement = o.time;
     }
+    if (const double force = o.wrench_W.head<3>().norm();
+        options.force_improvement > 0 && force > best_force + options.force_improvement) {
+      best_force = force;
+      last_improvement = o.time;
+    }
     if (o.time - t_hfvc < options.termination_grace) last_improvement = o.time;
     if (o.time - last_improvement > options.stall_time + 1e-9) {
       result.end = ExecutionEnd::kStalled;
-      result.reason = "neither error improved for " + seconds_text(options.stall_time);
+      result.reason = options.force_improvement > 0
+                          ? "neither error improved nor the hand's force grew for " +
+                                seconds_text(options.stall_time)
+                          : "neither error improved for " + seconds_text(options.stall_time);
       break;
     }
     // The step is executed: its synthesis counts (the one that ended the loop does not).

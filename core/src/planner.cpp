@@ -191,6 +191,8 @@ Status check_planner_options(const PlannerOptions& o) {
     return Status::error("planner: rotation_weight must be finite and not negative");
   if (!(std::isfinite(o.failure_penalty) && o.failure_penalty >= 0))
     return Status::error("planner: failure_penalty must be finite and not negative");
+  if (!(std::isfinite(o.revisit_penalty) && o.revisit_penalty >= 0))
+    return Status::error("planner: revisit_penalty must be finite and not negative");
   if (!(std::isfinite(o.path_cost_weight) && o.path_cost_weight >= 0))
     return Status::error("planner: path_cost_weight must be finite and not negative");
   if (!positive(o.softmax_temperature))
@@ -309,6 +311,9 @@ Status plan(const PlanningProblem& problem, ActionGenerator& generator, Precondi
   if (!finite_pose(problem.object.X_WO))
     return Status::error("planner: the start pose is not finite");
   if (!finite_pose(problem.X_WO_goal)) return Status::error("planner: the goal pose is not finite");
+  for (std::size_t i = 0; i < problem.visited.size(); ++i)
+    if (!finite_pose(problem.visited[i]))
+      return Status::error("planner: visited pose " + std::to_string(i) + " is not finite");
   if (problem.object_xyz.size() % 3 != 0 || problem.env_xyz.size() % 3 != 0)
     return Status::error("planner: point arrays must hold x, y, z triples");
   const auto t0 = std::chrono::steady_clock::now();
@@ -432,6 +437,9 @@ Status plan(const PlanningProblem& problem, ActionGenerator& generator, Precondi
       child.h = q * pose_distance(object, child.X_WO, X_Wg, options.rotation_weight) +
                 (1 - q) * options.failure_penalty;
       child.goal = at_goal(object, child.X_WO, X_Wg, options);
+      if (!child.goal && options.revisit_penalty > 0)
+        for (const Eigen::Isometry3d& X_WV : problem.visited)
+          if (at_goal(object, child.X_WO, X_WV, options)) child.h += options.revisit_penalty;
       out.nodes.push_back(child);
       const int k = static_cast<int>(out.nodes.size()) - 1;
       if (child.goal && q >= options.min_goal_probability &&

@@ -61,6 +61,31 @@ Status SimSkillRobot::create(const Scene& scene, const SimSkillRobotOptions& opt
   return Status::ok();
 }
 
+Status SimSkillRobot::create(PhysicsModel world, int object_body,
+                             const SimSkillRobotOptions& options,
+                             std::unique_ptr<SimSkillRobot>& out) {
+  if (world.fingertip() >= 0)
+    return Status::error("skill robot: the world has a fingertip already");
+  if (object_body < 0 || object_body >= static_cast<int>(world.bodies().size()))
+    return Status::error("skill robot: no body " + std::to_string(object_body) + " in the world");
+  std::unique_ptr<SimSkillRobot> robot(new SimSkillRobot());
+  robot->options_ = options;
+  robot->rng_.seed(options.seed);
+  const int geometry = world.bodies()[static_cast<std::size_t>(object_body)].geometry;
+  const PhysicsData rest(world);
+  Eigen::Isometry3d X_WF = Eigen::Isometry3d::Identity();
+  X_WF.linear() = pointing_along(-Vector3d::UnitZ());
+  X_WF.translation() =
+      rest.X_WB[static_cast<std::size_t>(object_body)].translation() + Vector3d(0, 0, 0.5);
+  PIVOT_RETURN_IF_ERROR(world.add_fingertip(options.fingertip, X_WF));
+  robot->model_ = std::move(world);
+  robot->data_ = PhysicsData(robot->model_);
+  robot->object_body_ = object_body;
+  robot->X_BO_ = robot->model_.geometries()[static_cast<std::size_t>(geometry)].X_BG;
+  out = std::move(robot);
+  return Status::ok();
+}
+
 void SimSkillRobot::set_observed_frame(const Eigen::Isometry3d& X_WO_perceived) {
   X_BO_ = data_.X_WB[object_body_].inverse() * X_WO_perceived;
 }

@@ -13,6 +13,7 @@
 #include "pivot/perception_log.hpp"
 #include "pivot/pick_place.hpp"
 #include "pivot/sim/capture.hpp"
+#include "pivot/sim/estimated_scorer.hpp"
 #include "pivot/sim/physics_log.hpp"
 #include "pivot/sim/pick_place.hpp"
 #include "pivot/sim/png.hpp"
@@ -477,9 +478,19 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
   if (o.mode == PlannerMode::kDyn && !scorer.has_dynamics())
     return Status::error("task: mode dyn needs a model with the dynamics head (" + scorer.name() +
                          " has none)");
+  if (!(o.est_primitive_time_limit > 0 && o.est_primitive_time_limit <= 60))
+    return Status::error("task: the est-primitive time limit must be in (0, 60] s");
   FeasibleScorer feasible;
-  RememberingScorer score(o.mode == PlannerMode::kNoPc ? static_cast<PreconditionScorer&>(feasible)
-                                                       : scorer);
+  EstimatedScorerOptions eo;
+  eo.execution = o.execution;
+  eo.mass = task.scene.objects.empty() ? 0.3 : task.scene.objects[0].mass;
+  eo.time_limit = o.est_primitive_time_limit;
+  EstimatedPrimitiveScorer estimated(eo);
+  PreconditionScorer& base =
+      o.mode == PlannerMode::kNoPc           ? static_cast<PreconditionScorer&>(feasible)
+      : o.mode == PlannerMode::kEstPrimitive ? static_cast<PreconditionScorer&>(estimated)
+                                             : scorer;
+  RememberingScorer score(base);
   Scene scene = task.scene;
   std::uint64_t t = 1'000'000;  // ns of log time: each round and skill after the previous
   Eigen::Isometry3d X_Wg_round = task.X_WO_goal;  // the goal the generator aims at this round
@@ -493,6 +504,13 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
     Eigen::Vector3d dimensions = Eigen::Vector3d::Zero();
     Eigen::Isometry3d X_Wg = Eigen::Isometry3d::Identity();
   } tracking;
+  // The perceived poses (with that perception's dimensions) that executed skills started from:
+  // the planner's revisit penalty (PlannerOptions::revisit_penalty).
+  struct Visit {
+    Eigen::Isometry3d X_WO;
+    Eigen::Vector3d dimensions;
+  };
+  std::vector<Visit> visited;
   for (int round = 0;; ++round) {
     Perceived seen;
     std::string failure;
@@ -520,6 +538,8 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
       X_Wg = goal_in_primitive_frame(seen.object, true_primitive(scene.objects[0]).dimensions,
                                      task.X_WO_goal);
     problem.X_WO_goal = X_Wg;
+    for (const Visit& v : visited)
+      problem.visited.push_back(goal_in_primitive_frame(seen.object, v.dimensions, v.X_WO));
     generator.set_goal(X_Wg);
     PlannerOptions po = o.planner;
     po.seed = mix_seed(o.planner.seed, 4, static_cast<std::uint64_t>(round));
@@ -605,7 +625,10 @@ Status run_task(const Task& task, const TaskRunOptions& o, PreconditionScorer& s
           generator.remember_pick_place_failure(skill.grasp_W, skill.placement_W,
                                                 skill.before_motion);
       }
-      if (!skill.before_motion) ++out.skills_executed;
+      if (!skill.before_motion) {
+        ++out.skills_executed;
+        visited.push_back({believed.X_WO, seen.object.dimensions});
+      }
       out.skills.push_back(skill);
       if (o.report) {
         // In simulation the truth is known: how far the object now is from the goal.

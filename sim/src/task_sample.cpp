@@ -250,19 +250,22 @@ const char* planner_mode_name(PlannerMode mode) {
       return "no-replan";
     case PlannerMode::kDyn:
       return "dyn";
+    case PlannerMode::kEstPrimitive:
+      return "est-primitive";
   }
   return "?";
 }
 
 Status parse_planner_mode(const std::string& name, PlannerMode& out) {
-  for (PlannerMode m : {PlannerMode::kFull, PlannerMode::kNoPc, PlannerMode::kNoParams,
-                        PlannerMode::kOnlyPickPlace, PlannerMode::kNoReplan, PlannerMode::kDyn})
+  for (PlannerMode m :
+       {PlannerMode::kFull, PlannerMode::kNoPc, PlannerMode::kNoParams, PlannerMode::kOnlyPickPlace,
+        PlannerMode::kNoReplan, PlannerMode::kDyn, PlannerMode::kEstPrimitive})
     if (name == planner_mode_name(m)) {
       out = m;
       return Status::ok();
     }
   return fail("unknown planner mode '" + name +
-              "' (full, no-pc, no-params, only-pick-place, no-replan, dyn)");
+              "' (full, no-pc, no-params, only-pick-place, no-replan, dyn, est-primitive)");
 }
 
 }  // namespace pivot::sim

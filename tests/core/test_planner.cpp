@@ -237,6 +237,48 @@ TEST(Planner, PathProbabilityJudgesAPlanByEveryEdgeOnIt) {
   EXPECT_EQ(r.expansion_order.size(), 3u);  // the start, A, B
 }
 
+TEST(Planner, AStateTheTaskHasActedFromIsPenalisedOncePerVisit) {
+  // With revisit_penalty 1 (off by default). The loop acted at A (0.9) and then moved to B (0.7);
+  // the goal is at 1.0. From B: back to A with p 0.99 (h = 0.99·0.1 + 0.01 = 0.109) or to F (0.75)
+  // with p 0.5 (h = 0.5·0.25 + 0.5 = 0.625). From A a goal edge of p 0.2, from F one of p 0.5.
+  // Without the memory the search expands A, finds its goal edge and plans B → A → goal: the next
+  // skill undoes the last one, and the loop oscillates. With A visited, its h is 1.109 (2.109 after
+  // two visits): F is expanded first and the plan goes B → F → goal.
+  Graph g;
+  g[key(0.7)] = {{0.9, 0.99, 0}, {0.75, 0.5, 1}};
+  g[key(0.9)] = {{1.0, 0.2, 0}, {0.7, 0.99, 1}};
+  g[key(0.75)] = {{1.0, 0.5, 0}};
+  GraphGenerator gen(g);
+  TableScorer scorer;
+  PlannerOptions off;  // the default
+  PlannerOptions on;
+  on.revisit_penalty = 1;
+  PlanningProblem pr = problem_from(0.7, 1.0);
+  pr.visited = {at_x(0.9)};
+  PlanResult r;
+  ASSERT_TRUE(plan(pr, gen, scorer, off, r).is_ok());
+  ASSERT_EQ(r.outcome, PlanOutcome::kFound);
+  ASSERT_EQ(r.path.size(), 2u);
+  EXPECT_NEAR(r.nodes[r.path[0]].X_WO.translation().x(), 0.9, 1e-12);
+  EXPECT_NEAR(r.nodes[1].h, 0.109, 1e-9);
+  for (int visits = 1; visits <= 2; ++visits) {
+    pr.visited.assign(static_cast<std::size_t>(visits), at_x(0.9));
+    pr.visited.push_back(at_x(0.3));  // elsewhere: no penalty
+    ASSERT_TRUE(plan(pr, gen, scorer, on, r).is_ok());
+    ASSERT_EQ(r.outcome, PlanOutcome::kFound);
+    ASSERT_EQ(r.path.size(), 2u);
+    EXPECT_NEAR(r.nodes[r.path[0]].X_WO.translation().x(), 0.75, 1e-12);
+    EXPECT_NEAR(r.nodes[1].h, 0.109 + visits, 1e-9);
+    EXPECT_NEAR(r.nodes[2].h, 0.625, 1e-9);
+  }
+  pr.visited = {at_x(std::nan(""))};
+  EXPECT_NE(plan(pr, gen, scorer, on, r).message().find("visited pose 0"), std::string::npos);
+  PlannerOptions bad;
+  bad.revisit_penalty = -1;
+  EXPECT_NE(plan(problem_from(0.7, 1.0), gen, scorer, bad, r).message().find("revisit_penalty"),
+            std::string::npos);
+}
+
 TEST(Planner, KeepsToTheDepthAndExpansionLimits) {
   // A chain 0 → 0.1 → 0.2 → 0.3 → 0.4 (goal): four actions, one more than the depth allows.
   Graph g;

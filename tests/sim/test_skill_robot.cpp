@@ -16,6 +16,7 @@
 #include "pivot/logs/mcap_reader.hpp"
 #include "pivot/logs/recorder.hpp"
 #include "pivot/sim/capture.hpp"
+#include "pivot/sim/estimated_scorer.hpp"
 #include "pivot/sim/skill_log.hpp"
 #include "pivot/sim/skill_robot.hpp"
 
@@ -79,7 +80,11 @@ SkillRun run(const Scene& scene, int slot, int face, const Vector3d& p_O_hint,
       best = static_cast<int>(i);
   }
   if (best < 0) {
-    ADD_FAILURE() << "no parameter with subgoal slot " << slot << " and face " << face;
+    std::string have;
+    for (const HfvcParameter& p : out.parameters)
+      have += " " + std::to_string(p.subgoal.slot) + "/" + std::to_string(p.contact.face);
+    ADD_FAILURE() << "no parameter with subgoal slot " << slot << " and face " << face
+                  << " (slot/face:" << have << ")";
     return out;
   }
   out.parameter = out.parameters[best];
@@ -238,6 +243,42 @@ TEST(SkillExecution, PivotsABoxByAnOffCentrePush) {
   }
 }
 
+TEST(SkillExecution, AHeavyBoxDraggedFromAboveSlidesOnceTheHandsForceHasBuiltUp) {
+  // Dragged by its top face, a box slides once the hand's push along the floor passes the floor's
+  // friction, mu_floor (m g + N) with N the hand's press (mu_floor = 0.5, the hand's mu = 1: N at
+  // least m g, so at least m g in all). The velocity-controlled drive builds that push as its
+  // reference leads the hand (300 N/m at 5 cm/s: 15 N/s), about half a second for 0.7 kg: longer
+  // than the rule's grace (0.3 s) and stall time (0.1 s). The rule counts the hand's growing force
+  // as progress; without that the heavy box is given up before it moves, the light one is not.
+  const Vector3d size(0.08, 0.08, 0.04);
+  for (const double mass : {0.1, 0.7}) {
+    SCOPED_TRACE(mass);
+    const Scene scene = shelf_with(ObjectShape::kCuboid, size, mass, 0.0, 0.08);
+    double peak_push = 0.0;
+    const ExecutionObserver watch = [&](const ExecutionStep& s) {
+      if (s.report != nullptr)
+        peak_push = std::max(peak_push, s.observation->wrench_W.head<2>().norm());
+    };
+    const SkillRun grown = run(scene, 1, 4, Vector3d(0, 0, size.z() / 2), {}, {}, watch);
+    EXPECT_EQ(grown.parameter.motion, MotionType::kSlide);
+    EXPECT_TRUE(grown.result.within_tolerance) << grown.result.reason;
+    EXPECT_GT(peak_push, 0.5 * 2 * mass * 9.81 * 0.95);  // what sliding it took, at the least
+    ExecutionOptions without;
+    without.force_improvement = 0.0;
+    const SkillRun given_up = run(scene, 1, 4, Vector3d(0, 0, size.z() / 2), {}, without);
+    if (mass < 0.5) {
+      EXPECT_TRUE(given_up.result.within_tolerance) << given_up.result.reason;
+    } else {
+      EXPECT_EQ(given_up.result.end, ExecutionEnd::kStalled);
+      EXPECT_FALSE(given_up.result.within_tolerance);
+      EXPECT_LT(
+          (given_up.result.X_WO_reached.translation() - given_up.result.X_WO_start.translation())
+              .norm(),
+          0.005);
+    }
+  }
+}
+
 TEST(SkillExecution, InfeasibleParametersFailCleanlyWithAReason) {
   const Vector3d size(0.06, 0.05, 0.05);
   // A contact on the face resting on the floor.
@@ -361,6 +402,92 @@ TEST(SkillExecution, OneExecutionIsOneLogThatDecodes) {
   EXPECT_EQ(logged.end(), "stalled");
   EXPECT_EQ(logged.contacts_size(), 4);
   EXPECT_EQ(logged.contacts(0).mode(), "sliding");
+}
+
+// The Est-Primitive scorer's world: boards behind the planes, the primitive on them. A box set
+// down on the true shelf's planes rests where the shelf itself holds it, without a jump also when
+// the estimate puts it 4 mm into the floor (it is lifted out first); no floor, no world.
+TEST(EstimatedScorer, TheBoardsHoldTheObjectWhereTheShelfDoes) {
+  const Vector3d size(0.06, 0.05, 0.05);
+  const Scene scene = shelf_with(ObjectShape::kCuboid, size, 0.2, 0.0, 0.06);
+  const ObjectPrimitive truth = true_primitive(scene.objects[0]);
+  const std::vector<EnvironmentPlane> planes = shelf_planes(scene.shelf);
+  for (const double sunk : {0.0, 0.004}) {
+    SCOPED_TRACE(sunk);
+    ObjectPrimitive estimate = truth;
+    estimate.X_WO.translation().z() -= sunk;
+    PhysicsModel world;
+    ASSERT_TRUE(estimated_world(estimate, planes, 0.2, {}, world).is_ok());
+    PhysicsData d(world);
+    double fastest = 0.0;  // the engine would push a sunk box out at ~0.4 m/s: a jump
+    for (int i = 0; i < 50; ++i) {
+      ASSERT_TRUE(step(world, d).is_ok());
+      fastest = std::max(fastest, d.V_WB[0].head<3>().norm());
+    }
+    EXPECT_NEAR((d.X_WO(world, 0).translation() - truth.X_WO.translation()).norm(), 0.0, 0.001);
+    EXPECT_LT(fastest, 0.02);
+  }
+  std::vector<EnvironmentPlane> walls(planes.begin() + 1, planes.end());
+  PhysicsModel world;
+  const Status s = estimated_world(truth, walls, 0.2, {}, world);
+  EXPECT_FALSE(s.is_ok());
+  EXPECT_NE(s.message().find("no floor"), std::string::npos) << s.message();
+}
+
+// On an estimate that is the truth, each parameter's score is what executing it in the shelf
+// gives (the same engine, the shelf's own boards against boards behind its planes): 1 where the
+// skill reached its subgoal, 0 where it did not, and both occur. A pick-and-place is not its to
+// score.
+TEST(EstimatedScorer, ScoresEachParameterByWhetherItsExecutionReachesTheSubgoal) {
+  const Vector3d size(0.06, 0.05, 0.05);
+  const Scene scene = shelf_with(ObjectShape::kCuboid, size, 0.2, kLeftWall + 0.05, 0.06);
+  const ObjectPrimitive object = true_primitive(scene.objects[0]);
+  const std::vector<EnvironmentPlane> planes = shelf_planes(scene.shelf);
+  std::vector<HfvcParameter> parameters;
+  ASSERT_TRUE(generate_parameters(object, planes, ParameterOptions{}, parameters).is_ok());
+  std::vector<PlannerAction> actions;
+  for (std::size_t i = 0; i < parameters.size(); i += 7) {
+    PlannerAction a;
+    a.hfvc = parameters[i];
+    actions.push_back(a);
+  }
+  ASSERT_GE(actions.size(), 20u);
+  EstimatedScorerOptions eo;
+  eo.mass = 0.2;
+  eo.time_limit = 6.0;
+  EstimatedPrimitiveScorer scorer(eo);
+  const PlanningScene ps{object, planes, {}, {}};
+  std::vector<double> p(actions.size(), -1.0);
+  ASSERT_TRUE(scorer.score(ps, actions, p).is_ok());
+  EXPECT_EQ(scorer.executions(), actions.size());
+  int reached = 0;
+  for (std::size_t i = 0; i < actions.size(); ++i) {
+    SimSkillRobotOptions ro;
+    ro.with_arm = false;
+    std::unique_ptr<SimSkillRobot> robot;
+    ASSERT_TRUE(SimSkillRobot::create(scene, ro, robot).is_ok());
+    ExecutionTask task;
+    task.object = object;
+    task.planes = planes;
+    task.parameter = actions[i].hfvc;
+    task.mass = 0.2;
+    HfvcSynthesizer synthesizer;
+    ExecutionResult r;
+    ASSERT_TRUE(execute_hfvc(task, *robot, {}, synthesizer, r).is_ok());
+    EXPECT_EQ(p[i], r.within_tolerance ? 1.0 : 0.0)
+        << parameter_type_name(actions[i].hfvc) << " slot " << actions[i].hfvc.subgoal.slot << ": "
+        << r.reason;
+    reached += r.within_tolerance;
+  }
+  EXPECT_GT(reached, 0);
+  EXPECT_LT(reached, static_cast<int>(actions.size()));
+  EXPECT_EQ(scorer.reached(), static_cast<std::uint64_t>(reached));
+  PlannerAction pick;
+  pick.kind = ActionKind::kPickPlace;
+  pick.scored = false;
+  double q = 0;
+  EXPECT_FALSE(
+      scorer.score(ps, std::span<const PlannerAction>(&pick, 1), std::span<double>(&q, 1)).is_ok());
 }
 
 }  // namespace

@@ -117,6 +117,7 @@ expect_error "goal.quaternion_xyzw must have unit norm" run --task "$dir/bad_qua
 expect_error "goal: the object at the goal penetrates the shelf or leaves it" run --task "$dir/far_goal.json"
 expect_error "unknown planner mode 'fast'" run --seed 3 --mode fast
 expect_error "model $dir/bad.pvw" run --seed 3 --model "$dir/bad.pvw"
+expect_error "mode est-primitive uses no model" run --seed 3 --mode est-primitive --model "$dir/bad.pvw"
 expect_error "planner: budget must be positive" run --seed 3 --budget 0 --out "$dir/run_bad.mcap"
 
 # Recovering the cut file works and the result validates.

@@ -80,6 +80,8 @@ bool set_option(ExecutionOptions& e, const std::string& assignment) {
       {"rank_tolerance", &e.hfvc.rank_tolerance},
       {"end_clearance", &e.end_clearance},
       {"max_start_residual", &e.max_start_residual},
+      {"force_improvement", &e.force_improvement},
+      {"termination_grace", &e.termination_grace},
       {"side_topple_normal_force_per_weight", &e.side_topple_normal_force_per_weight},
   };
   if (const auto it = doubles.find(name); it != doubles.end()) {

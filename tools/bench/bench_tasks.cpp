@@ -11,7 +11,8 @@
 //               [--max-skills K]
 //               [--softmax-temperature T] [--path-cost-weight W] [--failure-penalty C]
 //               [--min-goal-probability P] [--path-probability] [--overhang-limit S]
-//               [--topple-edge-margin M]
+//               [--topple-edge-margin M] [--termination-grace S] [--force-improvement F]
+//               [--revisit-penalty R]
 //               [--no-goal-subgoal] [--goal-topples] [--retry-failed] [--detail]
 #include <sys/wait.h>
 #include <unistd.h>
@@ -51,6 +52,9 @@ struct Options {
   bool path_probability = false;
   double overhang_limit = 0.25;
   double topple_edge_margin = 0.03;
+  double termination_grace = ExecutionOptions{}.termination_grace;  // s, B.3's grace after contact
+  double force_improvement = ExecutionOptions{}.force_improvement;  // N, growth that is progress
+  double revisit_penalty = PlannerOptions{}.revisit_penalty;        // per earlier visit
 };
 
 // One task's figures, as a line of text between processes.
@@ -117,11 +121,14 @@ Row run_one(std::uint64_t seed, const std::string& mode, const Options& o) {
   ro.planner.path_probability = o.path_probability;
   ro.overhang_limit = o.overhang_limit;
   ro.topple_edge_margin = o.topple_edge_margin;
+  ro.execution.termination_grace = o.termination_grace;
+  ro.execution.force_improvement = o.force_improvement;
+  ro.planner.revisit_penalty = o.revisit_penalty;
   ro.planner.seed = seed;
   std::unique_ptr<tools::EngineScorer> model;
   FeasibleScorer feasible;
   PreconditionScorer* scorer = &feasible;
-  if (ro.mode != sim::PlannerMode::kNoPc) {
+  if (ro.mode != sim::PlannerMode::kNoPc && ro.mode != sim::PlannerMode::kEstPrimitive) {
     std::string path = o.model.empty() ? tools::default_model_path() : o.model;
     if (ro.mode == sim::PlannerMode::kNoParams) path = o.no_params_model;
     if (ro.mode == sim::PlannerMode::kDyn && !o.dyn_model.empty()) path = o.dyn_model;
@@ -366,6 +373,12 @@ int main(int argc, char** argv) {
       o.path_cost_weight = std::atof(next().c_str());
     else if (a == "--topple-edge-margin")
       o.topple_edge_margin = std::atof(next().c_str());
+    else if (a == "--termination-grace")
+      o.termination_grace = std::atof(next().c_str());
+    else if (a == "--force-improvement")
+      o.force_improvement = std::atof(next().c_str());
+    else if (a == "--revisit-penalty")
+      o.revisit_penalty = std::atof(next().c_str());
     else if (a == "--overhang-limit")
       o.overhang_limit = std::atof(next().c_str());
     else if (a == "--path-probability")
@@ -407,11 +420,12 @@ int main(int argc, char** argv) {
   std::printf(
       "bench_tasks: %d tasks from seed %llu, %d jobs, at most %d skills, %s, softmax T %.2f, path "
       "cost weight %.2f, failure penalty %.2f, goal edges p >= %.2f, overhang <= %.2f, topple edge "
-      "margin %.3f m%s%s%s\n",
+      "margin %.3f m, termination grace %.2f s, force improvement %.2f N, revisit penalty "
+      "%.2f%s%s%s\n",
       o.tasks, static_cast<unsigned long long>(o.first_seed), o.jobs, o.max_skills,
       o.truth ? "truth" : "perceived", o.temperature, o.path_cost_weight, o.failure_penalty,
-      o.min_goal_probability, o.overhang_limit, o.topple_edge_margin,
-      o.path_probability ? ", p along the path" : "",
+      o.min_goal_probability, o.overhang_limit, o.topple_edge_margin, o.termination_grace,
+      o.force_improvement, o.revisit_penalty, o.path_probability ? ", p along the path" : "",
       o.goal_subgoal ? "" : ", no goal-directed subgoal",
       o.goal_topples ? ", goal-directed topples" : "");
   std::fflush(stdout);

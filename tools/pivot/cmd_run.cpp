@@ -45,9 +45,14 @@ void run_task_command(const TaskCommandArgs& a) {
   std::unique_ptr<EngineScorer> model;
   FeasibleScorer feasible;
   PreconditionScorer* scorer = &feasible;
+  const bool learned =
+      o.mode != sim::PlannerMode::kNoPc && o.mode != sim::PlannerMode::kEstPrimitive;
+  if (!learned && (a.server || !a.model.empty()))
+    throw CommandError(std::string("run: mode ") + sim::planner_mode_name(o.mode) +
+                       " uses no model (--model and --server do not apply)");
 #ifdef PIVOT_RUN_WITH_DDS
   std::unique_ptr<DdsScorer> served;
-  if (a.server && o.mode != sim::PlannerMode::kNoPc) {
+  if (a.server && learned) {
     if (!a.model.empty()) throw CommandError("run: --model and --server exclude each other");
     DdsScorerOptions so;
     so.domain = a.domain;
@@ -62,7 +67,7 @@ void run_task_command(const TaskCommandArgs& a) {
 #else
   if (a.server) throw CommandError("run: --server needs pivot-run (built with pivot)");
 #endif
-      if (o.mode != sim::PlannerMode::kNoPc) {
+      if (learned) {
     const std::string path = a.model.empty() ? default_model_path() : a.model;
     check(EngineScorer::create(path, a.threads, task.scene.seed, model), "run");
     scorer = model.get();
@@ -77,8 +82,11 @@ void run_task_command(const TaskCommandArgs& a) {
       task.goal_near_wall ? "at a wall" : "in the middle",
       task.same_stable_pose ? "same" : "another");
   std::printf("planner: mode %s, scorer %s, budget %.0f s, at most %d skills\n",
-              sim::planner_mode_name(o.mode), scorer->name().c_str(), o.planner.budget,
-              o.max_skills);
+              sim::planner_mode_name(o.mode),
+              o.mode == sim::PlannerMode::kEstPrimitive
+                  ? "est-primitive (each action simulated on the estimate)"
+                  : scorer->name().c_str(),
+              o.planner.budget, o.max_skills);
   logs::Recorder rec;
   open_run_log(rec, a.out, "pivot run", task.scene.seed);
   sim::TaskResult r;
@@ -106,7 +114,7 @@ void add_run_command(CLI::App& app) {
   run->add_option("--save-task", a->save_task, "write the task to this file");
   run->add_option("--mode", a->mode,
                   "full, no-pc, no-params, only-pick-place, no-replan, dyn (a --model with the "
-                  "dynamics head)")
+                  "dynamics head), est-primitive (each action simulated on the estimate)")
       ->capture_default_str();
   run->add_option("--model", a->model, "precondition weights (.pvw; default: the shipped model)");
   run->add_option("--threads", a->threads, "threads of the model")->capture_default_str();

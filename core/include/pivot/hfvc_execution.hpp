@@ -109,6 +109,12 @@ struct ExecutionOptions {
   double stall_time = 0.1;              // s without improvement ends the skill (B.3)
   double termination_grace = 0.3;       // s after contact before the rule applies: the hand's drive
                                         // needs this long to build up the force that moves things
+  // N: the hand's measured contact force growing past its largest value so far by more than this
+  // also counts as progress (≤ 0: not counted). A velocity-controlled direction that the object
+  // resists builds force as the hand's reference leads it; a heavy object starts to slide only once
+  // that force passes friction's limit, which can take longer than termination_grace. The rule
+  // ends the skill once the force has stopped growing (the drive's limit) and nothing moves.
+  double force_improvement = 0.25;
   double position_improvement = 5e-4;   // m: smaller changes are not improvements
   double rotation_improvement = 0.005;  // rad
   double time_limit = 6.0;              // s of HFVC execution

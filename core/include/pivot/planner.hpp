@@ -191,6 +191,13 @@ struct PlannerOptions {
   // predicted delta (score_dynamics; the scorer must have a dynamics head), not the subgoal itself.
   // Costs, the heuristic and the goal test use the corrected pose; the action keeps its subgoal.
   bool use_dynamics = false;
+  // Real-time A*'s guard against oscillation across replanning rounds: a generated state (not a
+  // goal) within the goal tolerances of a pose the task has already acted from
+  // (PlanningProblem::visited) has this added to its h once per such earlier visit. A greedy loop
+  // can slide an object back and forth between two states, each plan's first step undoing the
+  // last one's (suite task 168). 0, the default: off; 1 gained 2 of tasks 1–200 and lost 3 of
+  // 201–300 (docs/planner.md), so the appendix's planner stands.
+  double revisit_penalty = 0.0;
   std::uint64_t seed = 1;  // of the pruning draws
 };
 
@@ -234,6 +241,9 @@ struct PlanningProblem {
   std::vector<EnvironmentPlane> planes;
   std::vector<float> object_xyz, env_xyz;  // perceived points, world frame, interleaved
   Eigen::Isometry3d X_WO_goal = Eigen::Isometry3d::Identity();
+  // Poses of the object's frame (in this primitive's axis labelling) that earlier skills of the
+  // task started from, once per skill: PlannerOptions::revisit_penalty.
+  std::vector<Eigen::Isometry3d> visited;
 };
 
 // One search node. The root (index 0) has parent −1 and no action.

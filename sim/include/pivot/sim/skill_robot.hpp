@@ -53,6 +53,13 @@ class SimSkillRobot final : public SkillRobot {
   // build_physics_model, a scene without objects.
   [[nodiscard]] static Status create(const Scene& scene, const SimSkillRobotOptions& options,
                                      std::unique_ptr<SimSkillRobot>& out);
+  // Builds it on a world made by hand (estimated_scorer.hpp's estimated world): `world` without a
+  // fingertip (options' is added, parked 0.5 m above the object) and without an arm
+  // (options.with_arm is ignored); `object_body` is the observed one. Errors: a world that has a
+  // fingertip already, a body index out of range, the fingertip's.
+  [[nodiscard]] static Status create(PhysicsModel world, int object_body,
+                                     const SimSkillRobotOptions& options,
+                                     std::unique_ptr<SimSkillRobot>& out);
 
   // The frame the observations are given in: the perceived primitive's frame O at the start
   // (X_WO_perceived), tied rigidly to the simulated body from now on. Without a call, the

@@ -70,6 +70,9 @@ enum class PlannerMode {
   kOnlyPickPlace,  // no HFVC skills
   kNoReplan,       // the first plan executed open loop
   kDyn,            // as full, successors corrected by the model's dynamics head (the scorer's)
+  // The paper's Est-Primitive: each HFVC action scored by executing it in the contact engine on
+  // the estimated primitive and planes (EstimatedPrimitiveScorer; the scorer given is not used)
+  kEstPrimitive,
 };
 [[nodiscard]] const char* planner_mode_name(PlannerMode mode);
 [[nodiscard]] Status parse_planner_mode(const std::string& name, PlannerMode& out);
@@ -106,6 +109,9 @@ struct TaskRunOptions {
   bool avoid_failed = true;
   std::string png_dir;            // a debug image of each round, when set
   ExecutionOptions execution;
+  // kEstPrimitive: seconds of HFVC execution per simulated action (the executed skill keeps
+  // skill_time_limit).
+  double est_primitive_time_limit = 3.0;
   // Called with one line per planning round and per executed skill (for a terminal), when set.
   std::function<void(const std::string&)> report;
 };
