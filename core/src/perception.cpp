@@ -31,8 +31,12 @@ double footprint_yaw(const std::vector<Eigen::Vector3d>& points, PerceptionScrat
 }
 
 // Least-squares plane through the points (PCA), normal oriented along `toward`.
+// `along`, when given, is the direction the patch's first axis u should follow (projected into
+// the plane): the shelf's opening for the floor, whose patch is then the board's rectangle and not
+// the world-aligned box around a yawed board (L/2 · sin yaw too long at each end).
 void fit_plane(const std::vector<Eigen::Vector3d>& points, const std::vector<int>& inliers,
-               const Eigen::Vector3d& toward, EnvironmentPlane& plane) {
+               const Eigen::Vector3d& toward, EnvironmentPlane& plane,
+               const Eigen::Vector3d* along = nullptr) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (int i : inliers) mean += points[i];
   mean /= static_cast<double>(inliers.size());
@@ -48,6 +52,7 @@ void fit_plane(const std::vector<Eigen::Vector3d>& points, const std::vector<int
   // In-plane axes: horizontal u, then v = n × u; the patch from the inliers' extremes.
   Eigen::Vector3d u = std::abs(n.z()) > 0.9 ? Eigen::Vector3d(Eigen::Vector3d::UnitX() - n.x() * n)
                                             : Eigen::Vector3d(n.cross(Eigen::Vector3d::UnitZ()));
+  if (along != nullptr && (*along - along->dot(n) * n).norm() > 0.5) u = *along - along->dot(n) * n;
   u.normalize();
   plane.axis_u_W = u;
   plane.axis_v_W = n.cross(u);
@@ -584,7 +589,8 @@ Status perceive_once(std::span<const Eigen::Vector3f> points_W, const Perception
                          " points on the densest horizontal layer");
   EnvironmentPlane floor;
   floor.role = PlaneRole::kFloor;
-  fit_plane(points, floor_inliers, Eigen::Vector3d::UnitZ(), floor);
+  const Eigen::Vector3d opening(std::cos(diag.shelf_yaw), std::sin(diag.shelf_yaw), 0.0);
+  fit_plane(points, floor_inliers, Eigen::Vector3d::UnitZ(), floor, &opening);
   // Refitted once on the points within 3 robust standard deviations (at least 4 mm): a tilted
   // floor's layer is only a strip of it.
   {
@@ -595,7 +601,7 @@ Status perceive_once(std::span<const Eigen::Vector3f> points_W, const Perception
       if (std::abs(floor.normal_W.dot(points[i]) - floor.offset) < band)
         floor_inliers.push_back(static_cast<int>(i));
     if (static_cast<int>(floor_inliers.size()) >= options.min_plane_points)
-      fit_plane(points, floor_inliers, Eigen::Vector3d::UnitZ(), floor);
+      fit_plane(points, floor_inliers, Eigen::Vector3d::UnitZ(), floor, &opening);
   }
   diag.floor_tilt = std::acos(std::clamp(floor.normal_W.z(), -1.0, 1.0));
   if (diag.floor_tilt > options.max_floor_tilt)
@@ -713,6 +719,23 @@ Status perceive_once(std::span<const Eigen::Vector3f> points_W, const Perception
   walls[left].role = PlaneRole::kLeftWall;
   walls[right].role = PlaneRole::kRightWall;
   walls[back].role = PlaneRole::kBackWall;
+  // The board ends at the walls standing on it: floor points seen at a grazing angle next to a
+  // wall's foot are carried by the depth noise past its face, and would stretch the patch under it.
+  for (int s : {left, right, back}) {
+    if (!found[s]) continue;
+    const Eigen::Vector3d e = -walls[s].normal_W;  // out of the shelf, through the wall
+    const double reach = floor.centre_W.dot(e) +
+                         std::abs(floor.axis_u_W.dot(e)) * floor.half_size(0) +
+                         std::abs(floor.axis_v_W.dot(e)) * floor.half_size(1);
+    const double past = reach + walls[s].offset;  // the face lies at e · p = −offset
+    const bool along_u = std::abs(floor.axis_u_W.dot(e)) >= std::abs(floor.axis_v_W.dot(e));
+    const Eigen::Vector3d axis = along_u ? floor.axis_u_W : floor.axis_v_W;
+    const double cosine = std::abs(axis.dot(e));
+    if (!(past > 0) || cosine < 0.7) continue;
+    const double cut = std::min(past / cosine, floor.half_size(along_u ? 0 : 1));
+    floor.half_size(along_u ? 0 : 1) -= cut / 2;
+    floor.centre_W -= (cut / 2) * (axis.dot(e) > 0 ? axis : Eigen::Vector3d(-axis));
+  }
   result.planes.push_back(floor);
   ws.plane_band.assign(1, floor_band);
   for (int s : {left, right, back}) {

@@ -11,6 +11,7 @@
 #include "pivot/depth_filter.hpp"
 #include "pivot/perception.hpp"
 #include "pivot/sim/capture.hpp"
+#include "pivot/sim/skill_robot.hpp"
 
 namespace pivot {
 namespace {
@@ -62,6 +63,52 @@ TEST(PerceptionStress, DepthNoiseOf2point5MillimetresAtHalfAMetre) {
     // The floor's noise is measured, not assumed: about 3 mm at the shelf's distance.
     EXPECT_GT(p.result.diagnostics.floor_noise, 0.002);
     EXPECT_LT(p.result.diagnostics.floor_noise, 0.006);
+  }
+}
+
+// The floor's patch ends where the board does: its open front edge is where the planner keeps
+// objects from overhanging and where placements stop, its sides where the walls stand. The truth
+// is the simulator's own floor patch (sim::shelf_planes: the board between the walls, from its
+// front edge to the back wall), compared by the reach of each patch along the shelf's axes. Until
+// 2026-12-25 the patch was the world-aligned box around the floor's inliers: a shelf yawed by a
+// few degrees gave a patch 1–4 cm past the front edge at its corners, and the floor points that
+// the depth noise carries past a wall's foot stretched it 1–2 cm under the side walls.
+TEST(PerceptionStress, TheFloorPatchEndsAtTheBoardsEdges) {
+  const auto floor_of = [](const std::vector<EnvironmentPlane>& planes) {
+    const EnvironmentPlane* floor = nullptr;
+    for (const EnvironmentPlane& q : planes)
+      if (q.role == PlaneRole::kFloor && floor == nullptr) floor = &q;
+    return floor;
+  };
+  for (std::uint64_t seed : {1000u, 1001u, 1002u, 1003u, 1005u, 23u}) {
+    SCOPED_TRACE(seed);
+    const Perceived p = perceive_scene(seed, {});
+    ASSERT_TRUE(p.status.is_ok()) << p.status.message();
+    const std::vector<EnvironmentPlane> truth_planes = sim::shelf_planes(p.scene.shelf);
+    const EnvironmentPlane* seen = floor_of(p.result.planes);
+    const EnvironmentPlane* truth = floor_of(truth_planes);
+    ASSERT_NE(seen, nullptr);
+    ASSERT_NE(truth, nullptr);
+    const Eigen::Matrix3d R_WS = p.scene.shelf.X_WS().linear();
+    const auto reach = [](const EnvironmentPlane& f, const Eigen::Vector3d& a) {
+      return f.centre_W.dot(a) + std::abs(f.axis_u_W.dot(a)) * f.half_size(0) +
+             std::abs(f.axis_v_W.dot(a)) * f.half_size(1);
+    };
+    const auto has = [&](PlaneRole role) {
+      for (const EnvironmentPlane& q : truth_planes)
+        if (q.role == role) return true;
+      return false;
+    };
+    // The front edge; the sides where a wall stands (a corner shelf's open side: the board runs
+    // on under where the wall would be, past the patch sim::shelf_planes gives).
+    std::vector<Eigen::Vector3d> edges{Eigen::Vector3d(0, -1, 0)};
+    if (has(PlaneRole::kLeftWall)) edges.emplace_back(-1, 0, 0);
+    if (has(PlaneRole::kRightWall)) edges.emplace_back(1, 0, 0);
+    for (const Eigen::Vector3d& a_S : edges) {
+      SCOPED_TRACE(a_S.transpose());
+      const Eigen::Vector3d a = R_WS * a_S;
+      EXPECT_NEAR(reach(*seen, a), reach(*truth, a), 0.006);
+    }
   }
 }
 

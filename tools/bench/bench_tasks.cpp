@@ -51,7 +51,7 @@ struct Options {
   double failure_penalty = 1.0;
   bool path_probability = false;
   double overhang_limit = 0.25;
-  double topple_edge_margin = 0.03;
+  double topple_edge_margin = 0.0;
   double termination_grace = ExecutionOptions{}.termination_grace;  // s, B.3's grace after contact
   double force_improvement = ExecutionOptions{}.force_improvement;  // N, growth that is progress
   double revisit_penalty = PlannerOptions{}.revisit_penalty;        // per earlier visit

@@ -131,8 +131,10 @@ class HfvcActionGenerator final : public ActionGenerator {
   // A B.1 topple whose subgoal leaves less than this many metres between the object and an open
   // edge of the floor (one no wall stands along: the front, a missing back wall) is not an action:
   // a toppled object falls the last part of its turn freely, after sliding on the way, and a can
-  // lands rolling; near an open edge it leaves the shelf (default 0.03 m; negative: off). The
-  // goal-directed topple is exempt, as above.
+  // lands rolling; near an open edge it leaves the shelf. The default, 0, drops the topples that
+  // would leave any part of the object over the edge (the floor's patch ends at the board's edge;
+  // 0.03 m was chosen on a patch that reached 1.5–3.7 cm past it, docs/planner.md); negative: off.
+  // The goal-directed topple is exempt, as above.
   void set_topple_edge_margin(double metres) { topple_edge_margin_ = metres; }
   // For a goal in another stable pose, also the slides to where a quarter turn lands the object on
   // the goal and, there, that turn (goal_topple_subgoals; off by default).
@@ -146,7 +148,7 @@ class HfvcActionGenerator final : public ActionGenerator {
   ExecutionOptions execution_;
   double mass_ = 0.3;
   double overhang_limit_ = 0.25;
-  double topple_edge_margin_ = 0.03;
+  double topple_edge_margin_ = 0.0;
   std::shared_ptr<HfvcSynthesizer> synthesizer_;  // for the start check, made on first use
   bool has_goal_ = false;
   bool goal_topples_ = false;

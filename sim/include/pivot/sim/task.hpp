@@ -95,7 +95,7 @@ struct TaskRunOptions {
   double overhang_limit = 0.25;
   // HfvcActionGenerator::set_topple_edge_margin: a B.1 topple landing closer than this (m) to an
   // open edge of the floor is not offered (negative: off).
-  double topple_edge_margin = 0.03;
+  double topple_edge_margin = 0.0;
   // An HFVC parameter that left the object where it was (no motion) is not offered again at the
   // root while the same contact point and subgoal come up (within 1 cm, and 1 cm and 10° over
   // the primitive's symmetries): the same perception would give it the same score, and the
