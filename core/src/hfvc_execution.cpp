@@ -273,15 +273,35 @@ std::string topple_obstruction(const ObjectPrimitive& object,
     a = -a;
     theta = -theta;
   }
+  const Vector3d z = floor->normal_W;
+  if (object.type == PrimitiveType::kCylinder) {
+    // A cylinder's subgoal frame is fixed only up to a turn about its axis, and the screw axis
+    // between the two frames takes that turn in: it is not the line the can tips about. That is
+    // the rim's point furthest along the way the centre moves, on the floor (standing: the bottom
+    // rim; lying: the lowest point of the end it moves towards), with the axis across the move.
+    Vector3d d = parameter.subgoal.X_WO.translation() - X_WO.translation();
+    d -= z * z.dot(d);
+    if (d.norm() < 1e-6) return {};
+    d.normalize();
+    const Vector3d axis = X_WO.linear().col(2);
+    const double r = 0.5 * object.dimensions.x(), h = 0.5 * object.dimensions.z();
+    if (std::abs(axis.dot(z)) >= M_SQRT1_2) {
+      c = X_WO.translation() - h * (axis.dot(z) >= 0 ? axis : Vector3d(-axis)) + r * d;
+    } else {
+      c = X_WO.translation() + h * (axis.dot(d) >= 0 ? axis : Vector3d(-axis)) - r * z;
+    }
+    a = z.cross(d);
+  }
   // A wall along the axis cannot hold the edge: the box tips away from it (its contact
-  // separates) or into it (blocked). One across the axis that the object touches or nearly does,
-  // which the tipping box slides along, is not judged: its friction and its hold on the box's yaw
-  // are not modelled here, and such topples do succeed.
+  // separates) or into it (blocked). One across the axis that a box touches or nearly does, which
+  // the tipping box slides along, is not judged: its friction and its hold on the box's yaw are
+  // not modelled here, and such topples do succeed. A can touches such a wall at one point of its
+  // rim, which holds neither: it is judged as in the open.
   for (const EnvironmentPlane& plane : planes)
-    if (plane.role != PlaneRole::kFloor && std::abs(plane.normal_W.dot(a)) > kAcrossAxis &&
+    if (object.type == PrimitiveType::kCuboid && plane.role != PlaneRole::kFloor &&
+        std::abs(plane.normal_W.dot(a)) > kAcrossAxis &&
         within_reach(object, plane, options.topple_wall_reach))
       return {};
-  const Vector3d z = floor->normal_W;
   const double mu_hand = options.hand_friction * options.topple_friction_slack;
   const double mu_floor = options.modes.floor_friction * options.topple_friction_slack;
   // Per unit weight: gravity's tipping moment about the edge (negative while the centre is

@@ -278,6 +278,59 @@ TEST(ToppleObstruction, AFreeBoxTipsOnlyWhenPushedHighEnough) {
   EXPECT_EQ(pivot::topple_obstruction(o, planes, p, 0.0, exact), "");
 }
 
+// A cylinder tips about its rim, and its subgoal's frame is fixed only up to a turn about its own
+// axis: the check must judge the same topple alike whatever that turn. A can 6 cm across and 10 cm
+// tall standing on the floor, tipped a quarter turn about the rim point at +x: pushed on its side
+// 1 cm below the top it tips (a third of its weight, pushed 9 cm up, tips it about the rim 3 cm
+// from the centre, and the floor's friction holds the rim up to half its weight); pushed 1 cm
+// above the floor by a frictionless fingertip it does not (the patch's arm is at most 2 cm against
+// gravity's 3 cm, and the floor's friction bounds the push). A squat can, 8.6 cm across and 3.3 cm
+// tall, pressed on the centre of its top does not tip either: the fingertip's drag tips it only
+// through the top's height while its press rights it over the radius. A side wall touching the
+// can, across the axis, does not change that: it does not hold a can's rim as it holds a box's
+// edge.
+TEST(ToppleObstruction, ACanTipsAboutItsRimWhateverItsSubgoalsTurnAboutItsAxis) {
+  std::vector<pivot::EnvironmentPlane> planes{floor_plane()};
+  pivot::ExecutionOptions options;
+  pivot::ExecutionOptions slick = options;
+  slick.hand_friction = 0.0;
+  const auto tipped = [](const pivot::ObjectPrimitive& can, double beta) {
+    const double r = 0.5 * can.dimensions.x();
+    const Vector3d rim(r, 0, 0);
+    const Eigen::Matrix3d R = AngleAxisd(M_PI / 2, Vector3d::UnitY()).toRotationMatrix();
+    return pose(rim + R * (can.X_WO.translation() - rim),
+                R * AngleAxisd(beta, Vector3d::UnitZ()).toRotationMatrix());
+  };
+  pivot::ObjectPrimitive tall;
+  tall.type = pivot::PrimitiveType::kCylinder;
+  tall.dimensions = Vector3d(0.06, 0.06, 0.1);
+  tall.X_WO = pose(Vector3d(0, 0, 0.05), Eigen::Matrix3d::Identity());
+  pivot::ObjectPrimitive squat = tall;
+  squat.dimensions = Vector3d(0.086, 0.086, 0.033);
+  squat.X_WO.translation().z() = 0.0165;
+  const double patch = 0.01;
+  for (double beta : {0.0, 0.6, 1.5, 2.5}) {
+    const auto verdict = [&](const pivot::ObjectPrimitive& can, const Vector3d& p_OC,
+                             const Vector3d& n_O, const pivot::ExecutionOptions& o) {
+      pivot::HfvcParameter p = parameter(tipped(can, beta), p_OC, n_O);
+      p.motion = pivot::MotionType::kTopple;
+      return pivot::topple_obstruction(can, planes, p, patch, o);
+    };
+    EXPECT_EQ(verdict(tall, Vector3d(-0.03, 0, 0.04), Vector3d(-1, 0, 0), options), "") << beta;
+    EXPECT_EQ(verdict(tall, Vector3d(-0.03, 0, 0.04), Vector3d(-1, 0, 0), slick), "") << beta;
+    EXPECT_NE(verdict(tall, Vector3d(-0.03, 0, -0.04), Vector3d(-1, 0, 0), slick), "") << beta;
+    EXPECT_NE(verdict(squat, Vector3d(0, 0, 0.0165), Vector3d(0, 0, 1), options), "") << beta;
+    // A side wall at y = −0.045 touching the squat can, its normal along the tipping axis.
+    planes.push_back(back_wall());
+    planes.back().role = pivot::PlaneRole::kLeftWall;
+    planes.back().normal_W = Vector3d::UnitY();
+    planes.back().offset = -0.043;
+    planes.back().centre_W = Vector3d(0, -0.043, 0.15);
+    EXPECT_NE(verdict(squat, Vector3d(0, 0, 0.0165), Vector3d(0, 0, 1), options), "") << beta;
+    planes.pop_back();
+  }
+}
+
 // The fingertip at the subgoal: the standing box tipped back about its back bottom edge, dragged
 // by its top face. Away from walls the top's back edge ends level with the floor, which the
 // fingertip's thickness clears (the patch's side is not counted: it slides on the face as the box

@@ -45,13 +45,13 @@ struct Options {
   std::string model, no_params_model, dyn_model;
   bool truth = false, detail = false, goal_subgoal = true, goal_topples = false;
   bool avoid_failed = true;  // --retry-failed: offer a parameter that did not move the object again
-  double temperature = 0.1;
-  double path_cost_weight = 0.0;
-  double min_goal_probability = 0.1;
-  double failure_penalty = 1.0;
-  bool path_probability = false;
-  double overhang_limit = 0.25;
-  double topple_edge_margin = 0.0;
+  double temperature = PlannerOptions{}.softmax_temperature;
+  double path_cost_weight = PlannerOptions{}.path_cost_weight;
+  double min_goal_probability = PlannerOptions{}.min_goal_probability;
+  double failure_penalty = PlannerOptions{}.failure_penalty;
+  bool path_probability = PlannerOptions{}.path_probability;
+  double overhang_limit = sim::TaskRunOptions{}.overhang_limit;
+  double topple_edge_margin = sim::TaskRunOptions{}.topple_edge_margin;
   double termination_grace = ExecutionOptions{}.termination_grace;  // s, B.3's grace after contact
   double force_improvement = ExecutionOptions{}.force_improvement;  // N, growth that is progress
   double revisit_penalty = PlannerOptions{}.revisit_penalty;        // per earlier visit
