@@ -320,7 +320,7 @@ TEST(ToppleObstruction, ACanTipsAboutItsRimWhateverItsSubgoalsTurnAboutItsAxis) 
     EXPECT_EQ(verdict(tall, Vector3d(-0.03, 0, 0.04), Vector3d(-1, 0, 0), slick), "") << beta;
     EXPECT_NE(verdict(tall, Vector3d(-0.03, 0, -0.04), Vector3d(-1, 0, 0), slick), "") << beta;
     EXPECT_NE(verdict(squat, Vector3d(0, 0, 0.0165), Vector3d(0, 0, 1), options), "") << beta;
-    // A side wall at y = −0.045 touching the squat can, its normal along the tipping axis.
+    // A side wall at y = −0.043 touching the squat can, its normal along the tipping axis.
     planes.push_back(back_wall());
     planes.back().role = pivot::PlaneRole::kLeftWall;
     planes.back().normal_W = Vector3d::UnitY();
